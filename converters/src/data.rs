@@ -1,0 +1,200 @@
+//! Plain scene data: what converters and generators produce.
+//!
+//! Coordinates are Euclidean (`[x, y, z, w]` means the point `(x, y, z)` with
+//! weight `w`, *not* premultiplied), in the same order as the patch file format:
+//! control point `(i, j)` (i along u, j along v) is at index `j * (n + 1) + i`.
+
+/// A rational tensor-product Bézier patch as plain numbers.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PatchData {
+    /// Degrees `(n, m)` in u and v.
+    pub degree: (usize, usize),
+    /// `(n + 1) * (m + 1)` points `[x, y, z, w]`, u fastest.
+    pub points: Vec<[f64; 4]>,
+}
+
+/// A NURBS surface as plain numbers.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NurbsData {
+    /// Degrees `(p, q)` in u and v.
+    pub degree: (usize, usize),
+    /// Control-point counts `(nu, nv)`.
+    pub count: (usize, usize),
+    /// `nu + p + 1` knots in u.
+    pub knots_u: Vec<f64>,
+    /// `nv + q + 1` knots in v.
+    pub knots_v: Vec<f64>,
+    /// `nu * nv` points `[x, y, z, w]`, u fastest.
+    pub points: Vec<[f64; 4]>,
+}
+
+/// One exact surface.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SurfaceData {
+    /// A single rational Bézier patch.
+    Bezier(PatchData),
+    /// A NURBS surface (split into Bézier pieces by the renderer).
+    Nurbs(NurbsData),
+}
+
+/// A material, in glTF's metallic-roughness terms.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MaterialData {
+    /// Material name.
+    pub name: String,
+    /// Linear base colour, RGB.
+    pub base_color: [f64; 3],
+    /// glTF metallic factor (1 = mirror-like metal).
+    pub metallic: f64,
+    /// glTF roughness factor.
+    pub roughness: f64,
+    /// KHR_materials_transmission factor (0 = opaque).
+    pub transmission: f64,
+    /// KHR_materials_ior (glTF default 1.5).
+    pub ior: f64,
+    /// KHR_materials_volume thickness factor (0 = thin-walled).
+    pub thickness: f64,
+}
+
+impl MaterialData {
+    /// An opaque dielectric ("plastic") material.
+    pub fn diffuse(name: &str, base_color: [f64; 3], roughness: f64) -> Self {
+        MaterialData {
+            name: name.to_string(),
+            base_color,
+            metallic: 0.0,
+            roughness,
+            transmission: 0.0,
+            ior: 1.5,
+            thickness: 0.0,
+        }
+    }
+
+    /// A polished metal (a coloured mirror).
+    pub fn mirror(name: &str, base_color: [f64; 3]) -> Self {
+        MaterialData {
+            name: name.to_string(),
+            base_color,
+            metallic: 1.0,
+            roughness: 0.05,
+            transmission: 0.0,
+            ior: 1.5,
+            thickness: 0.0,
+        }
+    }
+
+    /// A clear glass with a volume (solid glass, not thin-walled).
+    pub fn glass(name: &str, ior: f64) -> Self {
+        MaterialData {
+            name: name.to_string(),
+            base_color: [1.0, 1.0, 1.0],
+            metallic: 0.0,
+            roughness: 0.0,
+            transmission: 1.0,
+            ior,
+            thickness: 1.0,
+        }
+    }
+}
+
+/// An object: exact surfaces sharing a material and a placement.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ObjectData {
+    /// Object (glTF node and mesh) name.
+    pub name: String,
+    /// The exact surfaces, in object space.
+    pub surfaces: Vec<SurfaceData>,
+    /// Index into [`SceneData::materials`].
+    pub material: usize,
+    /// Column-major 4×4 object-to-world matrix (glTF's `matrix` layout).
+    pub transform: [f64; 16],
+}
+
+/// A plain triangle mesh (floors, walls): no exact surface behind it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MeshData {
+    /// Mesh name.
+    pub name: String,
+    /// World-space vertex positions.
+    pub positions: Vec<[f64; 3]>,
+    /// Unit vertex normals, one per position.
+    pub normals: Vec<[f64; 3]>,
+    /// Triangles as vertex-index triples (counter-clockwise seen from the front).
+    pub triangles: Vec<[u32; 3]>,
+    /// Index into [`SceneData::materials`].
+    pub material: usize,
+}
+
+/// A pinhole perspective camera.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CameraData {
+    /// Eye position.
+    pub eye: [f64; 3],
+    /// Point looked at.
+    pub target: [f64; 3],
+    /// Up direction.
+    pub up: [f64; 3],
+    /// Vertical field of view in radians.
+    pub yfov: f64,
+    /// Width / height.
+    pub aspect: f64,
+}
+
+/// The kind of a punctual light (KHR_lights_punctual).
+#[derive(Clone, Debug, PartialEq)]
+pub enum LightKind {
+    /// A point light at a position.
+    Point {
+        /// World position.
+        position: [f64; 3],
+    },
+    /// A directional light shining along a direction.
+    Directional {
+        /// Direction the light travels in.
+        direction: [f64; 3],
+    },
+    /// A spot light.
+    Spot {
+        /// World position.
+        position: [f64; 3],
+        /// Direction the light travels in.
+        direction: [f64; 3],
+        /// Inner cone angle, radians.
+        inner_cone: f64,
+        /// Outer cone angle, radians.
+        outer_cone: f64,
+    },
+}
+
+/// A punctual light.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LightData {
+    /// Light name.
+    pub name: String,
+    /// Where and how it shines.
+    pub kind: LightKind,
+    /// Linear RGB colour.
+    pub color: [f64; 3],
+    /// glTF intensity (candela for point/spot, lux for directional).
+    pub intensity: f64,
+}
+
+/// A whole scene as plain data.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct SceneData {
+    /// Objects with exact surfaces.
+    pub objects: Vec<ObjectData>,
+    /// Plain triangle meshes.
+    pub meshes: Vec<MeshData>,
+    /// Materials referenced by objects and meshes.
+    pub materials: Vec<MaterialData>,
+    /// The camera, if any.
+    pub camera: Option<CameraData>,
+    /// Lights.
+    pub lights: Vec<LightData>,
+}
+
+/// The identity transform, column-major.
+pub const IDENTITY: [f64; 16] = [
+    1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0,
+];
