@@ -1,1 +1,9 @@
-//! patchtrace
+//! # patchtrace
+//!
+//! Exact ray tracing of rational Bézier and NURBS surfaces, after "An efficient
+//! and stable ray tracing algorithm for parametric surfaces" (Bézier clipping
+//! combined with coherent Newton iteration and obstruction detection).
+#![deny(missing_docs)]
+
+pub mod geometry;
+pub mod surface;

@@ -1,0 +1,7 @@
+//! Rays and bounding boxes: the small geometric vocabulary shared by every module.
+
+mod aabb;
+mod ray;
+
+pub use aabb::Aabb;
+pub use ray::Ray;

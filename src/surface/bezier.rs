@@ -1,0 +1,462 @@
+//! Rational tensor-product Bézier patches.
+
+use super::bernstein::{split_strided, BernsteinBasis, MAX_DEGREE, MAX_ORDER};
+use super::SurfaceError;
+use crate::geometry::Aabb;
+use glam::{DVec3, DVec4};
+
+/// A rational tensor-product Bézier patch of degree `(n, m)`, `1 ≤ n, m ≤ 15`.
+///
+/// Control points are stored homogeneous, `(w·x, w·y, w·z, w)`, with every
+/// weight `w > 0`; point `(i, j)` (i along u, j along v) is at index
+/// `j·(n+1) + i`, the order of the patch file and of glTF `extras`.
+///
+/// ```
+/// use glam::DVec3;
+/// use patchtrace::surface::RationalBezierPatch;
+/// // A bilinear patch: the unit square in the z = 0 plane.
+/// let p = RationalBezierPatch::from_points(1, 1, &[
+///     DVec3::new(0.0, 0.0, 0.0), DVec3::new(1.0, 0.0, 0.0),
+///     DVec3::new(0.0, 1.0, 0.0), DVec3::new(1.0, 1.0, 0.0),
+/// ]).unwrap();
+/// assert_eq!(p.eval(0.5, 0.25), DVec3::new(0.5, 0.25, 0.0));
+/// assert_eq!(p.normal(0.3, 0.3), DVec3::Z);
+/// ```
+#[derive(Clone, Debug, PartialEq)]
+pub struct RationalBezierPatch {
+    nu: usize,
+    nv: usize,
+    pts: Vec<DVec4>,
+}
+
+/// Position and partial derivatives of a surface at one parameter point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SurfaceDerivatives {
+    /// `P(u, v)`.
+    pub p: DVec3,
+    /// `∂P/∂u`.
+    pub du: DVec3,
+    /// `∂P/∂v`.
+    pub dv: DVec3,
+    /// `∂²P/∂u²`.
+    pub duu: DVec3,
+    /// `∂²P/∂u∂v`.
+    pub duv: DVec3,
+    /// `∂²P/∂v²`.
+    pub dvv: DVec3,
+}
+
+impl RationalBezierPatch {
+    /// A patch from homogeneous control points `(w·x, w·y, w·z, w)`.
+    ///
+    /// # Errors
+    /// [`SurfaceError`] when a degree is outside `1..=15`, the point count is not
+    /// `(n+1)(m+1)`, a coordinate is not finite, or a weight is not positive.
+    pub fn new(
+        degree_u: usize,
+        degree_v: usize,
+        homogeneous: Vec<DVec4>,
+    ) -> Result<Self, SurfaceError> {
+        check_degree(degree_u)?;
+        check_degree(degree_v)?;
+        let want = (degree_u + 1) * (degree_v + 1);
+        if homogeneous.len() != want {
+            return Err(SurfaceError::PointCount {
+                expected: want,
+                found: homogeneous.len(),
+            });
+        }
+        for (k, p) in homogeneous.iter().enumerate() {
+            if !p.is_finite() {
+                return Err(SurfaceError::NonFinite { index: k });
+            }
+            if !(p.w > 0.0) {
+                return Err(SurfaceError::Weight {
+                    index: k,
+                    weight: p.w,
+                });
+            }
+        }
+        Ok(RationalBezierPatch {
+            nu: degree_u,
+            nv: degree_v,
+            pts: homogeneous,
+        })
+    }
+
+    /// A patch from Euclidean points `[x, y, z, w]` (not premultiplied), the
+    /// form used by the file formats.
+    ///
+    /// # Errors
+    /// As [`RationalBezierPatch::new`]; the weight is checked before it is
+    /// multiplied in.
+    pub fn from_euclidean(
+        degree_u: usize,
+        degree_v: usize,
+        points: &[[f64; 4]],
+    ) -> Result<Self, SurfaceError> {
+        let mut h = Vec::with_capacity(points.len().min(MAX_ORDER * MAX_ORDER));
+        for (k, p) in points.iter().enumerate() {
+            if !p.iter().all(|c| c.is_finite()) {
+                return Err(SurfaceError::NonFinite { index: k });
+            }
+            if !(p[3] > 0.0) {
+                return Err(SurfaceError::Weight {
+                    index: k,
+                    weight: p[3],
+                });
+            }
+            h.push(DVec4::new(p[0] * p[3], p[1] * p[3], p[2] * p[3], p[3]));
+        }
+        Self::new(degree_u, degree_v, h)
+    }
+
+    /// A polynomial (all weights 1) patch.
+    ///
+    /// # Errors
+    /// As [`RationalBezierPatch::new`].
+    pub fn from_points(
+        degree_u: usize,
+        degree_v: usize,
+        points: &[DVec3],
+    ) -> Result<Self, SurfaceError> {
+        Self::new(
+            degree_u,
+            degree_v,
+            points.iter().map(|p| p.extend(1.0)).collect(),
+        )
+    }
+
+    /// Degrees `(n, m)`.
+    #[inline]
+    pub fn degree(&self) -> (usize, usize) {
+        (self.nu, self.nv)
+    }
+
+    /// The homogeneous control points, u fastest.
+    #[inline]
+    pub fn homogeneous_points(&self) -> &[DVec4] {
+        &self.pts
+    }
+
+    /// Homogeneous control point `(i, j)`.
+    ///
+    /// # Panics
+    /// When `i > n` or `j > m`.
+    #[inline]
+    pub fn control_point(&self, i: usize, j: usize) -> DVec4 {
+        assert!(
+            i <= self.nu && j <= self.nv,
+            "control point index out of range"
+        );
+        self.pts[j * (self.nu + 1) + i]
+    }
+
+    /// Euclidean position of control point `(i, j)`.
+    ///
+    /// # Panics
+    /// When `i > n` or `j > m`.
+    #[inline]
+    pub fn euclidean_point(&self, i: usize, j: usize) -> DVec3 {
+        let h = self.control_point(i, j);
+        h.truncate() / h.w
+    }
+
+    /// Euclidean positions and weights of all control points, `[x, y, z, w]`.
+    pub fn euclidean_points(&self) -> Vec<[f64; 4]> {
+        self.pts
+            .iter()
+            .map(|h| {
+                let p = h.truncate() / h.w;
+                [p.x, p.y, p.z, h.w]
+            })
+            .collect()
+    }
+
+    /// Smallest and largest weight.
+    pub fn weight_range(&self) -> (f64, f64) {
+        self.pts
+            .iter()
+            .fold((f64::INFINITY, 0.0f64), |(lo, hi), p| {
+                (lo.min(p.w), hi.max(p.w))
+            })
+    }
+
+    /// Homogeneous point `Σ B_i(u) B_j(v) P_ij`.
+    #[inline]
+    pub fn eval_homogeneous(&self, u: f64, v: f64) -> DVec4 {
+        let bu = BernsteinBasis::values(self.nu, u);
+        let bv = BernsteinBasis::values(self.nv, v);
+        let mut h = DVec4::ZERO;
+        for j in 0..=self.nv {
+            let row = &self.pts[j * (self.nu + 1)..(j + 1) * (self.nu + 1)];
+            let mut r = DVec4::ZERO;
+            for i in 0..=self.nu {
+                r += bu[i] * row[i];
+            }
+            h += bv[j] * r;
+        }
+        h
+    }
+
+    /// The surface point `P(u, v)`.
+    #[inline]
+    pub fn eval(&self, u: f64, v: f64) -> DVec3 {
+        let h = self.eval_homogeneous(u, v);
+        h.truncate() / h.w
+    }
+
+    /// Position with first and second partial derivatives (quotient rule on the
+    /// homogeneous form).
+    pub fn derivatives(&self, u: f64, v: f64) -> SurfaceDerivatives {
+        let bu = BernsteinBasis::new(self.nu, u);
+        let bv = BernsteinBasis::new(self.nv, v);
+        // Homogeneous sums H, H_u, H_v, H_uu, H_uv, H_vv.
+        let (mut h, mut hu, mut hv, mut huu, mut huv, mut hvv) = (
+            DVec4::ZERO,
+            DVec4::ZERO,
+            DVec4::ZERO,
+            DVec4::ZERO,
+            DVec4::ZERO,
+            DVec4::ZERO,
+        );
+        for j in 0..=self.nv {
+            let row = &self.pts[j * (self.nu + 1)..(j + 1) * (self.nu + 1)];
+            let (mut r0, mut r1, mut r2) = (DVec4::ZERO, DVec4::ZERO, DVec4::ZERO);
+            for i in 0..=self.nu {
+                r0 += bu.b[i] * row[i];
+                r1 += bu.d1[i] * row[i];
+                r2 += bu.d2[i] * row[i];
+            }
+            h += bv.b[j] * r0;
+            hu += bv.b[j] * r1;
+            huu += bv.b[j] * r2;
+            hv += bv.d1[j] * r0;
+            huv += bv.d1[j] * r1;
+            hvv += bv.d2[j] * r0;
+        }
+        let w = h.w;
+        let p = h.truncate() / w;
+        let du = (hu.truncate() - hu.w * p) / w;
+        let dv = (hv.truncate() - hv.w * p) / w;
+        let duu = (huu.truncate() - 2.0 * hu.w * du - huu.w * p) / w;
+        let dvv = (hvv.truncate() - 2.0 * hv.w * dv - hvv.w * p) / w;
+        let duv = (huv.truncate() - hu.w * dv - hv.w * du - huv.w * p) / w;
+        SurfaceDerivatives {
+            p,
+            du,
+            dv,
+            duu,
+            duv,
+            dvv,
+        }
+    }
+
+    /// Position and first derivatives only (what Newton's method needs).
+    #[inline]
+    pub fn first_derivatives(&self, u: f64, v: f64) -> (DVec3, DVec3, DVec3) {
+        let bu = BernsteinBasis::new(self.nu, u);
+        let bv = BernsteinBasis::new(self.nv, v);
+        let (mut h, mut hu, mut hv) = (DVec4::ZERO, DVec4::ZERO, DVec4::ZERO);
+        for j in 0..=self.nv {
+            let row = &self.pts[j * (self.nu + 1)..(j + 1) * (self.nu + 1)];
+            let (mut r0, mut r1) = (DVec4::ZERO, DVec4::ZERO);
+            for i in 0..=self.nu {
+                r0 += bu.b[i] * row[i];
+                r1 += bu.d1[i] * row[i];
+            }
+            h += bv.b[j] * r0;
+            hu += bv.b[j] * r1;
+            hv += bv.d1[j] * r0;
+        }
+        let w = h.w;
+        let p = h.truncate() / w;
+        (
+            (p),
+            (hu.truncate() - hu.w * p) / w,
+            (hv.truncate() - hv.w * p) / w,
+        )
+    }
+
+    /// The unit normal `∂P/∂u × ∂P/∂v / |…|`, defined everywhere.
+    ///
+    /// Where the cross product vanishes (a collapsed edge or a pole, like the
+    /// teapot's knob and bottom) the normal is its limit from inside the patch:
+    /// first-order expansion `N(u, v + s) ≈ s·∂N/∂v` across a collapsed u-edge
+    /// (and likewise in u), then, for doubly degenerate points, the normal a
+    /// short step towards the patch centre.
+    pub fn normal(&self, u: f64, v: f64) -> DVec3 {
+        let d = self.derivatives(u, v);
+        let n = d.du.cross(d.dv);
+        let scale2 = self.size_squared();
+        // Degenerate when the cross product is negligible against the patch's
+        // own size; the threshold is relative, never a world-space epsilon.
+        let tiny = 1e-20 * scale2 * scale2;
+        if n.length_squared() > tiny {
+            return n.normalize();
+        }
+        // Limit across a collapsed edge: sign chosen so s points inwards.
+        let su = if u < 0.5 { 1.0 } else { -1.0 };
+        let sv = if v < 0.5 { 1.0 } else { -1.0 };
+        let nv = sv * (d.duv.cross(d.dv) + d.du.cross(d.dvv));
+        let nu = su * (d.duu.cross(d.dv) + d.du.cross(d.duv));
+        let lim = nu + nv;
+        if lim.length_squared() > tiny {
+            return lim.normalize();
+        }
+        // Last resort: step towards the centre until the normal is regular.
+        for step in [1e-7, 1e-5, 1e-3, 1e-1, 0.5] {
+            let uu = u + step * (0.5 - u);
+            let vv = v + step * (0.5 - v);
+            let (_, a, b) = self.first_derivatives(uu, vv);
+            let m = a.cross(b);
+            if m.length_squared() > tiny {
+                return m.normalize();
+            }
+        }
+        // A patch collapsed to a curve or point has no normal; any unit vector
+        // keeps shading finite.
+        DVec3::Z
+    }
+
+    /// Squared diagonal of the control-net bounds (the patch's own scale).
+    fn size_squared(&self) -> f64 {
+        let e = self.bounds().extent();
+        e.length_squared().max(f64::MIN_POSITIVE)
+    }
+
+    /// Axis-aligned bounds of the Euclidean control points; they contain the
+    /// patch because all weights are positive.
+    pub fn bounds(&self) -> Aabb {
+        Aabb::from_points(self.pts.iter().map(|h| h.truncate() / h.w))
+    }
+
+    /// De Casteljau split at `u = t`: the pieces over `[0, t]` and `[t, 1]`,
+    /// each reparametrised to `[0, 1]`.
+    pub fn split_u(&self, t: f64) -> (Self, Self) {
+        let mut left = self.pts.clone();
+        let mut right = self.pts.clone();
+        let mut tmp = [DVec4::ZERO; MAX_ORDER];
+        let w = self.nu + 1;
+        for j in 0..=self.nv {
+            split_strided(&mut left, j * w, 1, self.nu, t, &mut tmp);
+            right[j * w..(j + 1) * w].copy_from_slice(&tmp[..w]);
+        }
+        (self.with_points(left), self.with_points(right))
+    }
+
+    /// De Casteljau split at `v = t`.
+    pub fn split_v(&self, t: f64) -> (Self, Self) {
+        let mut left = self.pts.clone();
+        let mut right = self.pts.clone();
+        let mut tmp = [DVec4::ZERO; MAX_ORDER];
+        let w = self.nu + 1;
+        for i in 0..=self.nu {
+            split_strided(&mut left, i, w, self.nv, t, &mut tmp);
+            for j in 0..=self.nv {
+                right[j * w + i] = tmp[j];
+            }
+        }
+        (self.with_points(left), self.with_points(right))
+    }
+
+    /// The sub-patch over `[u0, u1] × [v0, v1]`, reparametrised to `[0, 1]²`.
+    ///
+    /// ```
+    /// # use glam::DVec3;
+    /// # use patchtrace::surface::RationalBezierPatch;
+    /// # let p = RationalBezierPatch::from_points(1, 1, &[DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::new(1.0, 1.0, 1.0)]).unwrap();
+    /// let s = p.sub_patch(0.25, 0.75, 0.5, 1.0);
+    /// assert!((s.eval(0.0, 0.0) - p.eval(0.25, 0.5)).length() < 1e-15);
+    /// ```
+    pub fn sub_patch(&self, u0: f64, u1: f64, v0: f64, v1: f64) -> Self {
+        let mut p = self.clone();
+        p.restrict_u(u0, u1);
+        p.restrict_v(v0, v1);
+        p
+    }
+
+    /// Restrict in place to `[u0, u1]` in u.
+    fn restrict_u(&mut self, u0: f64, u1: f64) {
+        let mut tmp = [DVec4::ZERO; MAX_ORDER];
+        let w = self.nu + 1;
+        for j in 0..=self.nv {
+            if u1 < 1.0 {
+                split_strided(&mut self.pts, j * w, 1, self.nu, u1, &mut tmp);
+            }
+            if u0 > 0.0 {
+                let t = if u1 > 0.0 { u0 / u1 } else { 0.0 };
+                split_strided(&mut self.pts, j * w, 1, self.nu, t, &mut tmp);
+                self.pts[j * w..(j + 1) * w].copy_from_slice(&tmp[..w]);
+            }
+        }
+    }
+
+    /// Restrict in place to `[v0, v1]` in v.
+    fn restrict_v(&mut self, v0: f64, v1: f64) {
+        let mut tmp = [DVec4::ZERO; MAX_ORDER];
+        let w = self.nu + 1;
+        for i in 0..=self.nu {
+            if v1 < 1.0 {
+                split_strided(&mut self.pts, i, w, self.nv, v1, &mut tmp);
+            }
+            if v0 > 0.0 {
+                let t = if v1 > 0.0 { v0 / v1 } else { 0.0 };
+                split_strided(&mut self.pts, i, w, self.nv, t, &mut tmp);
+                for j in 0..=self.nv {
+                    self.pts[j * w + i] = tmp[j];
+                }
+            }
+        }
+    }
+
+    /// The patch with every control point mapped by an affine (or projective)
+    /// 4×4 matrix. Rational patches are closed under such maps, so this is
+    /// exact, which is how node transforms are baked into world space.
+    ///
+    /// # Errors
+    /// [`SurfaceError::Weight`] when a projective map makes a weight ≤ 0, and
+    /// [`SurfaceError::NonFinite`] when it overflows.
+    pub fn transformed(&self, m: &glam::DMat4) -> Result<Self, SurfaceError> {
+        Self::new(self.nu, self.nv, self.pts.iter().map(|p| *m * *p).collect())
+    }
+
+    /// Whether the control points of edge `v = 0` (`edge = 0`), `u = 1` (1),
+    /// `v = 1` (2) or `u = 0` (3) all coincide: a collapsed edge (pole).
+    pub fn edge_collapsed(&self, edge: usize) -> bool {
+        let pts: Vec<DVec3> = match edge {
+            0 => (0..=self.nu).map(|i| self.euclidean_point(i, 0)).collect(),
+            1 => (0..=self.nv)
+                .map(|j| self.euclidean_point(self.nu, j))
+                .collect(),
+            2 => (0..=self.nu)
+                .map(|i| self.euclidean_point(i, self.nv))
+                .collect(),
+            _ => (0..=self.nv).map(|j| self.euclidean_point(0, j)).collect(),
+        };
+        // Relative to the patch size: equal up to rounding of the data.
+        let tol = 1e-12 * self.size_squared().sqrt();
+        pts.iter().all(|p| (*p - pts[0]).length() <= tol)
+    }
+
+    /// Edges that are collapsed to a point, as `[v=0, u=1, v=1, u=0]` flags.
+    pub fn collapsed_edges(&self) -> [bool; 4] {
+        [0, 1, 2, 3].map(|e| self.edge_collapsed(e))
+    }
+
+    fn with_points(&self, pts: Vec<DVec4>) -> Self {
+        RationalBezierPatch {
+            nu: self.nu,
+            nv: self.nv,
+            pts,
+        }
+    }
+}
+
+fn check_degree(d: usize) -> Result<(), SurfaceError> {
+    if (1..=MAX_DEGREE).contains(&d) {
+        Ok(())
+    } else {
+        Err(SurfaceError::Degree { degree: d })
+    }
+}

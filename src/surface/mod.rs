@@ -1,0 +1,50 @@
+//! Exact surfaces: rational Bézier patches and NURBS surfaces.
+
+mod bernstein;
+mod bezier;
+mod nurbs;
+
+pub use bernstein::{split_strided, BernsteinBasis, MAX_DEGREE, MAX_ORDER};
+pub use bezier::{RationalBezierPatch, SurfaceDerivatives};
+pub use nurbs::{BezierPiece, NurbsSurface};
+
+/// What is wrong with a surface's numbers.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SurfaceError {
+    /// A degree outside `1..=15`.
+    #[error("degree {degree} is outside the supported range 1..=15")]
+    Degree {
+        /// The offending degree.
+        degree: usize,
+    },
+    /// The number of control points disagrees with the degrees or counts.
+    #[error("expected {expected} control points, found {found}")]
+    PointCount {
+        /// How many the degrees/counts call for.
+        expected: usize,
+        /// How many were given.
+        found: usize,
+    },
+    /// A coordinate or weight is NaN or infinite.
+    #[error("control point {index} has a NaN or infinite coordinate")]
+    NonFinite {
+        /// 0-based control-point index.
+        index: usize,
+    },
+    /// A weight is zero or negative.
+    #[error("control point {index} has weight {weight}; weights must be > 0")]
+    Weight {
+        /// 0-based control-point index.
+        index: usize,
+        /// The weight found.
+        weight: f64,
+    },
+    /// A knot vector is malformed.
+    #[error("knot vector in {dir}: {what}")]
+    Knots {
+        /// `"u"` or `"v"`.
+        dir: &'static str,
+        /// What is wrong.
+        what: String,
+    },
+}
