@@ -6,4 +6,5 @@
 #![deny(missing_docs)]
 
 pub mod geometry;
+pub mod scene;
 pub mod surface;

@@ -1,1 +1,41 @@
-fn main() {}
+//! The `patchtrace` command line.
+
+mod cli;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// Exact ray tracing of rational Bézier and NURBS surfaces.
+#[derive(Parser)]
+#[command(name = "patchtrace", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// List a scene's surfaces, patches, meshes, camera, lights and materials.
+    Info(cli::info::InfoArgs),
+    /// Convert foreign data or generate the paper's scenes.
+    #[command(subcommand)]
+    Convert(cli::convert::ConvertCommand),
+    /// Intersect rays read from a JSON-lines file with a scene.
+    TraceRays(cli::trace_rays::TraceRaysArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Info(a) => cli::info::run(a),
+        Command::Convert(c) => cli::convert::run(c),
+        Command::TraceRays(a) => cli::trace_rays::run(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,5 @@
+//! One file per subcommand.
+
+pub mod convert;
+pub mod info;
+pub mod trace_rays;
