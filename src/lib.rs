@@ -5,6 +5,8 @@
 //! combined with coherent Newton iteration and obstruction detection).
 #![deny(missing_docs)]
 
+pub mod accel;
 pub mod geometry;
+pub mod intersect;
 pub mod scene;
 pub mod surface;

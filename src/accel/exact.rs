@@ -1,0 +1,244 @@
+//! The exact backend: a BVH over Bézier pieces and mesh triangles, with
+//! patches intersected by Bézier clipping (or the paper's hybrid).
+
+use super::{Accelerator, Bvh, Hit, Prim, SurfaceInteraction, TraceContext};
+use crate::geometry::{Aabb, Ray};
+use crate::intersect::{clip_patch, triangle::intersect_triangle, Query};
+use crate::scene::{Scene, ScenePatch, TriangleMesh};
+use glam::DVec3;
+
+/// How patches are intersected.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Method {
+    /// Pure Bézier clipping (the paper's baseline, Nishita et al. 1990).
+    Clip,
+    /// Coherent Newton + obstruction detection, clipping as fallback.
+    Hybrid,
+}
+
+/// Options of the exact backend.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ExactOptions {
+    /// Intersection method.
+    pub method: Method,
+    /// The paper's Cv: convergence tolerance on `|Δu| + |Δv|`.
+    pub tolerance: f64,
+}
+
+impl Default for ExactOptions {
+    fn default() -> Self {
+        ExactOptions {
+            method: Method::Clip,
+            tolerance: 1e-4,
+        }
+    }
+}
+
+/// Exact ray tracing of a scene's patches and meshes.
+pub struct ExactAccel {
+    patches: Vec<ScenePatch>,
+    surface_material: Vec<usize>,
+    meshes: Vec<TriangleMesh>,
+    prims: Vec<Prim>,
+    bvh: Bvh,
+    bounds: Aabb,
+    opts: ExactOptions,
+}
+
+/// Patch tests cost about this many box tests (for the SAH).
+const PATCH_COST: f64 = 40.0;
+
+impl ExactAccel {
+    /// Build the accelerator (copies the scene's geometry).
+    pub fn new(scene: &Scene, opts: ExactOptions) -> Self {
+        let mut prims = Vec::new();
+        let mut boxes = Vec::new();
+        for (i, p) in scene.patches.iter().enumerate() {
+            prims.push(Prim::Patch(i as u32));
+            boxes.push(p.patch.bounds());
+        }
+        for (mi, m) in scene.meshes.iter().enumerate() {
+            for (ti, t) in m.triangles.iter().enumerate() {
+                let Some(b) = triangle_bounds(m, t) else {
+                    continue;
+                };
+                prims.push(Prim::Triangle {
+                    mesh: mi as u32,
+                    tri: ti as u32,
+                });
+                boxes.push(b);
+            }
+        }
+        let bvh = Bvh::build(&boxes, 2, PATCH_COST);
+        let bounds = boxes.iter().fold(Aabb::EMPTY, |a, b| a.union(*b));
+        ExactAccel {
+            patches: scene.patches.clone(),
+            surface_material: scene.surfaces.iter().map(|s| s.material).collect(),
+            meshes: scene.meshes.clone(),
+            prims,
+            bvh,
+            bounds,
+            opts,
+        }
+    }
+
+    /// The options in force.
+    pub fn options(&self) -> &ExactOptions {
+        &self.opts
+    }
+
+    /// The world-space patches.
+    pub fn patches(&self) -> &[ScenePatch] {
+        &self.patches
+    }
+
+    fn tri(&self, mesh: u32, tri: u32) -> (DVec3, DVec3, DVec3) {
+        let m = &self.meshes[mesh as usize];
+        let t = m.triangles[tri as usize];
+        (
+            m.positions[t[0] as usize],
+            m.positions[t[1] as usize],
+            m.positions[t[2] as usize],
+        )
+    }
+
+    fn test_prim(
+        &self,
+        i: usize,
+        ray: &Ray,
+        tmax: f64,
+        query: Query,
+        ctx: &mut TraceContext,
+    ) -> Option<Hit> {
+        match self.prims[i] {
+            Prim::Patch(p) => {
+                ctx.stats.patch_tests += 1;
+                let r = Ray { tmax, ..*ray };
+                clip_patch(
+                    &self.patches[p as usize].patch,
+                    &r,
+                    self.opts.tolerance,
+                    query,
+                    &mut ctx.clip,
+                    &mut ctx.stats.clip,
+                )
+                .map(|h| Hit {
+                    t: h.t,
+                    prim: Prim::Patch(p),
+                    u: h.u,
+                    v: h.v,
+                })
+            }
+            Prim::Triangle { mesh, tri } => {
+                ctx.stats.triangle_tests += 1;
+                let (a, b, c) = self.tri(mesh, tri);
+                intersect_triangle(ray, a, b, c, tmax).map(|(t, u, v)| Hit {
+                    t,
+                    prim: Prim::Triangle { mesh, tri },
+                    u,
+                    v,
+                })
+            }
+        }
+    }
+}
+
+fn triangle_bounds(m: &TriangleMesh, t: &[u32; 3]) -> Option<Aabb> {
+    let n = m.positions.len();
+    if t.iter().any(|&i| i as usize >= n) {
+        return None;
+    }
+    Some(Aabb::from_points(
+        t.iter().map(|&i| m.positions[i as usize]),
+    ))
+}
+
+impl Accelerator for ExactAccel {
+    fn closest_hit(&self, ray: &Ray, ctx: &mut TraceContext) -> Option<Hit> {
+        ctx.stats.rays += 1;
+        let mut best = None;
+        self.bvh.traverse(ray, ray.tmax, |i, tmax| {
+            let h = self.test_prim(i, ray, tmax, Query::Closest, ctx)?;
+            best = Some(h);
+            Some(h.t)
+        });
+        best
+    }
+
+    fn occluded(&self, ray: &Ray, ctx: &mut TraceContext) -> bool {
+        ctx.stats.rays += 1;
+        self.bvh.any(ray, |i| {
+            self.test_prim(i, ray, ray.tmax, Query::Any, ctx).is_some()
+        })
+    }
+
+    fn interaction(&self, ray: &Ray, hit: &Hit) -> SurfaceInteraction {
+        match hit.prim {
+            Prim::Patch(pi) => {
+                let sp = &self.patches[pi as usize];
+                let p = sp.patch.eval(hit.u, hit.v);
+                let n = sp.patch.normal(hit.u, hit.v);
+                // Evaluation error: a few ulps of the control points' magnitude
+                // per de Casteljau level, plus the ray/surface gap of the root.
+                let (du, dv) = sp.patch.degree();
+                let mag = sp.patch.bounds().max_abs().max(p.abs().max_element());
+                let p_error =
+                    4.0 * (du + dv + 2) as f64 * f64::EPSILON * mag + (ray.at(hit.t) - p).length();
+                SurfaceInteraction {
+                    p,
+                    ng: n,
+                    ns: n,
+                    material: self.surface_material[sp.surface],
+                    surface: Some(sp.surface),
+                    uv: sp.to_surface_uv(hit.u, hit.v),
+                    p_error,
+                }
+            }
+            Prim::Triangle { mesh, tri } => {
+                let (a, b, c) = self.tri(mesh, tri);
+                let m = &self.meshes[mesh as usize];
+                let (b1, b2) = (hit.u, hit.v);
+                let b0 = 1.0 - b1 - b2;
+                let p = b0 * a + b1 * b + b2 * c;
+                let ng = (b - a).cross(c - a).normalize_or(DVec3::Z);
+                let ns = match &m.normals {
+                    Some(ns) => {
+                        let t = m.triangles[tri as usize];
+                        let get = |k: usize| ns.get(t[k] as usize).copied().unwrap_or(ng);
+                        let s = b0 * get(0) + b1 * get(1) + b2 * get(2);
+                        s.normalize_or(ng)
+                    }
+                    None => ng,
+                };
+                let mag = a.abs().max(b.abs()).max(c.abs()).max_element();
+                SurfaceInteraction {
+                    p,
+                    ng,
+                    ns,
+                    material: m.material,
+                    surface: None,
+                    uv: (b1, b2),
+                    p_error: 8.0 * f64::EPSILON * mag,
+                }
+            }
+        }
+    }
+
+    fn bounds(&self) -> Aabb {
+        self.bounds
+    }
+
+    fn memory_bytes(&self) -> usize {
+        let patches: usize = self
+            .patches
+            .iter()
+            .map(|p| std::mem::size_of::<ScenePatch>() + p.patch.homogeneous_points().len() * 32)
+            .sum();
+        let meshes: usize = self
+            .meshes
+            .iter()
+            .map(|m| m.positions.len() * 24 * 2 + m.triangles.len() * 12)
+            .sum();
+        patches + meshes + self.prims.len() * std::mem::size_of::<Prim>() + self.bvh.memory_bytes()
+    }
+}
