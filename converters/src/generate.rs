@@ -1342,10 +1342,6 @@ mod tests {
     fn assert_framed(c: &CameraData, points: &[[f64; 3]]) {
         let (lo, hi) = assert_in_view(c, points);
         let fill = ((hi[0] - lo[0]) / 2.0).max((hi[1] - lo[1]) / 2.0);
-        eprintln!(
-            "DEBUG frame x {:.3}..{:.3} y {:.3}..{:.3}",
-            lo[0], hi[0], lo[1], hi[1]
-        );
         assert!(fill >= 0.5, "content fills only {fill} of the frame");
     }
 
