@@ -10,3 +10,4 @@ pub mod geometry;
 pub mod intersect;
 pub mod scene;
 pub mod surface;
+pub mod tessellate;

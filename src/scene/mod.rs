@@ -6,9 +6,90 @@
 //! nodes are visited depth first (children in array order), and within a node's
 //! mesh, primitives in order and their `extras.patchtrace.surfaces` in order.
 //! `patchtrace info` lists them in that order.
+//!
+//! ```
+//! use patchtrace::scene::{load_scene, LoadOptions};
+//! let dir = std::env::temp_dir().join(format!("patchtrace-doc-{}", std::process::id()));
+//! std::fs::create_dir_all(&dir).unwrap();
+//! let file = dir.join("square.bpt");
+//! std::fs::write(&file, "1\n1 1\n0 0 0\n1 0 0\n0 1 0\n1 1 0\n").unwrap();
+//! let scene = load_scene(&file, &LoadOptions::default()).unwrap();
+//! assert_eq!(scene.surfaces.len(), 1);
+//! assert_eq!(scene.patches[0].patch.eval(0.5, 0.5).x, 0.5);
+//! # std::fs::remove_dir_all(&dir).unwrap();
+//! ```
 
+mod atomic;
+mod bpt;
+mod build;
+mod data;
+mod error;
+mod gltf_buffers;
+mod gltf_extras;
+mod gltf_read;
+mod gltf_write;
+mod json_fmt;
+mod paths;
 mod types;
 
+pub use bpt::{bpt_to_string, parse_bpt, read_bpt, write_bpt};
+pub use data::{scene_data_from_surfaces, Z_UP_TO_Y_UP};
+pub use error::{LoadError, LoadErrorKind, Location, WriteError};
+pub use gltf_write::{gltf_to_bytes, write_gltf};
 pub use types::{
     Camera, Light, LightKind, Material, Scene, ScenePatch, SurfaceInfo, SurfaceKind, TriangleMesh,
 };
+
+use std::path::Path;
+
+/// How permissive loading is.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct LoadOptions {
+    /// Let a scene reference files by absolute path or outside its own
+    /// folder (`../x.bpt`). Off by default, so that opening a scene file can
+    /// not make the renderer read arbitrary files. URLs are never fetched.
+    pub allow_external_files: bool,
+}
+
+/// Load a scene, choosing the format by extension: `.bpt` (patch file),
+/// `.gltf` or `.glb` (glTF 2.0), case-insensitively.
+///
+/// A patch file gives one surface per record, all with material 0 (the
+/// default material, the only one), named after the file stem, with no camera
+/// and no lights (see [`Scene::camera_or_framing`]).
+///
+/// # Errors
+/// A [`LoadError`] naming the file, the location in it (line or JSON path) and
+/// what is wrong; [`LoadErrorKind::UnknownExtension`] for other extensions.
+pub fn load_scene(path: &Path, opts: &LoadOptions) -> Result<Scene, LoadError> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
+    match ext.as_str() {
+        "bpt" => {
+            let surfaces = read_bpt(path)?;
+            let name = path.file_stem().and_then(|s| s.to_str()).unwrap_or("");
+            let mut b = build::SceneBuilder::new(vec![Material::default()]);
+            for (k, s) in surfaces.iter().enumerate() {
+                b.add_surface(s, &glam::DMat4::IDENTITY, 0, name)
+                    .map_err(|e| {
+                        // The parser checks what the builder checks; kept for safety.
+                        LoadError::new(
+                            path,
+                            Location::File,
+                            LoadErrorKind::Invalid(format!("surface {k}: {e}")),
+                        )
+                    })?;
+            }
+            Ok(b.scene)
+        }
+        "gltf" | "glb" => gltf_read::load_gltf(path, opts),
+        _ => Err(LoadError::new(
+            path,
+            Location::File,
+            LoadErrorKind::UnknownExtension(ext),
+        )),
+    }
+}

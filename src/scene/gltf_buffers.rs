@@ -1,0 +1,240 @@
+//! glTF buffers and the accessors the reader needs, read with bounds checks.
+//!
+//! The `gltf` crate's `import` feature is not used: buffers come from `data:`
+//! URIs (base64), the GLB binary chunk, or relative `.bin` files under the
+//! same path-safety rule as `file` surfaces (see [`super::paths`]). Accessors
+//! are decoded here rather than by the crate's iterators so that a
+//! malformed file yields an error with a JSON path, never a panic, and no
+//! allocation is larger than the data actually present.
+
+use super::error::{LoadError, LoadErrorKind};
+use super::paths;
+use base64::Engine as _;
+use gltf::accessor::{DataType, Dimensions};
+use std::path::Path;
+
+/// Where the reader is: the glTF file, its folder, and the options.
+pub(crate) struct Context<'a> {
+    pub file: &'a Path,
+    pub base_dir: &'a Path,
+    pub allow_external: bool,
+}
+
+impl Context<'_> {
+    pub fn err(&self, path: impl Into<String>, kind: LoadErrorKind) -> LoadError {
+        LoadError::at_path(self.file, path, kind)
+    }
+
+    pub fn invalid(&self, path: impl Into<String>, what: impl Into<String>) -> LoadError {
+        self.err(path, LoadErrorKind::Invalid(what.into()))
+    }
+
+    /// Resolve a reference under the path-safety rule, or the error for it.
+    pub fn resolve(&self, path: &str, uri: &str) -> Result<std::path::PathBuf, LoadError> {
+        paths::resolve(self.base_dir, uri, self.allow_external).map_err(|r| {
+            if r.allowable {
+                self.err(
+                    path,
+                    LoadErrorKind::UnsafePath {
+                        uri: uri.to_string(),
+                        why: r.why,
+                    },
+                )
+            } else {
+                self.invalid(path, format!("cannot use URI {uri:?}: {}", r.why))
+            }
+        })
+    }
+}
+
+/// The bytes of every buffer of `doc`, in order.
+pub(crate) fn load(
+    doc: &gltf::Document,
+    blob: Option<&[u8]>,
+    cx: &Context<'_>,
+) -> Result<Vec<Vec<u8>>, LoadError> {
+    let mut out = Vec::new();
+    for b in doc.buffers() {
+        let path = format!("buffers[{}]", b.index());
+        let data = match b.source() {
+            gltf::buffer::Source::Bin => blob
+                .ok_or_else(|| {
+                    cx.invalid(
+                        &path,
+                        "refers to the GLB binary chunk, but the file has none",
+                    )
+                })?
+                .to_vec(),
+            gltf::buffer::Source::Uri(uri) if uri.starts_with("data:") => {
+                decode_data_uri(uri).map_err(|what| cx.invalid(format!("{path}.uri"), what))?
+            }
+            gltf::buffer::Source::Uri(uri) => {
+                let upath = format!("{path}.uri");
+                let file = cx.resolve(&upath, uri)?;
+                std::fs::read(&file).map_err(|e| {
+                    cx.err(
+                        &upath,
+                        LoadErrorKind::Referenced(Box::new(LoadError::new(
+                            &file,
+                            super::Location::File,
+                            LoadErrorKind::Io(e.to_string()),
+                        ))),
+                    )
+                })?
+            }
+        };
+        if data.len() < b.length() {
+            return Err(cx.invalid(
+                format!("{path}.byteLength"),
+                format!(
+                    "is {} but the buffer holds only {} bytes",
+                    b.length(),
+                    data.len()
+                ),
+            ));
+        }
+        out.push(data);
+    }
+    Ok(out)
+}
+
+/// The bytes of a base64 `data:` URI.
+fn decode_data_uri(uri: &str) -> Result<Vec<u8>, String> {
+    let Some((head, payload)) = uri.split_once(',') else {
+        return Err("a data: URI without a comma".into());
+    };
+    if !head.ends_with(";base64") {
+        return Err("only base64 data: URIs are supported".into());
+    }
+    base64::engine::general_purpose::STANDARD
+        .decode(payload)
+        .map_err(|e| format!("bad base64 in data: URI: {e}"))
+}
+
+/// The bytes of each element of `acc`, after checking its type and that every
+/// element lies inside its buffer view and buffer.
+fn elements<'b>(
+    acc: &gltf::Accessor<'_>,
+    buffers: &'b [Vec<u8>],
+    cx: &Context<'_>,
+    elem_size: usize,
+) -> Result<Vec<&'b [u8]>, LoadError> {
+    let path = format!("accessors[{}]", acc.index());
+    if acc.sparse().is_some() {
+        return Err(cx.invalid(
+            format!("{path}.sparse"),
+            "sparse accessors are not supported",
+        ));
+    }
+    let Some(view) = acc.view() else {
+        return Err(cx.invalid(
+            format!("{path}.bufferView"),
+            "an accessor without a bufferView (all zeros) is not supported",
+        ));
+    };
+    let vpath = format!("bufferViews[{}]", view.index());
+    let buffer = buffers
+        .get(view.buffer().index())
+        .ok_or_else(|| cx.invalid(format!("{vpath}.buffer"), "no such buffer"))?;
+    let view_bytes = view
+        .offset()
+        .checked_add(view.length())
+        .and_then(|end| buffer.get(view.offset()..end))
+        .ok_or_else(|| cx.invalid(&vpath, "the buffer view extends past the end of its buffer"))?;
+    let stride = view.stride().unwrap_or(elem_size);
+    if stride < elem_size {
+        return Err(cx.invalid(
+            format!("{vpath}.byteStride"),
+            format!("{stride} is smaller than an element ({elem_size} bytes)"),
+        ));
+    }
+    let count = acc.count();
+    if count == 0 {
+        return Ok(Vec::new());
+    }
+    let end = (count - 1)
+        .checked_mul(stride)
+        .and_then(|x| x.checked_add(acc.offset()))
+        .and_then(|x| x.checked_add(elem_size));
+    if end.map_or(true, |e| e > view_bytes.len()) {
+        return Err(cx.invalid(
+            &path,
+            format!(
+                "{count} elements of {elem_size} bytes (stride {stride}, offset {}) do not fit in \
+                 its buffer view of {} bytes",
+                acc.offset(),
+                view_bytes.len()
+            ),
+        ));
+    }
+    // Bounded by the data present: count·stride ≤ view length.
+    Ok((0..count)
+        .map(|i| {
+            let at = acc.offset() + i * stride;
+            &view_bytes[at..at + elem_size]
+        })
+        .collect())
+}
+
+/// A `VEC3` / `FLOAT` accessor (positions, normals) as f64 vectors.
+///
+/// # Errors
+/// When the accessor has another type, is sparse, or does not fit its buffer.
+pub(crate) fn read_vec3(
+    acc: &gltf::Accessor<'_>,
+    buffers: &[Vec<u8>],
+    cx: &Context<'_>,
+) -> Result<Vec<glam::DVec3>, LoadError> {
+    if acc.dimensions() != Dimensions::Vec3 || acc.data_type() != DataType::F32 {
+        return Err(cx.invalid(
+            format!("accessors[{}]", acc.index()),
+            format!(
+                "expected a VEC3 of FLOAT, found {:?} of {:?}",
+                acc.dimensions(),
+                acc.data_type()
+            ),
+        ));
+    }
+    let f = |b: &[u8]| f32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64;
+    let v: Vec<glam::DVec3> = elements(acc, buffers, cx, 12)?
+        .into_iter()
+        .map(|e| glam::DVec3::new(f(&e[0..4]), f(&e[4..8]), f(&e[8..12])))
+        .collect();
+    if let Some(i) = v.iter().position(|p| !p.is_finite()) {
+        return Err(cx.invalid(
+            format!("accessors[{}]", acc.index()),
+            format!("element {i} is not finite"),
+        ));
+    }
+    Ok(v)
+}
+
+/// A `SCALAR` accessor of unsigned integers (vertex indices).
+///
+/// # Errors
+/// When the accessor has another type, is sparse, or does not fit its buffer.
+pub(crate) fn read_indices(
+    acc: &gltf::Accessor<'_>,
+    buffers: &[Vec<u8>],
+    cx: &Context<'_>,
+) -> Result<Vec<u32>, LoadError> {
+    let size = match (acc.dimensions(), acc.data_type()) {
+        (Dimensions::Scalar, DataType::U8) => 1,
+        (Dimensions::Scalar, DataType::U16) => 2,
+        (Dimensions::Scalar, DataType::U32) => 4,
+        (d, t) => {
+            return Err(cx.invalid(
+                format!("accessors[{}]", acc.index()),
+                format!("expected a SCALAR of unsigned integers for indices, found {d:?} of {t:?}"),
+            ))
+        }
+    };
+    Ok(elements(acc, buffers, cx, size)?
+        .into_iter()
+        .map(|e| match e.len() {
+            1 => e[0] as u32,
+            2 => u16::from_le_bytes([e[0], e[1]]) as u32,
+            _ => u32::from_le_bytes([e[0], e[1], e[2], e[3]]),
+        })
+        .collect())
+}

@@ -1,0 +1,293 @@
+//! The `extras.patchtrace` object of a glTF mesh primitive: exact surfaces.
+//!
+//! ```json
+//! "extras": { "patchtrace": { "version": 1, "surfaces": [
+//!   { "type": "bezier", "degree": [3, 3], "points": [[x, y, z, w], ...] },
+//!   { "type": "nurbs", "degree": [2, 2], "count": [9, 5],
+//!     "knots_u": [...], "knots_v": [...], "points": [[x, y, z, w], ...] },
+//!   { "type": "file", "uri": "teapot.bpt" } ] } }
+//! ```
+//!
+//! Points are Euclidean `[x, y, z]` or `[x, y, z, w]`, u fastest. Unknown keys
+//! are ignored (room for later versions); everything else is checked, and
+//! every error carries the JSON path of the offending value.
+
+use super::build::surface_pieces;
+use super::error::LoadErrorKind;
+use crate::surface::{SurfaceError, MAX_DEGREE};
+use patchtrace_converters::{NurbsData, PatchData, SurfaceData};
+use serde_json::Value;
+
+/// The extras version this reader understands.
+pub(crate) const VERSION: u64 = 1;
+
+/// One entry of `surfaces`.
+pub(crate) enum ExtraSurface {
+    /// A surface given inline.
+    Inline(SurfaceData),
+    /// A patch file to expand, by URI relative to the glTF file.
+    File(String),
+}
+
+/// An error at a JSON path.
+pub(crate) type PathError = (String, LoadErrorKind);
+
+/// The exact surfaces of a primitive whose extras are `extras` (at JSON path
+/// `path`), each with its own JSON path; `None` when there is no
+/// `patchtrace` key (an ordinary triangle mesh).
+pub(crate) fn parse(
+    extras: &Value,
+    path: &str,
+) -> Result<Option<Vec<(ExtraSurface, String)>>, PathError> {
+    let Some(pt) = extras.as_object().and_then(|o| o.get("patchtrace")) else {
+        return Ok(None);
+    };
+    let path = format!("{path}.patchtrace");
+    let pt = object(pt, &path)?;
+    let vpath = format!("{path}.version");
+    match pt.get("version") {
+        None => return Err(invalid(vpath, format!("missing (must be {VERSION})"))),
+        Some(v) if v.as_u64() == Some(VERSION) => {}
+        Some(v) => {
+            return Err(invalid(
+                vpath,
+                format!("unsupported version {v} (this reader knows version {VERSION})"),
+            ))
+        }
+    }
+    let spath = format!("{path}.surfaces");
+    let surfaces = pt
+        .get("surfaces")
+        .ok_or_else(|| invalid(spath.clone(), "missing (an array of surfaces)".into()))?;
+    let surfaces = array(surfaces, &spath)?;
+    let mut out = Vec::with_capacity(surfaces.len());
+    for (k, s) in surfaces.iter().enumerate() {
+        let p = format!("{spath}[{k}]");
+        out.push((surface(s, &p)?, p));
+    }
+    Ok(Some(out))
+}
+
+fn surface(s: &Value, path: &str) -> Result<ExtraSurface, PathError> {
+    let o = object(s, path)?;
+    let ty = field(o, path, "type")?;
+    let ty = ty
+        .as_str()
+        .ok_or_else(|| wrong(format!("{path}.type"), "a string", ty))?;
+    match ty {
+        "bezier" => {
+            let (n, m) = degrees(field(o, path, "degree")?, &format!("{path}.degree"))?;
+            let want = (n + 1) * (m + 1);
+            let points = points(
+                field(o, path, "points")?,
+                &format!("{path}.points"),
+                want as u64,
+            )?;
+            Ok(ExtraSurface::Inline(SurfaceData::Bezier(PatchData {
+                degree: (n, m),
+                points,
+            })))
+        }
+        "nurbs" => nurbs(o, path),
+        "file" => {
+            let uri = field(o, path, "uri")?;
+            let uri = uri
+                .as_str()
+                .ok_or_else(|| wrong(format!("{path}.uri"), "a string", uri))?;
+            Ok(ExtraSurface::File(uri.to_string()))
+        }
+        other => Err(invalid(
+            format!("{path}.type"),
+            format!("unknown surface type {other:?} (expected \"bezier\", \"nurbs\" or \"file\")"),
+        )),
+    }
+}
+
+fn nurbs(o: &serde_json::Map<String, Value>, path: &str) -> Result<ExtraSurface, PathError> {
+    let (p, q) = degrees(field(o, path, "degree")?, &format!("{path}.degree"))?;
+    let cpath = format!("{path}.count");
+    let count = array(field(o, path, "count")?, &cpath)?;
+    if count.len() != 2 {
+        return Err(invalid(
+            cpath,
+            format!("expected 2 counts [nu, nv], found {}", count.len()),
+        ));
+    }
+    let mut nc = [0u64; 2];
+    for (i, (c, v)) in nc.iter_mut().zip(count).enumerate() {
+        *c = v
+            .as_u64()
+            .ok_or_else(|| wrong(format!("{cpath}[{i}]"), "a non-negative integer", v))?;
+    }
+    let (nu, nv) = (nc[0], nc[1]);
+    for (i, (n, d)) in [(nu, p), (nv, q)].into_iter().enumerate() {
+        if n < d as u64 + 1 {
+            return Err(invalid(
+                format!("{cpath}[{i}]"),
+                format!(
+                    "{n} control points is too few for degree {d} (need at least {})",
+                    d + 1
+                ),
+            ));
+        }
+    }
+    let want = nu.checked_mul(nv).ok_or_else(|| {
+        invalid(
+            cpath.clone(),
+            format!("a net of {nu} × {nv} points is too large"),
+        )
+    })?;
+    let knots_u = knots(o, path, "knots_u", nu + p as u64 + 1)?;
+    let knots_v = knots(o, path, "knots_v", nv + q as u64 + 1)?;
+    let points = points(field(o, path, "points")?, &format!("{path}.points"), want)?;
+    // Counts match the JSON arrays now, so they fit in usize.
+    let data = NurbsData {
+        degree: (p, q),
+        count: (nu as usize, nv as usize),
+        knots_u,
+        knots_v,
+        points,
+    };
+    if let Err(e) = surface_pieces(&SurfaceData::Nurbs(data.clone())) {
+        let at = match &e {
+            SurfaceError::Knots { dir, .. } => format!("{path}.knots_{dir}"),
+            SurfaceError::NonFinite { index } | SurfaceError::Weight { index, .. } => {
+                format!("{path}.points[{index}]")
+            }
+            SurfaceError::Degree { .. } => format!("{path}.degree"),
+            SurfaceError::PointCount { .. } => format!("{path}.points"),
+        };
+        return Err((at, LoadErrorKind::Surface(e)));
+    }
+    Ok(ExtraSurface::Inline(SurfaceData::Nurbs(data)))
+}
+
+fn knots(
+    o: &serde_json::Map<String, Value>,
+    path: &str,
+    key: &str,
+    want: u64,
+) -> Result<Vec<f64>, PathError> {
+    let kpath = format!("{path}.{key}");
+    let k = array(field(o, path, key)?, &kpath)?;
+    if k.len() as u64 != want {
+        return Err(invalid(
+            kpath,
+            format!("expected {want} knots, found {}", k.len()),
+        ));
+    }
+    k.iter()
+        .enumerate()
+        .map(|(i, v)| number(v, &format!("{kpath}[{i}]")))
+        .collect()
+}
+
+fn degrees(v: &Value, path: &str) -> Result<(usize, usize), PathError> {
+    let a = array(v, path)?;
+    if a.len() != 2 {
+        return Err(invalid(
+            path.into(),
+            format!("expected 2 degrees [n, m], found {}", a.len()),
+        ));
+    }
+    let mut d = [0usize; 2];
+    for (i, (slot, v)) in d.iter_mut().zip(a).enumerate() {
+        let p = format!("{path}[{i}]");
+        let x = v
+            .as_u64()
+            .ok_or_else(|| wrong(p.clone(), "an integer", v))?;
+        if !(1..=MAX_DEGREE as u64).contains(&x) {
+            return Err((p, LoadErrorKind::Degree(x)));
+        }
+        *slot = x as usize;
+    }
+    Ok((d[0], d[1]))
+}
+
+fn points(v: &Value, path: &str, want: u64) -> Result<Vec<[f64; 4]>, PathError> {
+    let a = array(v, path)?;
+    if a.len() as u64 != want {
+        return Err(invalid(
+            path.into(),
+            format!("expected {want} control points, found {}", a.len()),
+        ));
+    }
+    let mut out = Vec::with_capacity(a.len());
+    for (k, p) in a.iter().enumerate() {
+        let ppath = format!("{path}[{k}]");
+        let c = array(p, &ppath)?;
+        if !(3..=4).contains(&c.len()) {
+            return Err(invalid(
+                ppath,
+                format!(
+                    "expected [x, y, z] or [x, y, z, w], found {} number(s)",
+                    c.len()
+                ),
+            ));
+        }
+        let mut q = [0.0, 0.0, 0.0, 1.0];
+        for (i, (slot, v)) in q.iter_mut().zip(c).enumerate() {
+            *slot = number(v, &format!("{ppath}[{i}]"))?;
+        }
+        if !(q[3] > 0.0) {
+            return Err((format!("{ppath}[3]"), LoadErrorKind::Weight(q[3])));
+        }
+        out.push(q);
+    }
+    Ok(out)
+}
+
+/// A JSON number as f64. JSON cannot spell NaN or infinity, but a literal
+/// like `1e999` overflows, which serde_json reports as a parse error earlier.
+fn number(v: &Value, path: &str) -> Result<f64, PathError> {
+    let x = v
+        .as_f64()
+        .ok_or_else(|| wrong(path.into(), "a number", v))?;
+    if x.is_finite() {
+        Ok(x)
+    } else {
+        Err((path.into(), LoadErrorKind::NonFinite(x.to_string())))
+    }
+}
+
+fn field<'v>(
+    o: &'v serde_json::Map<String, Value>,
+    path: &str,
+    key: &str,
+) -> Result<&'v Value, PathError> {
+    o.get(key)
+        .ok_or_else(|| invalid(format!("{path}.{key}"), "missing".into()))
+}
+
+fn object<'v>(v: &'v Value, path: &str) -> Result<&'v serde_json::Map<String, Value>, PathError> {
+    v.as_object()
+        .ok_or_else(|| wrong(path.into(), "an object", v))
+}
+
+fn array<'v>(v: &'v Value, path: &str) -> Result<&'v Vec<Value>, PathError> {
+    v.as_array()
+        .ok_or_else(|| wrong(path.into(), "an array", v))
+}
+
+fn invalid(path: String, what: String) -> PathError {
+    (path, LoadErrorKind::Invalid(what))
+}
+
+/// "expected X, found a string" for a value of the wrong JSON type.
+fn wrong(path: String, expected: &str, v: &Value) -> PathError {
+    let found = match v {
+        Value::Null => "null".to_string(),
+        Value::Bool(b) => format!("`{b}`"),
+        Value::Number(n) => format!("the number {n}"),
+        Value::String(_) => "a string".to_string(),
+        Value::Array(_) => "an array".to_string(),
+        Value::Object(_) => "an object".to_string(),
+    };
+    (
+        path,
+        LoadErrorKind::Syntax {
+            expected: expected.to_string(),
+            found,
+        },
+    )
+}

@@ -1,0 +1,466 @@
+//! Reading a glTF 2.0 scene (`.gltf` or `.glb`) with exact surfaces.
+//!
+//! The `gltf` crate parses and validates the document and gives its structure;
+//! every number that matters (node transforms, material factors, camera and
+//! light parameters, control points) is read as f64 from the JSON text itself,
+//! because the crate stores them as f32 and an exact renderer must place a
+//! patch exactly where the file says.
+//!
+//! Conventions (see `docs/formats.md`):
+//! * the default scene (or scene 0; with no scenes at all, every root node)
+//!   is traversed depth first, children in array order;
+//! * surfaces are numbered in that order, per node's mesh primitives in order,
+//!   per primitive `extras.patchtrace.surfaces` in order, a `file` entry
+//!   expanding to its patch file's surfaces in file order;
+//! * a primitive with `extras.patchtrace` contributes only its exact surfaces
+//!   (its triangles are a fallback for other viewers); other primitives are
+//!   triangle meshes: `TRIANGLES`, `TRIANGLE_STRIP` and `TRIANGLE_FAN` are read
+//!   as triangles, `POINTS` and the line modes are skipped (they have no area
+//!   a ray could hit);
+//! * `Scene::materials[0]` is [`Material::default`], glTF material `k` is
+//!   `Scene::materials[k + 1]`, and primitives without a material use 0;
+//! * the camera is the first perspective camera met in traversal order.
+
+use super::build::SceneBuilder;
+use super::error::{LoadError, LoadErrorKind, Location};
+use super::gltf_buffers::{self, Context};
+use super::gltf_extras::{self, ExtraSurface};
+use super::types::{Camera, Light, LightKind, Material, TriangleMesh};
+use super::{bpt, LoadOptions, Scene};
+use glam::{DMat3, DMat4, DQuat, DVec3};
+use gltf::mesh::Mode;
+use patchtrace_converters::SurfaceData;
+use serde_json::Value;
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+/// Load a `.gltf` or `.glb` file (recognised by content: GLB starts `glTF`).
+pub(crate) fn load_gltf(path: &Path, opts: &LoadOptions) -> Result<Scene, LoadError> {
+    let file_err = |kind| LoadError::new(path, Location::File, kind);
+    let bytes = std::fs::read(path).map_err(|e| file_err(LoadErrorKind::Io(e.to_string())))?;
+    let (json, blob) = if bytes.starts_with(b"glTF") {
+        let glb = gltf::binary::Glb::from_slice(&bytes)
+            .map_err(|e| file_err(LoadErrorKind::Gltf(format!("bad GLB container: {e}"))))?;
+        (glb.json.into_owned(), glb.bin.map(|b| b.into_owned()))
+    } else {
+        (bytes, None)
+    };
+    let raw: Value = serde_json::from_slice(&json)
+        .map_err(|e| file_err(LoadErrorKind::Gltf(format!("JSON syntax: {e}"))))?;
+    let root: gltf::json::Root = serde_json::from_value(raw.clone())
+        .map_err(|e| file_err(LoadErrorKind::Gltf(format!("schema: {e}"))))?;
+    let doc = gltf::Document::from_json(root).map_err(|e| validation_error(path, e))?;
+    let base_dir = path.parent().unwrap_or(Path::new(""));
+    let cx = Context {
+        file: path,
+        base_dir,
+        allow_external: opts.allow_external_files,
+    };
+    let buffers = gltf_buffers::load(&doc, blob.as_deref(), &cx)?;
+    let mut materials = vec![Material::default()];
+    materials.extend(
+        doc.materials()
+            .filter_map(|m| m.index())
+            .map(|k| material(&raw, k)),
+    );
+    let mut r = Reader {
+        cx,
+        raw: &raw,
+        buffers,
+        builder: SceneBuilder::new(materials),
+        bpt_cache: HashMap::new(),
+    };
+    r.traverse(&doc)?;
+    Ok(r.builder.scene)
+}
+
+/// The first schema violation as a located error (with a count of the rest).
+fn validation_error(path: &Path, e: gltf::Error) -> LoadError {
+    match e {
+        gltf::Error::Validation(list) if !list.is_empty() => {
+            let (p, first) = &list[0];
+            let more = match list.len() {
+                1 => String::new(),
+                n => format!(" (and {} more problem(s))", n - 1),
+            };
+            LoadError::at_path(
+                path,
+                p.to_string(),
+                LoadErrorKind::Gltf(format!("{first}{more}")),
+            )
+        }
+        e => LoadError::new(path, Location::File, LoadErrorKind::Gltf(e.to_string())),
+    }
+}
+
+struct Reader<'a> {
+    cx: Context<'a>,
+    raw: &'a Value,
+    buffers: Vec<Vec<u8>>,
+    builder: SceneBuilder,
+    bpt_cache: HashMap<PathBuf, Vec<SurfaceData>>,
+}
+
+impl Reader<'_> {
+    fn traverse(&mut self, doc: &gltf::Document) -> Result<(), LoadError> {
+        let roots: Vec<usize> = match doc.default_scene().or_else(|| doc.scenes().next()) {
+            Some(s) => s.nodes().map(|n| n.index()).collect(),
+            None => {
+                let mut is_child = vec![false; doc.nodes().len()];
+                for n in doc.nodes() {
+                    for c in n.children() {
+                        if let Some(slot) = is_child.get_mut(c.index()) {
+                            *slot = true;
+                        }
+                    }
+                }
+                (0..is_child.len()).filter(|&i| !is_child[i]).collect()
+            }
+        };
+        let nodes: Vec<gltf::Node> = doc.nodes().collect();
+        let mut visited = vec![false; nodes.len()];
+        // Explicit stack: a deep hierarchy in a hostile file must not overflow
+        // the call stack. Children are pushed reversed to pop in array order.
+        let mut stack: Vec<(usize, DMat4)> =
+            roots.iter().rev().map(|&i| (i, DMat4::IDENTITY)).collect();
+        while let Some((i, parent)) = stack.pop() {
+            let path = format!("nodes[{i}]");
+            let node = nodes
+                .get(i)
+                .ok_or_else(|| self.cx.invalid(&path, "no such node"))?;
+            if std::mem::replace(&mut visited[i], true) {
+                return Err(self.cx.invalid(
+                    path,
+                    "reached twice in the scene (a cycle, or a child of two parents)",
+                ));
+            }
+            let world = parent * self.local_transform(i)?;
+            self.visit(node, &world)?;
+            for c in node.children().collect::<Vec<_>>().into_iter().rev() {
+                stack.push((c.index(), world));
+            }
+        }
+        Ok(())
+    }
+
+    /// A node's local matrix in f64: `matrix`, or `T·R·S`.
+    fn local_transform(&self, i: usize) -> Result<DMat4, LoadError> {
+        let n = &self.raw["nodes"][i];
+        if let Some(m) = n.get("matrix") {
+            let a = f64s::<16>(m).ok_or_else(|| {
+                self.cx
+                    .invalid(format!("nodes[{i}].matrix"), "expected 16 numbers")
+            })?;
+            return Ok(DMat4::from_cols_array(&a));
+        }
+        let vec3 = |key: &str, default: DVec3| -> Result<DVec3, LoadError> {
+            match n.get(key) {
+                None => Ok(default),
+                Some(v) => f64s::<3>(v).map(DVec3::from_array).ok_or_else(|| {
+                    self.cx
+                        .invalid(format!("nodes[{i}].{key}"), "expected 3 numbers")
+                }),
+            }
+        };
+        let t = vec3("translation", DVec3::ZERO)?;
+        let s = vec3("scale", DVec3::ONE)?;
+        let r = match n.get("rotation") {
+            None => DQuat::IDENTITY,
+            Some(v) => {
+                let q = f64s::<4>(v)
+                    .map(DQuat::from_array)
+                    .filter(|q| q.length() > 0.0)
+                    .ok_or_else(|| {
+                        self.cx.invalid(
+                            format!("nodes[{i}].rotation"),
+                            "expected a non-zero quaternion [x, y, z, w]",
+                        )
+                    })?;
+                // glTF requires unit quaternions; tolerate rounding in writers.
+                q.normalize()
+            }
+        };
+        Ok(DMat4::from_scale_rotation_translation(s, r, t))
+    }
+
+    fn visit(&mut self, node: &gltf::Node, world: &DMat4) -> Result<(), LoadError> {
+        let i = node.index();
+        if let Some(cam) = node.camera() {
+            if self.builder.scene.camera.is_none() {
+                if let gltf::camera::Projection::Perspective(_) = cam.projection() {
+                    self.builder.scene.camera = Some(self.camera(i, cam.index(), world)?);
+                }
+            }
+        }
+        if let Some(light) = node.light() {
+            let l = self.light(i, light.index(), light.kind(), world)?;
+            self.builder.scene.lights.push(l);
+        }
+        if let Some(mesh) = node.mesh() {
+            let name = node
+                .name()
+                .filter(|s| !s.is_empty())
+                .or(mesh.name())
+                .unwrap_or("")
+                .to_string();
+            for prim in mesh.primitives() {
+                let path = format!("meshes[{}].primitives[{}]", mesh.index(), prim.index());
+                let material = prim.material().index().map_or(0, |k| k + 1);
+                let extras =
+                    &self.raw["meshes"][mesh.index()]["primitives"][prim.index()]["extras"];
+                let surfaces = gltf_extras::parse(extras, &format!("{path}.extras"))
+                    .map_err(|(p, kind)| self.cx.err(p, kind))?;
+                match surfaces {
+                    Some(list) => {
+                        for (s, spath) in list {
+                            self.add_surfaces(s, &spath, world, material, &name)?;
+                        }
+                    }
+                    None => self.add_mesh(&prim, &path, world, material, &name)?,
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn add_surfaces(
+        &mut self,
+        s: ExtraSurface,
+        path: &str,
+        world: &DMat4,
+        material: usize,
+        name: &str,
+    ) -> Result<(), LoadError> {
+        let list = match s {
+            ExtraSurface::Inline(d) => vec![d],
+            ExtraSurface::File(uri) => {
+                let upath = format!("{path}.uri");
+                let file = self.cx.resolve(&upath, &uri)?;
+                if !self.bpt_cache.contains_key(&file) {
+                    let surfaces = bpt::read_bpt(&file)
+                        .map_err(|e| self.cx.err(&upath, LoadErrorKind::Referenced(Box::new(e))))?;
+                    self.bpt_cache.insert(file.clone(), surfaces);
+                }
+                self.bpt_cache.get(&file).cloned().unwrap_or_default()
+            }
+        };
+        for d in &list {
+            self.builder
+                .add_surface(d, world, material, name)
+                .map_err(|e| self.cx.err(path, LoadErrorKind::Surface(e)))?;
+        }
+        Ok(())
+    }
+
+    fn add_mesh(
+        &mut self,
+        prim: &gltf::Primitive,
+        path: &str,
+        world: &DMat4,
+        material: usize,
+        name: &str,
+    ) -> Result<(), LoadError> {
+        let mode = prim.mode();
+        if matches!(
+            mode,
+            Mode::Points | Mode::Lines | Mode::LineLoop | Mode::LineStrip
+        ) {
+            return Ok(());
+        }
+        let pos = prim.get(&gltf::Semantic::Positions).ok_or_else(|| {
+            self.cx
+                .invalid(format!("{path}.attributes"), "no POSITION attribute")
+        })?;
+        let positions = gltf_buffers::read_vec3(&pos, &self.buffers, &self.cx)?;
+        let normals = match prim.get(&gltf::Semantic::Normals) {
+            Some(acc) => {
+                let n = gltf_buffers::read_vec3(&acc, &self.buffers, &self.cx)?;
+                if n.len() != positions.len() {
+                    return Err(self.cx.invalid(
+                        format!("{path}.attributes.NORMAL"),
+                        format!("{} normals for {} positions", n.len(), positions.len()),
+                    ));
+                }
+                Some(n)
+            }
+            None => None,
+        };
+        let indices: Vec<u32> = match prim.indices() {
+            Some(acc) => gltf_buffers::read_indices(&acc, &self.buffers, &self.cx)?,
+            None => {
+                let n = u32::try_from(positions.len())
+                    .map_err(|_| self.cx.invalid(path, "too many vertices"))?;
+                (0..n).collect()
+            }
+        };
+        if let Some(k) = indices.iter().position(|&i| i as usize >= positions.len()) {
+            return Err(self.cx.invalid(
+                format!("{path}.indices"),
+                format!(
+                    "index {} at position {k} is out of range ({} vertices)",
+                    indices[k],
+                    positions.len()
+                ),
+            ));
+        }
+        let mut triangles = assemble(mode, &indices).map_err(|what| self.cx.invalid(path, what))?;
+        // A mirroring transform turns counter-clockwise into clockwise.
+        let lin = DMat3::from_mat4(*world);
+        if lin.determinant() < 0.0 {
+            for t in &mut triangles {
+                t.swap(1, 2);
+            }
+        }
+        if triangles.is_empty() {
+            return Ok(());
+        }
+        let positions = positions
+            .iter()
+            .map(|&p| world.transform_point3(p))
+            .collect();
+        // Normals by the inverse transpose; a singular transform has none.
+        let nm = lin.inverse().transpose();
+        let normals = normals
+            .filter(|_| nm.is_finite())
+            .map(|ns| ns.iter().map(|&n| (nm * n).normalize_or_zero()).collect());
+        self.builder.scene.meshes.push(TriangleMesh {
+            name: name.to_string(),
+            positions,
+            normals,
+            triangles,
+            material,
+        });
+        Ok(())
+    }
+
+    fn camera(&self, node: usize, cam: usize, world: &DMat4) -> Result<Camera, LoadError> {
+        let p = &self.raw["cameras"][cam]["perspective"];
+        let path = format!("cameras[{cam}].perspective");
+        let yfov = p["yfov"].as_f64().unwrap_or(f64::NAN);
+        if !(yfov > 0.0 && yfov < std::f64::consts::PI) {
+            return Err(self
+                .cx
+                .invalid(format!("{path}.yfov"), "must be in (0, π) radians"));
+        }
+        let aspect = p["aspectRatio"].as_f64();
+        if aspect.is_some_and(|a| !(a > 0.0 && a.is_finite())) {
+            return Err(self
+                .cx
+                .invalid(format!("{path}.aspectRatio"), "must be > 0"));
+        }
+        let position = world.transform_point3(DVec3::ZERO);
+        let forward = world.transform_vector3(-DVec3::Z).normalize_or_zero();
+        let up = world.transform_vector3(DVec3::Y);
+        let up = (up - up.dot(forward) * forward).normalize_or_zero();
+        if forward == DVec3::ZERO || up == DVec3::ZERO || !position.is_finite() {
+            return Err(self.cx.invalid(
+                format!("nodes[{node}]"),
+                "the camera's transform is degenerate",
+            ));
+        }
+        Ok(Camera {
+            position,
+            forward,
+            up,
+            yfov,
+            aspect,
+        })
+    }
+
+    fn light(
+        &self,
+        node: usize,
+        index: usize,
+        kind: gltf::khr_lights_punctual::Kind,
+        world: &DMat4,
+    ) -> Result<Light, LoadError> {
+        use gltf::khr_lights_punctual::Kind;
+        let l = &self.raw["extensions"]["KHR_lights_punctual"]["lights"][index];
+        let position = world.transform_point3(DVec3::ZERO);
+        let direction = world.transform_vector3(-DVec3::Z).normalize_or_zero();
+        if direction == DVec3::ZERO || !position.is_finite() {
+            return Err(self.cx.invalid(
+                format!("nodes[{node}]"),
+                "the light's transform is degenerate",
+            ));
+        }
+        let kind = match kind {
+            Kind::Point => LightKind::Point { position },
+            Kind::Directional => LightKind::Directional { direction },
+            Kind::Spot { .. } => LightKind::Spot {
+                position,
+                direction,
+                inner_cone: l["spot"]["innerConeAngle"].as_f64().unwrap_or(0.0),
+                outer_cone: l["spot"]["outerConeAngle"]
+                    .as_f64()
+                    .unwrap_or(std::f64::consts::FRAC_PI_4),
+            },
+        };
+        Ok(Light {
+            name: l["name"].as_str().unwrap_or("").to_string(),
+            kind,
+            color: f64s::<3>(&l["color"]).map_or(DVec3::ONE, DVec3::from_array),
+            intensity: l["intensity"].as_f64().unwrap_or(1.0),
+        })
+    }
+}
+
+/// Triangles from a primitive's vertex indices in its mode.
+fn assemble(mode: Mode, idx: &[u32]) -> Result<Vec<[u32; 3]>, String> {
+    Ok(match mode {
+        Mode::Triangles => {
+            if idx.len() % 3 != 0 {
+                return Err(format!(
+                    "{} indices is not a multiple of 3 (TRIANGLES)",
+                    idx.len()
+                ));
+            }
+            idx.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect()
+        }
+        // Every other strip triangle is flipped to keep a consistent winding.
+        Mode::TriangleStrip => (0..idx.len().saturating_sub(2))
+            .map(|i| {
+                if i % 2 == 0 {
+                    [idx[i], idx[i + 1], idx[i + 2]]
+                } else {
+                    [idx[i + 1], idx[i], idx[i + 2]]
+                }
+            })
+            .collect(),
+        Mode::TriangleFan => (1..idx.len().saturating_sub(1))
+            .map(|i| [idx[0], idx[i], idx[i + 1]])
+            .collect(),
+        _ => Vec::new(),
+    })
+}
+
+/// Material `k` of the document, with the glTF defaults for absent values.
+fn material(raw: &Value, k: usize) -> Material {
+    let m = &raw["materials"][k];
+    let pbr = &m["pbrMetallicRoughness"];
+    let ext = &m["extensions"];
+    let num = |v: &Value, default: f64| v.as_f64().unwrap_or(default);
+    let base = f64s::<4>(&pbr["baseColorFactor"]).unwrap_or([1.0; 4]);
+    Material {
+        name: m["name"].as_str().unwrap_or("").to_string(),
+        base_color: DVec3::new(base[0], base[1], base[2]),
+        metallic: num(&pbr["metallicFactor"], 1.0),
+        roughness: num(&pbr["roughnessFactor"], 1.0),
+        transmission: num(
+            &ext["KHR_materials_transmission"]["transmissionFactor"],
+            0.0,
+        ),
+        ior: num(&ext["KHR_materials_ior"]["ior"], 1.5),
+        thickness: num(&ext["KHR_materials_volume"]["thicknessFactor"], 0.0),
+    }
+}
+
+/// A JSON array of exactly `N` finite numbers.
+fn f64s<const N: usize>(v: &Value) -> Option<[f64; N]> {
+    let a = v.as_array().filter(|a| a.len() == N)?;
+    let mut out = [0.0; N];
+    for (o, x) in out.iter_mut().zip(a) {
+        *o = x.as_f64().filter(|x| x.is_finite())?;
+    }
+    Some(out)
+}

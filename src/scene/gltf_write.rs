@@ -1,0 +1,602 @@
+//! Writing plain scene data as glTF 2.0 (`.gltf` with an embedded buffer, or
+//! `.glb`), with exact surfaces in `extras.patchtrace`.
+//!
+//! Layout: one node and mesh per object (node `matrix` = its transform unless
+//! the identity), whose single primitive carries a fallback tessellation for
+//! other viewers (POSITION, NORMAL, u32 indices) and the object's exact
+//! surfaces, exactly (f64 JSON numbers, Euclidean `[x, y, z, w]`); then one
+//! node and mesh per plain triangle mesh; the camera; the lights
+//! (KHR_lights_punctual). Extensions are listed in `extensionsUsed` only,
+//! never required: a viewer without them still shows the scene.
+//!
+//! The output is deterministic (same data → same bytes) and is written via a
+//! temporary file and a rename.
+
+use super::atomic::write_atomically;
+use super::build::surface_pieces;
+use super::error::WriteError;
+use super::gltf_extras::VERSION;
+use super::json_fmt;
+use crate::tessellate::tessellate_patch;
+use base64::Engine as _;
+use glam::{DMat4, DVec3};
+use patchtrace_converters::{
+    CameraData, LightData, LightKind, MaterialData, MeshData, ObjectData, SceneData, SurfaceData,
+};
+use serde_json::{json, Map, Value};
+use std::collections::BTreeSet;
+use std::path::Path;
+
+/// Grid cells per direction of each Bézier piece in the fallback mesh.
+pub const FALLBACK_GRID: usize = 8;
+
+const FLOAT: u32 = 5126;
+const UNSIGNED_INT: u32 = 5125;
+const ARRAY_BUFFER: u32 = 34962;
+const ELEMENT_ARRAY_BUFFER: u32 = 34963;
+
+/// Write `scene` to `path`: binary glTF for `.glb`, JSON with an embedded
+/// base64 buffer for `.gltf`.
+///
+/// # Errors
+/// [`WriteError::UnknownExtension`] for other extensions, the errors of
+/// [`gltf_to_bytes`], and [`WriteError::Io`].
+pub fn write_gltf(path: &Path, scene: &SceneData) -> Result<(), WriteError> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    let binary = match ext.as_deref() {
+        Some("gltf") => false,
+        Some("glb") => true,
+        _ => {
+            return Err(WriteError::UnknownExtension {
+                path: path.to_path_buf(),
+                expected: ".gltf or .glb",
+            })
+        }
+    };
+    write_atomically(path, &gltf_to_bytes(scene, binary)?)
+}
+
+/// The bytes of `scene` as a glTF file (`binary`: GLB, else JSON text).
+///
+/// ```
+/// use patchtrace::scene::gltf_to_bytes;
+/// use patchtrace_converters::{ObjectData, PatchData, SceneData, SurfaceData, MaterialData, data::IDENTITY};
+/// let square = SurfaceData::Bezier(PatchData {
+///     degree: (1, 1),
+///     points: vec![[0.0, 0.0, 0.0, 1.0], [1.0, 0.0, 0.0, 1.0], [0.0, 1.0, 0.0, 1.0], [1.0, 1.0, 0.0, 1.0]],
+/// });
+/// let scene = SceneData {
+///     objects: vec![ObjectData { name: "square".into(), surfaces: vec![square], material: 0, transform: IDENTITY }],
+///     materials: vec![MaterialData::diffuse("grey", [0.5; 3], 0.5)],
+///     ..SceneData::default()
+/// };
+/// let text = String::from_utf8(gltf_to_bytes(&scene, false).unwrap()).unwrap();
+/// assert!(text.contains("\"patchtrace\""));
+/// assert_eq!(gltf_to_bytes(&scene, false).unwrap(), text.into_bytes(), "deterministic");
+/// ```
+///
+/// # Errors
+/// [`WriteError::Surface`] for an invalid surface, [`WriteError::Invalid`] for
+/// a material index out of range, a triangle index out of range, or a
+/// non-finite number (JSON cannot hold it).
+pub fn gltf_to_bytes(scene: &SceneData, binary: bool) -> Result<Vec<u8>, WriteError> {
+    let mut w = Writer::default();
+    for (k, o) in scene.objects.iter().enumerate() {
+        w.object(k, o, scene.materials.len())?;
+    }
+    for (k, m) in scene.meshes.iter().enumerate() {
+        w.mesh(k, m, scene.materials.len())?;
+    }
+    if let Some(c) = &scene.camera {
+        w.camera(c, scene_diagonal(scene)?)?;
+    }
+    for (k, l) in scene.lights.iter().enumerate() {
+        w.light(k, l)?;
+    }
+    let materials = scene
+        .materials
+        .iter()
+        .enumerate()
+        .map(|(k, m)| w.material(k, m))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut root = Map::new();
+    root.insert(
+        "asset".into(),
+        json!({"version": "2.0", "generator": "patchtrace"}),
+    );
+    root.insert("scene".into(), json!(0));
+    root.insert(
+        "scenes".into(),
+        json!([{"nodes": (0..w.nodes.len()).collect::<Vec<_>>()}]),
+    );
+    root.insert("nodes".into(), Value::Array(std::mem::take(&mut w.nodes)));
+    let mut put = |key: &str, v: Vec<Value>| {
+        if !v.is_empty() {
+            root.insert(key.into(), Value::Array(v));
+        }
+    };
+    put("meshes", std::mem::take(&mut w.meshes));
+    put("materials", materials);
+    put("cameras", std::mem::take(&mut w.cameras));
+    put("accessors", std::mem::take(&mut w.accessors));
+    put("bufferViews", std::mem::take(&mut w.views));
+    if !w.lights.is_empty() {
+        w.used.insert("KHR_lights_punctual");
+        root.insert(
+            "extensions".into(),
+            json!({"KHR_lights_punctual": {"lights": std::mem::take(&mut w.lights)}}),
+        );
+    }
+    if !w.used.is_empty() {
+        root.insert(
+            "extensionsUsed".into(),
+            json!(w.used.iter().collect::<Vec<_>>()),
+        );
+    }
+    let bin = std::mem::take(&mut w.bin);
+    if binary {
+        if !bin.is_empty() {
+            root.insert("buffers".into(), json!([{"byteLength": bin.len()}]));
+        }
+        Ok(glb(
+            json_fmt::to_string(&Value::Object(root)).into_bytes(),
+            bin,
+        ))
+    } else {
+        if !bin.is_empty() {
+            let uri = format!(
+                "data:application/octet-stream;base64,{}",
+                base64::engine::general_purpose::STANDARD.encode(&bin)
+            );
+            root.insert(
+                "buffers".into(),
+                json!([{"byteLength": bin.len(), "uri": uri}]),
+            );
+        }
+        Ok(json_fmt::to_string(&Value::Object(root)).into_bytes())
+    }
+}
+
+/// The document being assembled.
+#[derive(Default)]
+struct Writer {
+    nodes: Vec<Value>,
+    meshes: Vec<Value>,
+    cameras: Vec<Value>,
+    lights: Vec<Value>,
+    accessors: Vec<Value>,
+    views: Vec<Value>,
+    bin: Vec<u8>,
+    used: BTreeSet<&'static str>,
+}
+
+impl Writer {
+    fn object(&mut self, k: usize, o: &ObjectData, n_materials: usize) -> Result<(), WriteError> {
+        let what = format!("objects[{k}]");
+        check_material(&what, o.material, n_materials)?;
+        finite(&format!("{what}.transform"), &o.transform)?;
+        let mut positions = Vec::new();
+        let mut normals = Vec::new();
+        let mut triangles = Vec::new();
+        let mut surfaces = Vec::with_capacity(o.surfaces.len());
+        for (s, surface) in o.surfaces.iter().enumerate() {
+            let pieces = surface_pieces(surface).map_err(|source| WriteError::Surface {
+                what: format!("{what}.surfaces[{s}]"),
+                source,
+            })?;
+            for piece in &pieces.pieces {
+                let (p, n, t) = tessellate_patch(&piece.patch, FALLBACK_GRID, FALLBACK_GRID);
+                let base = u32::try_from(positions.len())
+                    .map_err(|_| WriteError::Invalid(format!("{what}: fallback mesh too large")))?;
+                triangles.extend(t.iter().map(|t| t.map(|i| i + base)));
+                positions.extend(p);
+                normals.extend(n);
+            }
+            surfaces.push(surface_json(surface));
+        }
+        let mut node = Map::new();
+        put_name(&mut node, &o.name);
+        if o.transform != patchtrace_converters::data::IDENTITY {
+            node.insert("matrix".into(), nums(&o.transform));
+        }
+        if !o.surfaces.is_empty() {
+            let mut prim = self.primitive(&positions, Some(&normals), &triangles);
+            prim.insert("material".into(), json!(o.material));
+            prim.insert(
+                "extras".into(),
+                json!({"patchtrace": {"version": VERSION, "surfaces": surfaces}}),
+            );
+            node.insert("mesh".into(), json!(self.meshes.len()));
+            let mut mesh = Map::new();
+            put_name(&mut mesh, &o.name);
+            mesh.insert("primitives".into(), json!([prim]));
+            self.meshes.push(Value::Object(mesh));
+        }
+        self.nodes.push(Value::Object(node));
+        Ok(())
+    }
+
+    fn mesh(&mut self, k: usize, m: &MeshData, n_materials: usize) -> Result<(), WriteError> {
+        let what = format!("meshes[{k}]");
+        check_material(&what, m.material, n_materials)?;
+        if m.triangles.is_empty() {
+            return Ok(()); // nothing to see; glTF forbids empty accessors
+        }
+        let positions: Vec<DVec3> = m.positions.iter().map(|&p| DVec3::from_array(p)).collect();
+        finite(&format!("{what}.positions"), m.positions.iter().flatten())?;
+        if let Some(t) = m
+            .triangles
+            .iter()
+            .flatten()
+            .find(|&&i| i as usize >= positions.len())
+        {
+            return Err(WriteError::Invalid(format!(
+                "{what}: triangle index {t} is out of range ({} positions)",
+                positions.len()
+            )));
+        }
+        // Normals only when there is a usable one per position.
+        let normals: Option<Vec<DVec3>> = (m.normals.len() == m.positions.len()
+            && m.normals.iter().flatten().all(|x| x.is_finite()))
+        .then(|| {
+            m.normals
+                .iter()
+                .map(|&n| DVec3::from_array(n).normalize_or_zero())
+                .collect()
+        });
+        let mut prim = self.primitive(&positions, normals.as_deref(), &m.triangles);
+        prim.insert("material".into(), json!(m.material));
+        let mut node = Map::new();
+        put_name(&mut node, &m.name);
+        node.insert("mesh".into(), json!(self.meshes.len()));
+        let mut mesh = Map::new();
+        put_name(&mut mesh, &m.name);
+        mesh.insert("primitives".into(), json!([prim]));
+        self.meshes.push(Value::Object(mesh));
+        self.nodes.push(Value::Object(node));
+        Ok(())
+    }
+
+    /// A primitive over new accessors. Without triangles (a surface collapsed
+    /// to a curve) it is a POINTS primitive, since glTF forbids empty
+    /// accessors.
+    fn primitive(
+        &mut self,
+        pos: &[DVec3],
+        nrm: Option<&[DVec3]>,
+        tri: &[[u32; 3]],
+    ) -> Map<String, Value> {
+        let mut attributes = Map::new();
+        attributes.insert("POSITION".into(), json!(self.vec3(pos, true)));
+        if let Some(n) = nrm {
+            // Unit after rounding to f32; a zero normal would not be.
+            if n.iter().all(|v| v.length_squared() > 0.5) {
+                attributes.insert("NORMAL".into(), json!(self.vec3(n, false)));
+            }
+        }
+        let mut prim = Map::new();
+        prim.insert("attributes".into(), Value::Object(attributes));
+        if tri.is_empty() {
+            prim.insert("mode".into(), json!(0));
+        } else {
+            prim.insert("indices".into(), json!(self.indices(tri)));
+        }
+        prim
+    }
+
+    /// A VEC3 FLOAT accessor (with min/max for positions, as glTF requires).
+    fn vec3(&mut self, v: &[DVec3], min_max: bool) -> usize {
+        let f: Vec<[f32; 3]> = v.iter().map(|p| p.as_vec3().to_array()).collect();
+        let offset = self.bin.len();
+        for p in &f {
+            for c in p {
+                self.bin.extend_from_slice(&c.to_le_bytes());
+            }
+        }
+        let view = self.view(offset, ARRAY_BUFFER);
+        let mut acc =
+            json!({"bufferView": view, "componentType": FLOAT, "count": f.len(), "type": "VEC3"});
+        if min_max {
+            let mut lo = [f32::INFINITY; 3];
+            let mut hi = [f32::NEG_INFINITY; 3];
+            for p in &f {
+                for c in 0..3 {
+                    lo[c] = lo[c].min(p[c]);
+                    hi[c] = hi[c].max(p[c]);
+                }
+            }
+            // The exact f32 values, printed as f64 so readers compare equal.
+            acc["min"] = nums(&lo.map(f64::from));
+            acc["max"] = nums(&hi.map(f64::from));
+        }
+        self.accessors.push(acc);
+        self.accessors.len() - 1
+    }
+
+    fn indices(&mut self, tri: &[[u32; 3]]) -> usize {
+        let offset = self.bin.len();
+        for i in tri.iter().flatten() {
+            self.bin.extend_from_slice(&i.to_le_bytes());
+        }
+        let view = self.view(offset, ELEMENT_ARRAY_BUFFER);
+        self.accessors.push(json!({
+            "bufferView": view, "componentType": UNSIGNED_INT, "count": 3 * tri.len(), "type": "SCALAR"
+        }));
+        self.accessors.len() - 1
+    }
+
+    /// A buffer view over `bin[offset..]` (every block is 4-byte aligned).
+    fn view(&mut self, offset: usize, target: u32) -> usize {
+        self.views.push(json!({
+            "buffer": 0, "byteOffset": offset, "byteLength": self.bin.len() - offset, "target": target
+        }));
+        self.views.len() - 1
+    }
+
+    fn camera(&mut self, c: &CameraData, diagonal: f64) -> Result<(), WriteError> {
+        finite(
+            "camera",
+            c.eye
+                .iter()
+                .chain(&c.target)
+                .chain(&c.up)
+                .chain([&c.yfov, &c.aspect]),
+        )?;
+        if !(c.yfov > 0.0 && c.yfov < std::f64::consts::PI) || !(c.aspect > 0.0) {
+            return Err(WriteError::Invalid(
+                "camera: yfov must be in (0, π) and aspect > 0".into(),
+            ));
+        }
+        let (eye, target, up) = (
+            DVec3::from_array(c.eye),
+            DVec3::from_array(c.target),
+            DVec3::from_array(c.up),
+        );
+        let f = (target - eye).normalize_or_zero();
+        if f == DVec3::ZERO {
+            return Err(WriteError::Invalid(
+                "camera: eye and target coincide".into(),
+            ));
+        }
+        let mut r = f.cross(up).normalize_or_zero();
+        if r == DVec3::ZERO {
+            r = f.any_orthonormal_vector();
+        }
+        let u = r.cross(f);
+        // glTF cameras look down their local −Z with +Y up.
+        let m = DMat4::from_cols(
+            r.extend(0.0),
+            u.extend(0.0),
+            (-f).extend(0.0),
+            eye.extend(1.0),
+        );
+        // A near plane small against the scene, rounded to a power of ten.
+        let znear = 10f64.powi((diagonal.max(1e-300) * 1e-3).log10().floor() as i32);
+        self.cameras.push(json!({
+            "type": "perspective",
+            "perspective": {"yfov": c.yfov, "aspectRatio": c.aspect, "znear": znear}
+        }));
+        self.nodes.push(json!({"name": "camera", "camera": self.cameras.len() - 1, "matrix": nums(&m.to_cols_array())}));
+        Ok(())
+    }
+
+    fn light(&mut self, k: usize, l: &LightData) -> Result<(), WriteError> {
+        let what = format!("lights[{k}]");
+        finite(&what, l.color.iter().chain([&l.intensity]))?;
+        let mut light = Map::new();
+        put_name(&mut light, &l.name);
+        light.insert("color".into(), nums(&l.color));
+        light.insert("intensity".into(), json!(l.intensity));
+        let mut node = Map::new();
+        put_name(&mut node, &l.name);
+        node.insert(
+            "extensions".into(),
+            json!({"KHR_lights_punctual": {"light": self.lights.len()}}),
+        );
+        match &l.kind {
+            LightKind::Point { position } => {
+                finite(&what, position)?;
+                light.insert("type".into(), json!("point"));
+                node.insert("translation".into(), nums(position));
+            }
+            LightKind::Directional { direction } => {
+                light.insert("type".into(), json!("directional"));
+                let m = aim(&what, DVec3::ZERO, direction)?;
+                node.insert("matrix".into(), nums(&m.to_cols_array()));
+            }
+            LightKind::Spot {
+                position,
+                direction,
+                inner_cone,
+                outer_cone,
+            } => {
+                finite(&what, position.iter().chain([inner_cone, outer_cone]))?;
+                light.insert("type".into(), json!("spot"));
+                light.insert(
+                    "spot".into(),
+                    json!({"innerConeAngle": inner_cone, "outerConeAngle": outer_cone}),
+                );
+                let m = aim(&what, DVec3::from_array(*position), direction)?;
+                node.insert("matrix".into(), nums(&m.to_cols_array()));
+            }
+        }
+        self.lights.push(Value::Object(light));
+        self.nodes.push(Value::Object(node));
+        Ok(())
+    }
+
+    fn material(&mut self, k: usize, m: &MaterialData) -> Result<Value, WriteError> {
+        let what = format!("materials[{k}]");
+        finite(
+            &what,
+            m.base_color.iter().chain([
+                &m.metallic,
+                &m.roughness,
+                &m.transmission,
+                &m.ior,
+                &m.thickness,
+            ]),
+        )?;
+        let [r, g, b] = m.base_color;
+        let mut mat = Map::new();
+        put_name(&mut mat, &m.name);
+        mat.insert(
+            "pbrMetallicRoughness".into(),
+            json!({"baseColorFactor": [r, g, b, 1.0], "metallicFactor": m.metallic, "roughnessFactor": m.roughness}),
+        );
+        let mut ext = Map::new();
+        if m.transmission > 0.0 {
+            self.used.insert("KHR_materials_transmission");
+            ext.insert(
+                "KHR_materials_transmission".into(),
+                json!({"transmissionFactor": m.transmission}),
+            );
+        }
+        if m.ior != 1.5 {
+            self.used.insert("KHR_materials_ior");
+            ext.insert("KHR_materials_ior".into(), json!({"ior": m.ior}));
+        }
+        if m.thickness > 0.0 {
+            self.used.insert("KHR_materials_volume");
+            ext.insert(
+                "KHR_materials_volume".into(),
+                json!({"thicknessFactor": m.thickness}),
+            );
+        }
+        if !ext.is_empty() {
+            mat.insert("extensions".into(), Value::Object(ext));
+        }
+        Ok(Value::Object(mat))
+    }
+}
+
+/// `extras.patchtrace` entry of one surface.
+fn surface_json(s: &SurfaceData) -> Value {
+    match s {
+        SurfaceData::Bezier(b) => json!({
+            "type": "bezier",
+            "degree": [b.degree.0, b.degree.1],
+            "points": b.points.iter().map(|p| nums(p)).collect::<Vec<_>>(),
+        }),
+        SurfaceData::Nurbs(n) => json!({
+            "type": "nurbs",
+            "degree": [n.degree.0, n.degree.1],
+            "count": [n.count.0, n.count.1],
+            "knots_u": nums(&n.knots_u),
+            "knots_v": nums(&n.knots_v),
+            "points": n.points.iter().map(|p| nums(p)).collect::<Vec<_>>(),
+        }),
+    }
+}
+
+/// A node matrix at `position` whose local −Z points along `direction`.
+fn aim(what: &str, position: DVec3, direction: &[f64; 3]) -> Result<DMat4, WriteError> {
+    let d = DVec3::from_array(*direction).normalize_or_zero();
+    if d == DVec3::ZERO || !d.is_finite() {
+        return Err(WriteError::Invalid(format!(
+            "{what}: the direction is zero or not finite"
+        )));
+    }
+    let z = -d;
+    let helper = if z.y.abs() < 0.9 { DVec3::Y } else { DVec3::X };
+    let x = helper.cross(z).normalize();
+    let y = z.cross(x);
+    Ok(DMat4::from_cols(
+        x.extend(0.0),
+        y.extend(0.0),
+        z.extend(0.0),
+        position.extend(1.0),
+    ))
+}
+
+/// Diagonal of the bounds of all control points (world space) and mesh
+/// vertices; it scales the camera's near plane.
+fn scene_diagonal(scene: &SceneData) -> Result<f64, WriteError> {
+    let mut b = crate::geometry::Aabb::EMPTY;
+    for (k, o) in scene.objects.iter().enumerate() {
+        let m = DMat4::from_cols_array(&o.transform);
+        for (s, surface) in o.surfaces.iter().enumerate() {
+            let pieces = surface_pieces(surface).map_err(|source| WriteError::Surface {
+                what: format!("objects[{k}].surfaces[{s}]"),
+                source,
+            })?;
+            for p in pieces.pieces {
+                let bb = p.patch.bounds();
+                for c in 0..8 {
+                    let corner = DVec3::new(
+                        if c & 1 == 0 { bb.min.x } else { bb.max.x },
+                        if c & 2 == 0 { bb.min.y } else { bb.max.y },
+                        if c & 4 == 0 { bb.min.z } else { bb.max.z },
+                    );
+                    b = b.including(m.transform_point3(corner));
+                }
+            }
+        }
+    }
+    for m in &scene.meshes {
+        for &p in &m.positions {
+            b = b.including(DVec3::from_array(p));
+        }
+    }
+    let d = b.diagonal();
+    Ok(if d.is_finite() && d > 0.0 { d } else { 1.0 })
+}
+
+/// A GLB container: header, JSON chunk (space-padded), BIN chunk (zero-padded).
+fn glb(mut json: Vec<u8>, mut bin: Vec<u8>) -> Vec<u8> {
+    while json.len() % 4 != 0 {
+        json.push(b' ');
+    }
+    while bin.len() % 4 != 0 {
+        bin.push(0);
+    }
+    let bin_chunk = if bin.is_empty() { 0 } else { 8 + bin.len() };
+    let total = 12 + 8 + json.len() + bin_chunk;
+    let mut out = Vec::with_capacity(total);
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&(total as u32).to_le_bytes());
+    out.extend_from_slice(&(json.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"JSON");
+    out.extend_from_slice(&json);
+    if !bin.is_empty() {
+        out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
+        out.extend_from_slice(b"BIN\0");
+        out.extend_from_slice(&bin);
+    }
+    out
+}
+
+fn check_material(what: &str, material: usize, n: usize) -> Result<(), WriteError> {
+    if material < n {
+        Ok(())
+    } else {
+        Err(WriteError::Invalid(format!(
+            "{what}: material {material} does not exist ({n} material(s))"
+        )))
+    }
+}
+
+fn finite<'a>(what: &str, xs: impl IntoIterator<Item = &'a f64>) -> Result<(), WriteError> {
+    if xs.into_iter().all(|x| x.is_finite()) {
+        Ok(())
+    } else {
+        Err(WriteError::Invalid(format!(
+            "{what}: a number is NaN or infinite"
+        )))
+    }
+}
+
+fn put_name(m: &mut Map<String, Value>, name: &str) {
+    if !name.is_empty() {
+        m.insert("name".into(), json!(name));
+    }
+}
+
+/// JSON numbers (all finite: checked by the callers).
+fn nums(xs: &[f64]) -> Value {
+    Value::Array(xs.iter().map(|&x| json!(x)).collect())
+}
