@@ -1,5 +1,9 @@
-//! `patchtrace info SCENE`.
+//! `patchtrace info SCENE`: what a scene holds, surface by surface.
 
+use anyhow::Result;
+use patchtrace::scene::{load_scene, LightKind, LoadOptions, Scene, SurfaceKind};
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
 use std::path::PathBuf;
 
 /// Arguments of `info`.
@@ -7,9 +11,201 @@ use std::path::PathBuf;
 pub struct InfoArgs {
     /// Scene file (.bpt, .gltf or .glb).
     pub scene: PathBuf,
+    /// Let the scene reference files outside its folder or by absolute path.
+    #[arg(long)]
+    pub allow_external_files: bool,
 }
 
 /// Print the scene summary.
-pub fn run(_a: InfoArgs) -> anyhow::Result<()> {
-    anyhow::bail!("not yet implemented")
+pub fn run(a: InfoArgs) -> Result<()> {
+    let opts = LoadOptions {
+        allow_external_files: a.allow_external_files,
+    };
+    let scene = load_scene(&a.scene, &opts)?;
+    print!("{}", summary(&a.scene.display().to_string(), &scene));
+    Ok(())
+}
+
+/// The report, one line per surface, patch with collapsed edges, mesh, light
+/// and material.
+fn summary(name: &str, s: &Scene) -> String {
+    let mut o = String::new();
+    let _ = writeln!(o, "scene: {name}");
+    let _ = writeln!(o, "surfaces: {}", s.surfaces.len());
+    for (k, i) in s.surfaces.iter().enumerate() {
+        let kind = match i.kind {
+            SurfaceKind::Bezier => "bezier",
+            SurfaceKind::Nurbs => "nurbs",
+        };
+        let ((u0, u1), (v0, v1)) = i.domain;
+        let _ = writeln!(
+            o,
+            "  {k:>4}  {kind:<6}  degree {}x{}  pieces {:>3}  domain [{}, {}]x[{}, {}]  material {}  {}",
+            i.degree.0,
+            i.degree.1,
+            i.patch_count,
+            g(u0),
+            g(u1),
+            g(v0),
+            g(v1),
+            i.material,
+            quoted(&i.name)
+        );
+    }
+    let _ = writeln!(o, "bezier patches: {}", s.patches.len());
+    let mut degrees: BTreeMap<(usize, usize), usize> = BTreeMap::new();
+    for p in &s.patches {
+        *degrees.entry(p.patch.degree()).or_default() += 1;
+    }
+    let hist: Vec<String> = degrees
+        .iter()
+        .map(|((n, m), c)| format!("{n}x{m}: {c}"))
+        .collect();
+    let _ = writeln!(
+        o,
+        "degrees: {}",
+        if hist.is_empty() {
+            "-".into()
+        } else {
+            hist.join(", ")
+        }
+    );
+    let b = s.bounds();
+    if b.is_empty() {
+        let _ = writeln!(o, "bounds: empty");
+    } else {
+        let _ = writeln!(
+            o,
+            "bounds: min {} max {} (diagonal {})",
+            v3(b.min),
+            v3(b.max),
+            g(b.diagonal())
+        );
+    }
+    let collapsed: Vec<(usize, [bool; 4])> = s
+        .patches
+        .iter()
+        .enumerate()
+        .map(|(k, p)| (k, p.patch.collapsed_edges()))
+        .filter(|(_, c)| c.iter().any(|&x| x))
+        .collect();
+    let _ = writeln!(o, "patches with collapsed edges: {}", collapsed.len());
+    const EDGES: [&str; 4] = ["v=0", "u=1", "v=1", "u=0"];
+    for (k, c) in collapsed {
+        let p = &s.patches[k];
+        let piece = k - s.surfaces.get(p.surface).map_or(k, |i| i.first_patch);
+        let edges: Vec<&str> = (0..4).filter(|&e| c[e]).map(|e| EDGES[e]).collect();
+        let _ = writeln!(
+            o,
+            "  patch {k:>4}  surface {} piece {piece}  edges {}",
+            p.surface,
+            edges.join(" ")
+        );
+    }
+    let _ = writeln!(o, "triangle meshes: {}", s.meshes.len());
+    for (k, m) in s.meshes.iter().enumerate() {
+        let _ = writeln!(
+            o,
+            "  {k:>4}  {}  {} triangles  {} vertices{}  material {}",
+            quoted(&m.name),
+            m.triangles.len(),
+            m.positions.len(),
+            if m.normals.is_some() {
+                " with normals"
+            } else {
+                ""
+            },
+            m.material
+        );
+    }
+    match &s.camera {
+        Some(c) => {
+            let aspect = c.aspect.map_or("from the image".into(), g);
+            let _ = writeln!(
+                o,
+                "camera: position {} forward {} up {} yfov {} rad ({}°) aspect {aspect}",
+                v3(c.position),
+                v3(c.forward),
+                v3(c.up),
+                g(c.yfov),
+                g(c.yfov.to_degrees())
+            );
+        }
+        None => {
+            let _ = writeln!(o, "camera: none (renderers frame the scene)");
+        }
+    }
+    let _ = writeln!(o, "lights: {}", s.lights.len());
+    for (k, l) in s.lights.iter().enumerate() {
+        let place = match &l.kind {
+            LightKind::Point { position } => format!("point at {}", v3(*position)),
+            LightKind::Directional { direction } => {
+                format!("directional towards {}", v3(*direction))
+            }
+            LightKind::Spot {
+                position,
+                direction,
+                inner_cone,
+                outer_cone,
+            } => format!(
+                "spot at {} towards {} cone {}..{} rad",
+                v3(*position),
+                v3(*direction),
+                g(*inner_cone),
+                g(*outer_cone)
+            ),
+        };
+        let _ = writeln!(
+            o,
+            "  {k:>4}  {}  {place}  colour {}  intensity {}",
+            quoted(&l.name),
+            v3(l.color),
+            g(l.intensity)
+        );
+    }
+    let _ = writeln!(o, "materials: {}", s.materials.len());
+    for (k, m) in s.materials.iter().enumerate() {
+        let _ = writeln!(
+            o,
+            "  {k:>4}  {}  base {} metallic {} roughness {} transmission {} ior {} thickness {}",
+            quoted(&m.name),
+            v3(m.base_color),
+            g(m.metallic),
+            g(m.roughness),
+            g(m.transmission),
+            g(m.ior),
+            g(m.thickness)
+        );
+    }
+    o
+}
+
+/// A number in at most 6 significant digits, without trailing zeros.
+fn g(x: f64) -> String {
+    if x == 0.0 {
+        return "0".into();
+    }
+    if !x.is_finite() {
+        return x.to_string();
+    }
+    let digits = (5 - x.abs().log10().floor() as i32).clamp(0, 12) as usize;
+    let s = format!("{x:.digits$}");
+    let s = if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    };
+    if s == "-0" {
+        "0".into()
+    } else {
+        s
+    }
+}
+
+fn v3(v: glam::DVec3) -> String {
+    format!("({}, {}, {})", g(v.x), g(v.y), g(v.z))
+}
+
+fn quoted(name: &str) -> String {
+    format!("{name:?}")
 }

@@ -3,7 +3,9 @@
 //!
 //! Layout: one node and mesh per object (node `matrix` = its transform unless
 //! the identity), whose single primitive carries a fallback tessellation for
-//! other viewers (POSITION, NORMAL, u32 indices) and the object's exact
+//! other viewers (POSITION, NORMAL, u32 indices; each Bézier piece on a grid
+//! of at most 8 × 8 cells, coarser where the piece is flat to within 0.3% of
+//! the object's size) and the object's exact
 //! surfaces, exactly (f64 JSON numbers, Euclidean `[x, y, z, w]`); then one
 //! node and mesh per plain triangle mesh; the camera; the lights
 //! (KHR_lights_punctual). Extensions are listed in `extensionsUsed` only,
@@ -17,7 +19,7 @@ use super::build::surface_pieces;
 use super::error::WriteError;
 use super::gltf_extras::VERSION;
 use super::json_fmt;
-use crate::tessellate::tessellate_patch;
+use crate::tessellate::{resolution_for_tolerance, tessellate_patch};
 use base64::Engine as _;
 use glam::{DMat4, DVec3};
 use patchtrace_converters::{
@@ -27,8 +29,12 @@ use serde_json::{json, Map, Value};
 use std::collections::BTreeSet;
 use std::path::Path;
 
-/// Grid cells per direction of each Bézier piece in the fallback mesh.
-pub const FALLBACK_GRID: usize = 8;
+/// Most grid cells per direction of a Bézier piece in the fallback mesh.
+const FALLBACK_MAX_GRID: usize = 8;
+
+/// Chordal tolerance of the fallback mesh, relative to the object's size:
+/// enough for a preview, and flat or gently curved pieces stay light.
+const FALLBACK_TOLERANCE: f64 = 3e-3;
 
 const FLOAT: u32 = 5126;
 const UNSIGNED_INT: u32 = 5125;
@@ -182,20 +188,33 @@ impl Writer {
         let mut normals = Vec::new();
         let mut triangles = Vec::new();
         let mut surfaces = Vec::with_capacity(o.surfaces.len());
+        let mut all = Vec::with_capacity(o.surfaces.len());
         for (s, surface) in o.surfaces.iter().enumerate() {
             let pieces = surface_pieces(surface).map_err(|source| WriteError::Surface {
                 what: format!("{what}.surfaces[{s}]"),
                 source,
             })?;
+            all.push(pieces);
+            surfaces.push(surface_json(surface));
+        }
+        let size = all
+            .iter()
+            .flat_map(|p| &p.pieces)
+            .fold(crate::geometry::Aabb::EMPTY, |b, p| {
+                b.union(p.patch.bounds())
+            })
+            .diagonal();
+        for pieces in &all {
             for piece in &pieces.pieces {
-                let (p, n, t) = tessellate_patch(&piece.patch, FALLBACK_GRID, FALLBACK_GRID);
+                let (nu, nv) = resolution_for_tolerance(&piece.patch, FALLBACK_TOLERANCE * size);
+                let grid = (nu.min(FALLBACK_MAX_GRID), nv.min(FALLBACK_MAX_GRID));
+                let (p, n, t) = tessellate_patch(&piece.patch, grid.0, grid.1);
                 let base = u32::try_from(positions.len())
                     .map_err(|_| WriteError::Invalid(format!("{what}: fallback mesh too large")))?;
                 triangles.extend(t.iter().map(|t| t.map(|i| i + base)));
                 positions.extend(p);
                 normals.extend(n);
             }
-            surfaces.push(surface_json(surface));
         }
         let mut node = Map::new();
         put_name(&mut node, &o.name);
