@@ -98,6 +98,12 @@ fn check_patch(
                     continue; // tangent within tolerance: either answer is fine
                 }
                 *compared += 1;
+                if (h.t - t).abs() > 1e-9 * t.abs().max(1.0) {
+                    let pc = DVec3::from(brute::eval(n, m, &pts, h.u, h.v).0);
+                    let pb = DVec3::from(brute::eval(n, m, &pts, u, v).0);
+                    let dist = |p: DVec3| (p - o).cross(d.normalize()).length();
+                    eprintln!("clip residual {:e} brute residual {:e}; tang {tang} {tang2}; pts {pts:?} o {:?} d {:?}", dist(pc), dist(pb), o, d);
+                }
                 assert!(
                     (h.t - t).abs() <= 1e-9 * t.abs().max(1.0),
                     "n={n} m={m} ray {k}: clip t={} brute t={t} (|Δ|={:e}) at uv ({},{}) vs ({u},{v})",
@@ -110,7 +116,8 @@ fn check_patch(
                 let p = DVec3::from(brute::eval(n, m, &pts, h.u, h.v).0);
                 assert!(
                     (ray.at(h.t) - p).length() <= 1e-9 * (1.0 + p.length()),
-                    "point off the surface"
+                    "point off the surface by {:e}: n={n} m={m} ray {k} {h:?} pts {pts:?} o {o:?} d {d:?}",
+                    (ray.at(h.t) - p).length()
                 );
             }
             (Brute::Miss, None) => *compared += 1,

@@ -126,36 +126,31 @@ pub fn clip_patch(
     // Map the net into the ray frame; measure the rounding floor and scale.
     scratch.root.clear();
     let olen = frame.o.length();
-    let mut mag: f64 = 0.0;
+    let mut reach: f64 = 0.0;
     let (mut lo, mut hi) = (DVec4::splat(f64::INFINITY), DVec4::splat(f64::NEG_INFINITY));
     for h in patch.homogeneous_points() {
         let q = frame.project(*h);
-        mag = mag.max(h.truncate().length() + h.w * olen);
+        reach = reach.max((h.truncate() / h.w).length() + olen);
         let e = euclid(q);
         lo = lo.min(e);
         hi = hi.max(e);
         scratch.root.push(q);
     }
-    // Homogeneous distances carry rounding of about eps·(|w·x| + w·|o|) per
-    // coordinate; de Casteljau keeps absolute errors of that order.
-    let eta = 64.0 * f64::EPSILON * mag;
+    // Projection rounds each homogeneous coordinate by about eps·w·(|x| + |o|).
+    // Subdivision forms positive combinations, so the error of every sub-net
+    // point stays below eps·w·reach for its own weight w: a Euclidean floor
+    // `eta`, applied per point as `eta·w` to homogeneous values.
+    let eta = 64.0 * f64::EPSILON * reach;
     let dlen = ray.d.length();
-    // Geometric acceptance size: relative to the patch, floored at rounding.
     let diag = ((hi - lo).truncate() * glam::DVec3::new(1.0, 1.0, dlen)).length();
-    let eps_geo = (cv * 1e-3 * diag).max(256.0 * f64::EPSILON * (mag + diag));
+    // Acceptance by size is for singular cases only (poles, tangents, double
+    // roots), where Newton cannot certify the root: demand a net of 1e-12 of
+    // the patch, floored at rounding. Regular roots are polished to ulps.
+    let eps_geo = (1e-12 * diag).max(4.0 * eta);
     // Residual at which Newton polish stops: rounding of the Euclidean
     // ray-frame coordinates.
-    let res_floor = 16.0
-        * f64::EPSILON
-        * ((hi - lo).truncate().length()
-            + lo.truncate().abs().max(hi.truncate().abs()).max_element());
-    let eps_t = eta
-        / dlen.max(f64::MIN_POSITIVE)
-        / scratch
-            .root
-            .iter()
-            .map(|q| q.w)
-            .fold(f64::INFINITY, f64::min);
+    let res_floor = 0.25 * eta;
+    let eps_t = eta / dlen.max(f64::MIN_POSITIVE);
 
     scratch.nets.clear();
     scratch.nets.extend_from_slice(&scratch.root);
@@ -307,12 +302,12 @@ impl NetBounds {
             f64::NEG_INFINITY,
         );
         for q in net {
-            neg1 |= q.x <= eta;
-            pos1 |= q.x >= -eta;
-            neg2 |= q.y <= eta;
-            pos2 |= q.y >= -eta;
             let inv = 1.0 / q.w;
             let (x, y, t) = (q.x * inv, q.y * inv, q.z * inv);
+            neg1 |= x <= eta;
+            pos1 |= x >= -eta;
+            neg2 |= y <= eta;
+            pos2 |= y >= -eta;
             tmin = tmin.min(t);
             tmax = tmax.max(t);
             lo1 = lo1.min(x);
@@ -395,7 +390,8 @@ fn clip_interval(net: &[DVec4], n: usize, m: usize, dir: Dir, eta: f64) -> Optio
         Dir::U => (n, m),
         Dir::V => (m, n),
     };
-    // Per column of the clipping direction: min and max homogeneous distance.
+    // Per column of the clipping direction: min and max homogeneous distance,
+    // each widened by its own rounding floor.
     let mut lo = [0.0f64; MAX_ORDER];
     let mut hi = [0.0f64; MAX_ORDER];
     for c in 0..=cnt {
@@ -406,11 +402,12 @@ fn clip_interval(net: &[DVec4], n: usize, m: usize, dir: Dir, eta: f64) -> Optio
                 Dir::V => at(r, c),
             };
             let d = normal.x * q.x + normal.y * q.y;
-            a = a.min(d);
-            b = b.max(d);
+            let slack = 2.0 * eta * q.w;
+            a = a.min(d - slack);
+            b = b.max(d + slack);
         }
-        lo[c] = a - 2.0 * eta;
-        hi[c] = b + 2.0 * eta;
+        lo[c] = a;
+        hi[c] = b;
     }
     hull_zero_interval(&lo[..=cnt], &hi[..=cnt])
 }
