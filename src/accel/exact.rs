@@ -23,6 +23,9 @@ pub struct ExactOptions {
     pub method: Method,
     /// The paper's Cv: convergence tolerance on `|Δu| + |Δv|`.
     pub tolerance: f64,
+    /// Skip self-intersection tests of secondary rays when the obstruction
+    /// grid proves the ray cannot meet its own surface again (§5).
+    pub self_skip: bool,
 }
 
 impl Default for ExactOptions {
@@ -30,6 +33,7 @@ impl Default for ExactOptions {
         ExactOptions {
             method: Method::Clip,
             tolerance: 1e-4,
+            self_skip: true,
         }
     }
 }

@@ -109,6 +109,22 @@ pub trait Accelerator: Send + Sync {
         }
     }
 
+    /// The closest hit of a secondary ray leaving the surface at `origin` (a
+    /// hit this backend returned). Backends may use the origin to skip
+    /// needless self-intersection tests (the paper's §5); the answer is the
+    /// same as [`Accelerator::closest_hit`].
+    fn closest_hit_from(&self, ray: &Ray, origin: &Hit, ctx: &mut TraceContext) -> Option<Hit> {
+        let _ = origin;
+        self.closest_hit(ray, ctx)
+    }
+
+    /// Occlusion of a shadow ray leaving the surface at `origin`; see
+    /// [`Accelerator::closest_hit_from`].
+    fn occluded_from(&self, ray: &Ray, origin: &Hit, ctx: &mut TraceContext) -> bool {
+        let _ = origin;
+        self.occluded(ray, ctx)
+    }
+
     /// Full surface data for a hit this backend returned for `ray`.
     fn interaction(&self, ray: &Ray, hit: &Hit) -> SurfaceInteraction;
 
