@@ -3,7 +3,8 @@
 //
 // Usage: node .ci/validate-gltf.mjs FILE.gltf|FILE.glb ...
 // Prints every error and warning (infos and hints are counted only) and exits
-// non-zero when any file has an error or cannot be validated.
+// 1 when any file has an error or cannot be validated, 3 when the validator is
+// not installed.
 import { createRequire } from 'node:module';
 import { execSync } from 'node:child_process';
 import fs from 'node:fs';
@@ -21,7 +22,14 @@ function loadValidator() {
   }
 }
 
-const validator = loadValidator();
+let validator;
+try {
+  validator = loadValidator();
+} catch (e) {
+  // Exit status 3 tells callers (tests/scenes.rs) the validator is missing.
+  console.error(`gltf-validator is not installed (npm install -g gltf-validator): ${e.message}`);
+  process.exit(3);
+}
 const files = process.argv.slice(2);
 if (files.length === 0) {
   console.error('usage: node .ci/validate-gltf.mjs FILE.gltf|FILE.glb ...');
