@@ -1440,3 +1440,54 @@ fn cli_info_lists_every_surface_and_the_allow_option_works() {
         "{stdout}"
     );
 }
+
+// ---------------------------------------------------------------------------
+// The worked examples of docs/formats.md
+// ---------------------------------------------------------------------------
+
+/// The first fenced block of `docs/formats.md` with info string `lang` whose
+/// text contains `needle`.
+fn doc_block(lang: &str, needle: &str) -> String {
+    let doc =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/formats.md"))
+            .unwrap();
+    let fence = format!("```{lang}\n");
+    doc.split(&fence)
+        .skip(1)
+        .map(|rest| rest.split("```").next().unwrap().to_string())
+        .find(|b| b.contains(needle))
+        .unwrap_or_else(|| panic!("no {lang} block with {needle:?} in docs/formats.md"))
+}
+
+#[test]
+fn docs_examples_load_as_described() {
+    let d = tmp_dir("docs");
+    std::fs::write(d.join("example.bpt"), doc_block("bpt", "nurbs")).unwrap();
+    std::fs::write(d.join("example.gltf"), doc_block("json", "\"asset\"")).unwrap();
+    let bpt = load(&d.join("example.bpt")).unwrap();
+    assert_eq!(bpt.surfaces.len(), 2);
+    assert_eq!(bpt.surfaces[1].domain, ((0.0, 2.0), (0.0, 1.0)));
+    assert_eq!(bpt.surfaces[1].patch_count, 2);
+    // The NURBS is an exact half cylinder of radius 1 about z.
+    for p in &bpt.patches[1..] {
+        for k in 0..=10 {
+            let q = p.patch.eval(k as f64 / 10.0, 0.5);
+            assert!((q.truncate().length() - 1.0).abs() < 1e-15, "{q}");
+            assert!(q.y >= 0.0 && (q.z - 1.0).abs() < 1e-15);
+        }
+    }
+    let s = load(&d.join("example.gltf")).unwrap();
+    assert_eq!(s.surfaces.len(), 3);
+    assert_eq!(s.patches.len(), 4);
+    assert_eq!(s.surfaces[2].patch_count, 2);
+    assert!(s
+        .surfaces
+        .iter()
+        .all(|i| i.material == 1 && i.name == "example"));
+    assert!(s.meshes.is_empty());
+    assert_eq!(
+        s.patches[0].patch.eval(0.0, 0.0),
+        DVec3::new(0.0, 0.0, -3.0)
+    );
+    assert_eq!(s.materials[1].name, "red plastic");
+}

@@ -295,7 +295,7 @@ impl<'a> Parser<'a> {
         for (c, s) in p.iter_mut().zip(&t) {
             *c = number(s).map_err(|e| self.err(line, e))?;
         }
-        if !(p[3] > 0.0) {
+        if p[3] <= 0.0 {
             return Err(self.err(line, LoadErrorKind::Weight(p[3])));
         }
         Ok((line, p))

@@ -229,7 +229,7 @@ fn points(v: &Value, path: &str, want: u64) -> Result<Vec<[f64; 4]>, PathError> 
         for (i, (slot, v)) in q.iter_mut().zip(c).enumerate() {
             *slot = number(v, &format!("{ppath}[{i}]"))?;
         }
-        if !(q[3] > 0.0) {
+        if q[3] <= 0.0 {
             return Err((format!("{ppath}[3]"), LoadErrorKind::Weight(q[3])));
         }
         out.push(q);

@@ -364,7 +364,8 @@ impl Writer {
                 .chain(&c.up)
                 .chain([&c.yfov, &c.aspect]),
         )?;
-        if !(c.yfov > 0.0 && c.yfov < std::f64::consts::PI) || !(c.aspect > 0.0) {
+        // Finite (checked above), so plain comparisons suffice.
+        if c.yfov <= 0.0 || c.yfov >= std::f64::consts::PI || c.aspect <= 0.0 {
             return Err(WriteError::Invalid(
                 "camera: yfov must be in (0, π) and aspect > 0".into(),
             ));

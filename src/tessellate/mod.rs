@@ -107,7 +107,7 @@ pub fn tessellate_patch(patch: &RationalBezierPatch, nu: usize, nv: usize) -> Te
 /// assert_eq!(resolution_for_tolerance(&square, 1e-6), (1, 1));
 /// ```
 pub fn resolution_for_tolerance(patch: &RationalBezierPatch, tol_abs: f64) -> (usize, usize) {
-    if !(tol_abs > 0.0) {
+    if tol_abs.is_nan() || tol_abs <= 0.0 {
         return (MAX_RESOLUTION, MAX_RESOLUTION);
     }
     let (wmin, wmax) = patch.weight_range();
