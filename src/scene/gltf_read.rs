@@ -23,6 +23,7 @@
 
 use super::build::SceneBuilder;
 use super::error::{LoadError, LoadErrorKind, Location};
+use super::glb;
 use super::gltf_buffers::{self, Context};
 use super::gltf_extras::{self, ExtraSurface};
 use super::types::{Camera, Light, LightKind, Material, TriangleMesh};
@@ -38,17 +39,18 @@ use std::path::{Path, PathBuf};
 pub(crate) fn load_gltf(path: &Path, opts: &LoadOptions) -> Result<Scene, LoadError> {
     let file_err = |kind| LoadError::new(path, Location::File, kind);
     let bytes = std::fs::read(path).map_err(|e| file_err(LoadErrorKind::Io(e.to_string())))?;
-    let (json, blob) = if bytes.starts_with(b"glTF") {
-        let glb = gltf::binary::Glb::from_slice(&bytes)
-            .map_err(|e| file_err(LoadErrorKind::Gltf(format!("bad GLB container: {e}"))))?;
-        (glb.json.into_owned(), glb.bin.map(|b| b.into_owned()))
+    let (json, blob) = if bytes.starts_with(glb::MAGIC) {
+        glb::split(&bytes).map_err(|e| file_err(LoadErrorKind::Gltf(e)))?
     } else {
-        (bytes, None)
+        (bytes.as_slice(), None)
     };
-    let raw: Value = serde_json::from_slice(&json)
+    let raw: Value = serde_json::from_slice(json)
         .map_err(|e| file_err(LoadErrorKind::Gltf(format!("JSON syntax: {e}"))))?;
     let root: gltf::json::Root = serde_json::from_value(raw.clone())
         .map_err(|e| file_err(LoadErrorKind::Gltf(format!("schema: {e}"))))?;
+    precheck(&root).map_err(|p| {
+        LoadError::at_path(path, p, LoadErrorKind::Gltf("index out of bounds".into()))
+    })?;
     let doc = gltf::Document::from_json(root).map_err(|e| validation_error(path, e))?;
     let base_dir = path.parent().unwrap_or(Path::new(""));
     let cx = Context {
@@ -56,7 +58,7 @@ pub(crate) fn load_gltf(path: &Path, opts: &LoadOptions) -> Result<Scene, LoadEr
         base_dir,
         allow_external: opts.allow_external_files,
     };
-    let buffers = gltf_buffers::load(&doc, blob.as_deref(), &cx)?;
+    let buffers = gltf_buffers::load(&doc, blob, &cx)?;
     let mut materials = vec![Material::default()];
     materials.extend(
         doc.materials()
@@ -72,6 +74,23 @@ pub(crate) fn load_gltf(path: &Path, opts: &LoadOptions) -> Result<Scene, LoadEr
     };
     r.traverse(&doc)?;
     Ok(r.builder.scene)
+}
+
+/// The JSON path of a POSITION accessor index out of range, if any: the
+/// `gltf` crate's own validation indexes with it unchecked (and panics).
+fn precheck(root: &gltf::json::Root) -> Result<(), String> {
+    use gltf::json::validation::Checked;
+    let positions = Checked::Valid(gltf::json::mesh::Semantic::Positions);
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (p, prim) in mesh.primitives.iter().enumerate() {
+            if let Some(i) = prim.attributes.get(&positions) {
+                if i.value() >= root.accessors.len() {
+                    return Err(format!("meshes[{m}].primitives[{p}].attributes.POSITION"));
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The first schema violation as a located error (with a count of the rest).

@@ -147,7 +147,7 @@ pub fn gltf_to_bytes(scene: &SceneData, binary: bool) -> Result<Vec<u8>, WriteEr
         if !bin.is_empty() {
             root.insert("buffers".into(), json!([{"byteLength": bin.len()}]));
         }
-        Ok(glb(
+        Ok(super::glb::assemble(
             json_fmt::to_string(&Value::Object(root)).into_bytes(),
             bin,
         ))
@@ -563,31 +563,6 @@ fn scene_diagonal(scene: &SceneData) -> Result<f64, WriteError> {
     }
     let d = b.diagonal();
     Ok(if d.is_finite() && d > 0.0 { d } else { 1.0 })
-}
-
-/// A GLB container: header, JSON chunk (space-padded), BIN chunk (zero-padded).
-fn glb(mut json: Vec<u8>, mut bin: Vec<u8>) -> Vec<u8> {
-    while json.len() % 4 != 0 {
-        json.push(b' ');
-    }
-    while bin.len() % 4 != 0 {
-        bin.push(0);
-    }
-    let bin_chunk = if bin.is_empty() { 0 } else { 8 + bin.len() };
-    let total = 12 + 8 + json.len() + bin_chunk;
-    let mut out = Vec::with_capacity(total);
-    out.extend_from_slice(b"glTF");
-    out.extend_from_slice(&2u32.to_le_bytes());
-    out.extend_from_slice(&(total as u32).to_le_bytes());
-    out.extend_from_slice(&(json.len() as u32).to_le_bytes());
-    out.extend_from_slice(b"JSON");
-    out.extend_from_slice(&json);
-    if !bin.is_empty() {
-        out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
-        out.extend_from_slice(b"BIN\0");
-        out.extend_from_slice(&bin);
-    }
-    out
 }
 
 fn check_material(what: &str, material: usize, n: usize) -> Result<(), WriteError> {

@@ -24,6 +24,7 @@ mod bpt;
 mod build;
 mod data;
 mod error;
+mod glb;
 mod gltf_buffers;
 mod gltf_extras;
 mod gltf_read;
