@@ -269,3 +269,63 @@ fn gltf_scenes_pass_the_khronos_validator() {
         "{report}"
     );
 }
+
+/// The CLI writes what the library writes (the wiring of `convert`).
+#[test]
+fn cli_convert_reproduces_the_checked_in_scenes() {
+    let dir = std::env::temp_dir().join(format!("patchtrace-scenes-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let run = |args: &[&str]| {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_patchtrace"))
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .args(args)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    };
+    let newell = repo("../shared/data/newell_teaset/teapot")
+        .display()
+        .to_string();
+    let out = |n: &str| dir.join(n).display().to_string();
+    run(&["convert", "newell", &newell, "-o", &out("teapot.bpt")]);
+    run(&["convert", "newell", &newell, "-o", &out("teapot.gltf")]);
+    run(&["convert", "generate", "mirrors", "-o", &out("mirrors.gltf")]);
+    for n in ["teapot.bpt", "teapot.gltf", "mirrors.gltf"] {
+        assert!(
+            std::fs::read(dir.join(n)).unwrap() == std::fs::read(repo("scenes").join(n)).unwrap(),
+            "{n}"
+        );
+    }
+    // A bare patch file becomes a framed, lit scene, y-up with --z-up.
+    run(&[
+        "convert",
+        "bpt",
+        "scenes/teapot.bpt",
+        "--z-up",
+        "-o",
+        &out("wrapped.glb"),
+    ]);
+    let s = load_scene(&dir.join("wrapped.glb"), &LoadOptions::default()).unwrap();
+    assert_eq!(
+        (s.surfaces.len(), s.lights.len(), s.materials.len()),
+        (32, 1, 2)
+    );
+    let b = s.bounds();
+    assert!(
+        (b.max.y - 3.15).abs() < 1e-12 && b.min.y.abs() < 1e-12,
+        "{b:?}"
+    );
+    let c = s.camera.unwrap();
+    // The framing camera sees the whole teapot.
+    for p in &s.patches {
+        for q in p.patch.euclidean_points() {
+            let d = (DVec3::new(q[0], q[1], q[2]) - c.position).normalize();
+            assert!(d.dot(c.forward) > (0.5 * c.yfov).cos() * 0.9);
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

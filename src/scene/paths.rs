@@ -11,8 +11,8 @@
 
 use std::path::{Path, PathBuf};
 
-/// Why a reference was refused: `(message, needs_permission)`. When
-/// `needs_permission` is true the option would allow it.
+/// Why a reference was refused, and whether
+/// `LoadOptions::allow_external_files` would have allowed it.
 pub(crate) struct Refused {
     pub why: String,
     pub allowable: bool,
