@@ -10,7 +10,7 @@ use std::path::Path;
 ///
 /// # Errors
 /// [`WriteError::Io`] when creating, writing or renaming fails.
-pub(crate) fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
+pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
     let io = |source| WriteError::Io {
         path: path.to_path_buf(),
         source,

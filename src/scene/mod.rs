@@ -32,6 +32,7 @@ mod json_fmt;
 mod paths;
 mod types;
 
+pub use atomic::write_atomically;
 pub use bpt::{bpt_to_string, parse_bpt, read_bpt, write_bpt};
 pub use data::{scene_data_from_surfaces, Z_UP_TO_Y_UP};
 pub use error::{LoadError, LoadErrorKind, Location, WriteError};
