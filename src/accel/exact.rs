@@ -1,11 +1,16 @@
 //! The exact backend: a BVH over Bézier pieces and mesh triangles, with
 //! patches intersected by Bézier clipping (or the paper's hybrid).
 
-use super::{Accelerator, Bvh, Hit, Prim, SurfaceInteraction, TraceContext};
+use super::obstruction::ObstructionGrid;
+use super::{Accelerator, Bvh, Hit, Prim, Seed, SurfaceInteraction, TraceContext};
 use crate::geometry::{Aabb, Ray};
-use crate::intersect::{clip_patch, triangle::intersect_triangle, Query};
+use crate::intersect::{
+    clip_patch, newton, triangle::intersect_triangle, NewtonOptions, NewtonOutcome, NewtonVariant,
+    PatchHit, Query, RayFrame,
+};
 use crate::scene::{Scene, ScenePatch, TriangleMesh};
 use glam::DVec3;
+use rayon::prelude::*;
 
 /// How patches are intersected.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -26,6 +31,10 @@ pub struct ExactOptions {
     /// Skip self-intersection tests of secondary rays when the obstruction
     /// grid proves the ray cannot meet its own surface again (§5).
     pub self_skip: bool,
+    /// Full or simple Newton for the hybrid.
+    pub newton: NewtonVariant,
+    /// Mn: Newton's iteration cap.
+    pub max_iterations: u32,
 }
 
 impl Default for ExactOptions {
@@ -34,6 +43,8 @@ impl Default for ExactOptions {
             method: Method::Clip,
             tolerance: 1e-4,
             self_skip: true,
+            newton: NewtonVariant::Full,
+            max_iterations: 8,
         }
     }
 }
@@ -47,6 +58,12 @@ pub struct ExactAccel {
     bvh: Bvh,
     bounds: Aabb,
     opts: ExactOptions,
+    /// Obstruction grids, one per patch, when the hybrid or self-skip needs them.
+    grids: Vec<ObstructionGrid>,
+    /// Per patch: the gap below a Newton root's `t` (times |d|) that
+    /// obstruction detection leaves out, 1e-9 of the patch size, so the root
+    /// itself is not found again.
+    gap: Vec<f64>,
 }
 
 /// Patch tests cost about this many box tests (for the SAH).
@@ -75,7 +92,23 @@ impl ExactAccel {
         }
         let bvh = Bvh::build(&boxes, 2, PATCH_COST);
         let bounds = boxes.iter().fold(Aabb::EMPTY, |a, b| a.union(*b));
+        let grids = if opts.method == Method::Hybrid || opts.self_skip {
+            scene
+                .patches
+                .par_iter()
+                .map(|p| ObstructionGrid::build(&p.patch))
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let gap = scene
+            .patches
+            .iter()
+            .map(|p| 1e-9 * p.patch.bounds().diagonal())
+            .collect();
         ExactAccel {
+            grids,
+            gap,
             patches: scene.patches.clone(),
             surface_material: scene.surfaces.iter().map(|s| s.material).collect(),
             meshes: scene.meshes.clone(),
@@ -106,6 +139,143 @@ impl ExactAccel {
         )
     }
 
+    /// The obstruction grids (empty unless the hybrid or self-skip is on).
+    pub fn grids(&self) -> &[ObstructionGrid] {
+        &self.grids
+    }
+
+    /// The paper's hybrid on one patch (§4): Newton from the previous ray's
+    /// root on this patch, verified by obstruction detection; Bézier clipping
+    /// when there is no seed or Newton fails. Records this ray's root as the
+    /// next ray's seed.
+    fn hybrid_patch(
+        &self,
+        p: u32,
+        ray: &Ray,
+        tmax: f64,
+        ctx: &mut TraceContext,
+    ) -> Option<PatchHit> {
+        let patch = &self.patches[p as usize].patch;
+        let seed = ctx.prev_seeds.iter().find(|s| s.0 == p).map(|s| s.1);
+        if let Some(seed) = seed {
+            // Fig. 7: P_i after clipping, P_i + (P_i − P_{i−1}) after Newton.
+            let start = match seed.prev {
+                Some((pu, pv)) => (2.0 * seed.u - pu, 2.0 * seed.v - pv),
+                None => (seed.u, seed.v),
+            };
+            let frame = RayFrame::new(ray);
+            let opts = NewtonOptions {
+                variant: self.opts.newton,
+                max_iterations: self.opts.max_iterations,
+                tolerance: self.opts.tolerance,
+            };
+            ctx.stats.hybrid.newton_calls += 1;
+            if let NewtonOutcome::Converged(h, iters) = newton(patch, &frame, start, &opts) {
+                if h.t > ray.tmin {
+                    ctx.stats.hybrid.newton_converged += 1;
+                    ctx.stats.hybrid.newton_iterations += iters as u64;
+                    // Obstruction detection: any root of this patch before h?
+                    let grid = &self.grids[p as usize];
+                    let own = grid.locate(h.u, h.v);
+                    let end = (h.t - self.gap[p as usize] / ray.d.length()).min(tmax);
+                    let closer = if end > ray.tmin {
+                        grid.closest_on_segment(
+                            ray,
+                            ray.tmin,
+                            end,
+                            Some(own),
+                            self.opts.tolerance,
+                            &mut ctx.clip,
+                            &mut ctx.stats.clip,
+                            &mut ctx.stats.grid,
+                        )
+                    } else {
+                        None
+                    };
+                    let found = match closer {
+                        None => {
+                            ctx.stats.hybrid.closest += 1;
+                            let prev = Some((seed.u, seed.v));
+                            ctx.cur_seeds.push((
+                                p,
+                                Seed {
+                                    u: h.u,
+                                    v: h.v,
+                                    prev,
+                                },
+                            ));
+                            h
+                        }
+                        Some(c) => {
+                            ctx.stats.hybrid.not_closest += 1;
+                            ctx.cur_seeds.push((
+                                p,
+                                Seed {
+                                    u: c.u,
+                                    v: c.v,
+                                    prev: None,
+                                },
+                            ));
+                            c
+                        }
+                    };
+                    return (found.t < tmax).then_some(found);
+                }
+            }
+        }
+        let r = Ray { tmax, ..*ray };
+        let h = clip_patch(
+            patch,
+            &r,
+            self.opts.tolerance,
+            Query::Closest,
+            &mut ctx.clip,
+            &mut ctx.stats.clip,
+        )?;
+        ctx.stats.hybrid.clip_hits += 1;
+        ctx.cur_seeds.push((
+            p,
+            Seed {
+                u: h.u,
+                v: h.v,
+                prev: None,
+            },
+        ));
+        Some(h)
+    }
+
+    /// A secondary ray against the patch it leaves from (§5): walk the
+    /// patch's grid; the origin's sub-patch is skipped when Eq. 13 proves the
+    /// ray crosses it only at the origin, other sub-patches are clipped only
+    /// when the ray enters their slab boxes.
+    fn self_patch(
+        &self,
+        p: u32,
+        origin: &Hit,
+        ray: &Ray,
+        tmax: f64,
+        ctx: &mut TraceContext,
+    ) -> Option<PatchHit> {
+        let grid = &self.grids[p as usize];
+        let own = grid.locate(origin.u, origin.v);
+        ctx.stats.self_calls += 1;
+        let before = ctx.stats.grid.sub_clips;
+        let h = grid.closest_on_segment(
+            ray,
+            ray.tmin,
+            tmax,
+            Some(own),
+            self.opts.tolerance,
+            &mut ctx.clip,
+            &mut ctx.stats.clip,
+            &mut ctx.stats.grid,
+        );
+        if ctx.stats.grid.sub_clips == before {
+            ctx.stats.self_avoided += 1;
+        }
+        h
+    }
+
     fn test_prim(
         &self,
         i: usize,
@@ -115,6 +285,15 @@ impl ExactAccel {
         ctx: &mut TraceContext,
     ) -> Option<Hit> {
         match self.prims[i] {
+            Prim::Patch(p) if self.opts.method == Method::Hybrid && query == Query::Closest => {
+                ctx.stats.patch_tests += 1;
+                self.hybrid_patch(p, ray, tmax, ctx).map(|h| Hit {
+                    t: h.t,
+                    prim: Prim::Patch(p),
+                    u: h.u,
+                    v: h.v,
+                })
+            }
             Prim::Patch(p) => {
                 ctx.stats.patch_tests += 1;
                 let r = Ray { tmax, ..*ray };
@@ -173,6 +352,58 @@ impl Accelerator for ExactAccel {
         ctx.stats.rays += 1;
         self.bvh.any(ray, |i| {
             self.test_prim(i, ray, ray.tmax, Query::Any, ctx).is_some()
+        })
+    }
+
+    fn closest_hits(&self, rays: &[Ray], hits: &mut [Option<Hit>], ctx: &mut TraceContext) {
+        // A scanline: seeds flow from each ray to the next (§4, Fig. 6).
+        ctx.prev_seeds.clear();
+        for (r, h) in rays.iter().zip(hits.iter_mut()) {
+            ctx.cur_seeds.clear();
+            *h = self.closest_hit(r, ctx);
+            std::mem::swap(&mut ctx.prev_seeds, &mut ctx.cur_seeds);
+        }
+        ctx.prev_seeds.clear();
+    }
+
+    fn closest_hit_from(&self, ray: &Ray, origin: &Hit, ctx: &mut TraceContext) -> Option<Hit> {
+        let own = match origin.prim {
+            Prim::Patch(p) if self.opts.self_skip && !self.grids.is_empty() => p,
+            _ => return self.closest_hit(ray, ctx),
+        };
+        ctx.stats.rays += 1;
+        let mut best = None;
+        self.bvh.traverse(ray, ray.tmax, |i, tmax| {
+            let h = match self.prims[i] {
+                Prim::Patch(p) if p == own => {
+                    ctx.stats.patch_tests += 1;
+                    self.self_patch(p, origin, ray, tmax, ctx).map(|h| Hit {
+                        t: h.t,
+                        prim: Prim::Patch(p),
+                        u: h.u,
+                        v: h.v,
+                    })?
+                }
+                _ => self.test_prim(i, ray, tmax, Query::Closest, ctx)?,
+            };
+            best = Some(h);
+            Some(h.t)
+        });
+        best
+    }
+
+    fn occluded_from(&self, ray: &Ray, origin: &Hit, ctx: &mut TraceContext) -> bool {
+        let own = match origin.prim {
+            Prim::Patch(p) if self.opts.self_skip && !self.grids.is_empty() => p,
+            _ => return self.occluded(ray, ctx),
+        };
+        ctx.stats.rays += 1;
+        self.bvh.any(ray, |i| match self.prims[i] {
+            Prim::Patch(p) if p == own => {
+                ctx.stats.patch_tests += 1;
+                self.self_patch(p, origin, ray, ray.tmax, ctx).is_some()
+            }
+            _ => self.test_prim(i, ray, ray.tmax, Query::Any, ctx).is_some(),
         })
     }
 
@@ -243,6 +474,11 @@ impl Accelerator for ExactAccel {
             .iter()
             .map(|m| m.positions.len() * 24 * 2 + m.triangles.len() * 12)
             .sum();
-        patches + meshes + self.prims.len() * std::mem::size_of::<Prim>() + self.bvh.memory_bytes()
+        let grids: usize = self.grids.iter().map(|g| g.memory_bytes()).sum();
+        patches
+            + meshes
+            + grids
+            + self.prims.len() * std::mem::size_of::<Prim>()
+            + self.bvh.memory_bytes()
     }
 }

@@ -3,6 +3,7 @@
 
 mod bvh;
 mod exact;
+pub mod obstruction;
 
 pub use bvh::{Bvh, BvhNode};
 pub use exact::{ExactAccel, ExactOptions, Method};
@@ -71,6 +72,44 @@ pub struct TraceStats {
     pub triangle_tests: u64,
     /// Bézier clipping counters.
     pub clip: ClipStats,
+    /// The hybrid's counters (the paper's Table 1).
+    pub hybrid: HybridStats,
+    /// Grid walks of obstruction detection and self-skip.
+    pub grid: obstruction::GridCounters,
+    /// Secondary rays tested against their own patch (Table 3's calls).
+    pub self_calls: u64,
+    /// Of those, how many needed no intersection test at all (Table 3's
+    /// "Avoid/Call" numerator).
+    pub self_avoided: u64,
+}
+
+/// The paper's Table 1 counters.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct HybridStats {
+    /// Newton runs started from a coherent seed.
+    pub newton_calls: u64,
+    /// Runs that converged (termination (a)).
+    pub newton_converged: u64,
+    /// Iterations summed over converged runs.
+    pub newton_iterations: u64,
+    /// Newton hits that obstruction detection proved closest on their patch.
+    pub closest: u64,
+    /// Newton hits that were not the closest (a closer root was clipped).
+    pub not_closest: u64,
+    /// Patch hits found by Bézier clipping (first rays and fallbacks).
+    pub clip_hits: u64,
+}
+
+impl HybridStats {
+    /// Add another set.
+    pub fn add(&mut self, o: &HybridStats) {
+        self.newton_calls += o.newton_calls;
+        self.newton_converged += o.newton_converged;
+        self.newton_iterations += o.newton_iterations;
+        self.closest += o.closest;
+        self.not_closest += o.not_closest;
+        self.clip_hits += o.clip_hits;
+    }
 }
 
 impl TraceStats {
@@ -80,6 +119,10 @@ impl TraceStats {
         self.patch_tests += o.patch_tests;
         self.triangle_tests += o.triangle_tests;
         self.clip.add(&o.clip);
+        self.hybrid.add(&o.hybrid);
+        self.grid.add(&o.grid);
+        self.self_calls += o.self_calls;
+        self.self_avoided += o.self_avoided;
     }
 }
 
@@ -90,6 +133,20 @@ pub struct TraceContext {
     pub clip: crate::intersect::ClipScratch,
     /// Counters since the context was made.
     pub stats: TraceStats,
+    /// Coherent Newton seeds from the previous ray of the scanline.
+    pub(crate) prev_seeds: Vec<(u32, Seed)>,
+    /// Seeds gathered for the next ray.
+    pub(crate) cur_seeds: Vec<(u32, Seed)>,
+}
+
+/// A patch root of the previous ray, to start Newton from (§4, Fig. 7).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Seed {
+    pub u: f64,
+    pub v: f64,
+    /// The root before it, when this one came from Newton (for
+    /// `P_i + (P_i − P_{i−1})`).
+    pub prev: Option<(f64, f64)>,
 }
 
 /// The one interface every backend implements.

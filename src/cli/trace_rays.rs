@@ -3,7 +3,9 @@
 
 use anyhow::{bail, Context};
 use glam::DVec3;
-use patchtrace::accel::{Accelerator, ExactAccel, ExactOptions, Hit, Method, TraceContext, TraceStats};
+use patchtrace::accel::{
+    Accelerator, ExactAccel, ExactOptions, Hit, Method, TraceContext, TraceStats,
+};
 use patchtrace::geometry::Ray;
 use patchtrace::scene::{load_scene, write_atomically, LoadOptions};
 use rayon::prelude::*;
@@ -66,7 +68,8 @@ pub fn run(a: TraceRaysArgs) -> anyhow::Result<()> {
             allow_external_files: a.allow_external_files,
         },
     )?;
-    let text = std::fs::read_to_string(&a.rays).with_context(|| format!("cannot read {}", a.rays.display()))?;
+    let text = std::fs::read_to_string(&a.rays)
+        .with_context(|| format!("cannot read {}", a.rays.display()))?;
     let (rays, groups) = parse_rays(&text, &a.rays)?;
 
     let t0 = Instant::now();
@@ -75,7 +78,7 @@ pub fn run(a: TraceRaysArgs) -> anyhow::Result<()> {
         ExactOptions {
             method: a.method.into(),
             tolerance: a.tolerance,
-            self_skip: true,
+            ..ExactOptions::default()
         },
     );
     let setup = t0.elapsed().as_secs_f64();
@@ -112,7 +115,11 @@ pub fn run(a: TraceRaysArgs) -> anyhow::Result<()> {
     }
     write_atomically(&a.output, out.as_bytes())?;
 
-    let hits = results.iter().flat_map(|r| r.0.iter()).filter(|h| h.is_some()).count();
+    let hits = results
+        .iter()
+        .flat_map(|r| r.0.iter())
+        .filter(|h| h.is_some())
+        .count();
     eprintln!(
         "{} rays, {} hits, setup {:.3} s, trace {:.3} s, {:.2} Mrays/s ({:?}, tolerance {:e})",
         rays.len(),
@@ -139,6 +146,17 @@ fn stats_json(s: &TraceStats) -> Value {
         "clip_polished": s.clip.polished,
         "clip_by_size": s.clip.by_size,
         "clip_capped": s.clip.capped,
+        "newton_calls": s.hybrid.newton_calls,
+        "newton_converged": s.hybrid.newton_converged,
+        "newton_iterations": s.hybrid.newton_iterations,
+        "newton_closest": s.hybrid.closest,
+        "newton_not_closest": s.hybrid.not_closest,
+        "hybrid_clip_hits": s.hybrid.clip_hits,
+        "grid_voxels": s.grid.voxels,
+        "grid_slab_tests": s.grid.slab_tests,
+        "grid_sub_clips": s.grid.sub_clips,
+        "grid_own_skipped": s.grid.own_skipped,
+        "grid_own_clipped": s.grid.own_clipped,
     })
 }
 
@@ -177,8 +195,11 @@ fn parse_rays(text: &str, path: &Path) -> anyhow::Result<(Vec<Ray>, Vec<(usize, 
             continue;
         }
         let err = |what: String| anyhow::anyhow!("{}:{lineno}: {what}", path.display());
-        let v: Value = serde_json::from_str(s).map_err(|e| err(format!("not a JSON object: {e}")))?;
-        let obj = v.as_object().ok_or_else(|| err("expected a JSON object".into()))?;
+        let v: Value =
+            serde_json::from_str(s).map_err(|e| err(format!("not a JSON object: {e}")))?;
+        let obj = v
+            .as_object()
+            .ok_or_else(|| err("expected a JSON object".into()))?;
         let vec3 = |key: &str| -> anyhow::Result<DVec3> {
             let a = obj
                 .get(key)
@@ -213,11 +234,16 @@ fn parse_rays(text: &str, path: &Path) -> anyhow::Result<(Vec<Ray>, Vec<(usize, 
         let tmin = num("tmin", 0.0)?;
         let tmax = num("tmax", f64::INFINITY)?;
         if !(tmin < tmax) {
-            return Err(err(format!("`tmin` ({tmin}) must be below `tmax` ({tmax})")));
+            return Err(err(format!(
+                "`tmin` ({tmin}) must be below `tmax` ({tmax})"
+            )));
         }
         let line = match obj.get("line") {
             None | Some(Value::Null) => None,
-            Some(x) => Some(x.as_i64().ok_or_else(|| err("`line` must be an integer".into()))?),
+            Some(x) => Some(
+                x.as_i64()
+                    .ok_or_else(|| err("`line` must be an integer".into()))?,
+            ),
         };
         let k = rays.len();
         rays.push(Ray::with_range(o, d, tmin, tmax));

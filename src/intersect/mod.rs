@@ -2,10 +2,12 @@
 
 pub mod clip;
 pub mod frame;
+pub mod newton;
 pub mod triangle;
 
 pub use clip::{clip_patch, ClipScratch, ClipStats, Query};
 pub use frame::RayFrame;
+pub use newton::{newton, NewtonOptions, NewtonOutcome, NewtonVariant};
 
 /// A cheap hit record on one patch: ray parameter and patch parameters.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -1,0 +1,121 @@
+//! Newton's method on the projected 2D system (the paper's §2.3, Eq. 6–9).
+//!
+//! The ray is the intersection of two orthogonal planes; a root of
+//! `F(u, v) = (n₁·(P(u,v) − o), n₂·(P(u,v) − o))` is an intersection. Full
+//! Newton updates the Jacobian every step (quadratic convergence); simple
+//! Newton keeps the first one (linear). Termination follows §4 exactly:
+//! (a) `|Δu| + |Δv| ≤ Cv` within `Mn` iterations: converged;
+//! (b) more than `Mn` iterations, (c) an ill-conditioned Jacobian, or
+//! (d) `u` or `v` leaving `[0, 1]`: no solution from Newton, and the caller
+//! falls back to Bézier clipping.
+
+use super::{PatchHit, RayFrame};
+use crate::surface::RationalBezierPatch;
+use glam::DVec2;
+
+/// Which Newton iteration.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum NewtonVariant {
+    /// Jacobian recomputed every step (the paper's "original" Newton).
+    Full,
+    /// Jacobian fixed at the starting point ("simple" Newton).
+    Simple,
+}
+
+/// Newton's parameters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NewtonOptions {
+    /// Full or simple Newton.
+    pub variant: NewtonVariant,
+    /// Mn: the most iterations allowed.
+    pub max_iterations: u32,
+    /// Cv: convergence tolerance on `|Δu| + |Δv|`.
+    pub tolerance: f64,
+}
+
+impl Default for NewtonOptions {
+    fn default() -> Self {
+        NewtonOptions {
+            variant: NewtonVariant::Full,
+            max_iterations: 8,
+            tolerance: 1e-4,
+        }
+    }
+}
+
+/// How a Newton run ended.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum NewtonOutcome {
+    /// (a) converged to a root after this many iterations.
+    Converged(PatchHit, u32),
+    /// (b) no convergence within `Mn` iterations.
+    MaxIterations,
+    /// (c) ill-conditioned Jacobian.
+    IllConditioned,
+    /// (d) the iterate left `[0, 1]²`.
+    LeftDomain,
+}
+
+/// Run Newton from `start = (u, v)` on `patch` for the ray whose frame is `frame`.
+///
+/// A step that lands the iterate on the domain boundary by rounding is
+/// clamped; one that leaves it by more than the tolerance ends the run (d).
+/// Convergence (a) also requires the residual to be consistent with the
+/// parameter tolerance, so a stall at a near-miss is never reported as a hit.
+pub fn newton(
+    patch: &RationalBezierPatch,
+    frame: &RayFrame,
+    start: (f64, f64),
+    opts: &NewtonOptions,
+) -> NewtonOutcome {
+    let (mut u, mut v) = start;
+    if !(u.is_finite() && v.is_finite()) {
+        return NewtonOutcome::LeftDomain;
+    }
+    u = u.clamp(0.0, 1.0);
+    v = v.clamp(0.0, 1.0);
+    let cv = opts.tolerance;
+    let mut fixed: Option<(DVec2, DVec2, f64)> = None;
+    for k in 1..=opts.max_iterations {
+        let (p, pu, pv) = patch.first_derivatives(u, v);
+        let q = p - frame.o;
+        let f = DVec2::new(frame.n1.dot(q), frame.n2.dot(q));
+        let (fu, fv, det) = match (opts.variant, fixed) {
+            (NewtonVariant::Simple, Some(j)) => j,
+            _ => {
+                let fu = DVec2::new(frame.n1.dot(pu), frame.n2.dot(pu));
+                let fv = DVec2::new(frame.n1.dot(pv), frame.n2.dot(pv));
+                let det = fu.x * fv.y - fu.y * fv.x;
+                // (c) relative to the tangents' own lengths: singular at
+                // silhouettes (ray in the tangent plane) and at poles.
+                if !(det.abs() > 1e-8 * fu.length() * fv.length()) {
+                    return NewtonOutcome::IllConditioned;
+                }
+                fixed = Some((fu, fv, det));
+                (fu, fv, det)
+            }
+        };
+        let du = -(fv.y * f.x - fv.x * f.y) / det;
+        let dv = -(fu.x * f.y - fu.y * f.x) / det;
+        let (nu, nv) = (u + du, v + dv);
+        // (d) outside the parametric interval (rounding onto the edge is fine).
+        let slack = 1e-12;
+        if !(nu >= -slack && nu <= 1.0 + slack && nv >= -slack && nv <= 1.0 + slack) {
+            return NewtonOutcome::LeftDomain;
+        }
+        u = nu.clamp(0.0, 1.0);
+        v = nv.clamp(0.0, 1.0);
+        // (a) converged: the step is within Cv, and the residual before it
+        // was no larger than what such a step can remove.
+        if du.abs() + dv.abs() <= cv {
+            let reach = (fu.length() + fv.length()) * (du.abs() + dv.abs()) * 4.0;
+            if f.length() > reach.max(1e-12 * (fu.length() + fv.length())) {
+                return NewtonOutcome::MaxIterations;
+            }
+            let p = patch.eval(u, v);
+            let t = frame.dt.dot(p - frame.o);
+            return NewtonOutcome::Converged(PatchHit { t, u, v }, k);
+        }
+    }
+    NewtonOutcome::MaxIterations
+}
