@@ -223,14 +223,18 @@ impl ExactAccel {
                 }
             }
         }
-        let r = Ray { tmax, ..*ray };
-        let h = clip_patch(
-            patch,
-            &r,
+        // No seed, or Newton failed: Bézier clipping, on the flat sub-patches
+        // whose slab boxes the ray enters (the grid finds them; a ray that
+        // enters the patch's box but none of them costs no clipping at all).
+        let h = self.grids[p as usize].closest_on_segment(
+            ray,
+            ray.tmin,
+            tmax,
+            None,
             self.opts.tolerance,
-            Query::Closest,
             &mut ctx.clip,
             &mut ctx.stats.clip,
+            &mut ctx.stats.grid,
         )?;
         ctx.stats.hybrid.clip_hits += 1;
         ctx.cur_seeds.push((
