@@ -22,6 +22,8 @@ enum Command {
     Convert(cli::convert::ConvertCommand),
     /// Intersect rays read from a JSON-lines file with a scene.
     TraceRays(cli::trace_rays::TraceRaysArgs),
+    /// The paper's Tables 1 and 2: pure clipping against the hybrid, side by side.
+    Bench(cli::bench::BenchArgs),
 }
 
 fn main() -> ExitCode {
@@ -30,6 +32,7 @@ fn main() -> ExitCode {
         Command::Info(a) => cli::info::run(a),
         Command::Convert(c) => cli::convert::run(c),
         Command::TraceRays(a) => cli::trace_rays::run(a),
+        Command::Bench(a) => cli::bench::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,201 @@
+//! `patchtrace bench SCENE`: the paper's Tables 1 and 2, measured side by
+//! side in one run (pure Bézier clipping against the hybrid, alternating,
+//! median of several repetitions).
+
+use anyhow::Context;
+use patchtrace::accel::{
+    Accelerator, ExactAccel, ExactOptions, Hit, Method, TraceContext, TraceStats,
+};
+use patchtrace::geometry::Ray;
+use patchtrace::intersect::NewtonVariant;
+use patchtrace::scene::{load_scene, write_atomically, LoadOptions, Scene};
+use rayon::prelude::*;
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Arguments of `bench`.
+#[derive(clap::Args)]
+pub struct BenchArgs {
+    /// Scene file (.bpt, .gltf or .glb).
+    pub scene: PathBuf,
+    /// Image width (primary rays, one per pixel centre).
+    #[arg(long, default_value_t = 512)]
+    pub width: usize,
+    /// Image height.
+    #[arg(long, default_value_t = 512)]
+    pub height: usize,
+    /// Repetitions of each method (the median time is reported).
+    #[arg(long, default_value_t = 5)]
+    pub reps: usize,
+    /// Convergence tolerance Cv.
+    #[arg(long, default_value_t = 1e-4)]
+    pub tolerance: f64,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Also write the figures as JSON.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Let the scene reference files outside its folder.
+    #[arg(long)]
+    pub allow_external_files: bool,
+}
+
+/// Primary rays through pixel centres, one scanline per image row.
+pub fn camera_rays(scene: &Scene, width: usize, height: usize) -> Vec<Vec<Ray>> {
+    let cam = scene.camera_or_framing();
+    let aspect = width as f64 / height as f64;
+    (0..height)
+        .map(|y| {
+            (0..width)
+                .map(|x| {
+                    let nx = 2.0 * (x as f64 + 0.5) / width as f64 - 1.0;
+                    let ny = 1.0 - 2.0 * (y as f64 + 0.5) / height as f64;
+                    Ray::new(cam.position, cam.direction(nx, ny, aspect))
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// One timed pass over all scanlines: seconds, counters, hit count.
+fn pass(accel: &ExactAccel, lines: &[Vec<Ray>]) -> (f64, TraceStats, usize) {
+    let t = Instant::now();
+    let per_line: Vec<(TraceStats, usize)> = lines
+        .par_iter()
+        .map_init(TraceContext::default, |ctx, rays| {
+            ctx.stats = TraceStats::default();
+            let mut hits: Vec<Option<Hit>> = vec![None; rays.len()];
+            accel.closest_hits(rays, &mut hits, ctx);
+            (ctx.stats, hits.iter().filter(|h| h.is_some()).count())
+        })
+        .collect();
+    let secs = t.elapsed().as_secs_f64();
+    let mut s = TraceStats::default();
+    let mut n = 0;
+    for (st, h) in &per_line {
+        s.add(st);
+        n += h;
+    }
+    (secs, s, n)
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(|a, b| a.total_cmp(b));
+    v[v.len() / 2]
+}
+
+/// Run the benchmark.
+pub fn run(a: BenchArgs) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        a.width > 0 && a.height > 0 && a.reps > 0,
+        "width, height and reps must be positive"
+    );
+    let scene = load_scene(
+        &a.scene,
+        &LoadOptions {
+            allow_external_files: a.allow_external_files,
+        },
+    )?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(a.threads.unwrap_or(0))
+        .build()
+        .context("cannot start the thread pool")?;
+    let lines = camera_rays(&scene, a.width, a.height);
+    let opts = |method| ExactOptions {
+        method,
+        tolerance: a.tolerance,
+        newton: NewtonVariant::Full,
+        ..ExactOptions::default()
+    };
+    let t = Instant::now();
+    let clip = ExactAccel::new(&scene, opts(Method::Clip));
+    let clip_setup = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let hybrid = ExactAccel::new(&scene, opts(Method::Hybrid));
+    let hybrid_setup = t.elapsed().as_secs_f64();
+
+    // Alternate the two methods so drift on a shared machine hits both alike.
+    let (mut tc, mut th) = (Vec::new(), Vec::new());
+    let (mut sc, mut sh) = (TraceStats::default(), TraceStats::default());
+    let (mut hc, mut hh) = (0, 0);
+    pool.install(|| {
+        for _ in 0..a.reps {
+            let (t1, s1, n1) = pass(&clip, &lines);
+            let (t2, s2, n2) = pass(&hybrid, &lines);
+            tc.push(t1);
+            th.push(t2);
+            (sc, sh, hc, hh) = (s1, s2, n1, n2);
+        }
+    });
+    let (mc, mh) = (median(&mut tc), median(&mut th));
+    let rays = a.width * a.height;
+    let h = &sh.hybrid;
+    let conv = h.newton_converged as f64 / h.newton_calls.max(1) as f64;
+    let iters = h.newton_iterations as f64 / h.newton_converged.max(1) as f64;
+
+    println!(
+        "scene {}  {}x{} primary rays, Cv {:e}, {} threads, median of {}",
+        a.scene.display(),
+        a.width,
+        a.height,
+        a.tolerance,
+        pool.current_num_threads(),
+        a.reps
+    );
+    println!("hits: clip {hc}, hybrid {hh}");
+    println!();
+    println!("Table 1 (hybrid, primary rays)");
+    println!("  Newton calls          {:>10}", h.newton_calls);
+    println!("  Conv./Call            {:>9.1}%", 100.0 * conv);
+    println!("  Closest               {:>10}", h.closest);
+    println!("  Not closest           {:>10}", h.not_closest);
+    println!("  Av. iterations/pt     {:>10.2}", iters);
+    println!("  Bezier clipping pts   {:>10}", h.clip_hits);
+    println!();
+    println!("Table 2 (primary rays)");
+    println!("  method        Newton pts   clipping pts   time (s)   Mrays/s");
+    println!(
+        "  hybrid        {:>10}   {:>12}   {:>8.4}   {:>7.2}",
+        h.newton_converged,
+        sh.clip.hits,
+        mh,
+        rays as f64 / mh / 1e6
+    );
+    println!(
+        "  pure clipping {:>10}   {:>12}   {:>8.4}   {:>7.2}",
+        0,
+        sc.clip.hits,
+        mc,
+        rays as f64 / mc / 1e6
+    );
+    println!("  speed-up      {:>10.2}x", mc / mh);
+    println!("  setup (s)     clip {clip_setup:.4}, hybrid {hybrid_setup:.4} (obstruction grids)");
+    if hc != hh {
+        eprintln!(
+            "warning: the methods disagree on {} hits",
+            (hc as i64 - hh as i64).abs()
+        );
+    }
+    if let Some(path) = &a.json {
+        let v = serde_json::json!({
+            "version": 1,
+            "scene": a.scene.display().to_string(),
+            "width": a.width, "height": a.height, "tolerance": a.tolerance,
+            "threads": pool.current_num_threads(), "reps": a.reps,
+            "table1": {
+                "newton_calls": h.newton_calls, "newton_converged": h.newton_converged,
+                "conv_per_call": conv, "closest": h.closest, "not_closest": h.not_closest,
+                "avg_iterations": iters, "clip_hits": h.clip_hits,
+            },
+            "table2": {
+                "hybrid": {"newton_points": h.newton_converged, "clip_points": sh.clip.hits, "seconds": mh, "setup_seconds": hybrid_setup, "hits": hh},
+                "clip": {"clip_points": sc.clip.hits, "seconds": mc, "setup_seconds": clip_setup, "hits": hc},
+                "speedup": mc / mh,
+            },
+            "times": {"clip": tc, "hybrid": th},
+        });
+        write_atomically(path, serde_json::to_string_pretty(&v)?.as_bytes())?;
+    }
+    Ok(())
+}
