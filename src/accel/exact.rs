@@ -157,6 +157,15 @@ impl ExactAccel {
     ) -> Option<PatchHit> {
         let patch = &self.patches[p as usize].patch;
         let seed = ctx.prev_seeds.iter().find(|s| s.0 == p).map(|s| s.1);
+        // A seed extrapolated out of the patch means the ray has left it
+        // (Fig. 7): Newton would end by (d) at once, so clipping goes first.
+        let seed = seed.filter(|s| match s.prev {
+            Some((pu, pv)) => {
+                let (x, y) = (2.0 * s.u - pu, 2.0 * s.v - pv);
+                (-0.01..=1.01).contains(&x) && (-0.01..=1.01).contains(&y)
+            }
+            None => true,
+        });
         if let Some(seed) = seed {
             // Fig. 7: P_i after clipping, P_i + (P_i − P_{i−1}) after Newton.
             let start = match seed.prev {

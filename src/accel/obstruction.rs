@@ -151,7 +151,7 @@ impl SlabBox {
 const SLOPE_SAFETY: f64 = 4.0;
 
 /// A sub-patch is flat when its slab is this thin relative to its width.
-const FLATNESS: f64 = 0.05;
+const FLATNESS: f64 = 0.1;
 
 /// Never split a patch into more than this many sub-patches per direction.
 const MAX_SPLIT_DEPTH: u32 = 6;
@@ -186,6 +186,9 @@ enum Node {
 #[derive(Clone, Debug)]
 pub struct ObstructionGrid {
     subs: Vec<FlatSubPatch>,
+    /// The subs' slab boxes again, contiguous: the grid walk reads only these
+    /// until a box is entered.
+    slabs: Vec<SlabBox>,
     tree: Vec<Node>,
     bounds: Aabb,
     dims: [usize; 3],
@@ -251,6 +254,7 @@ impl ObstructionGrid {
             }
         }
         ObstructionGrid {
+            slabs: subs.iter().map(|s| s.slab).collect(),
             subs,
             tree,
             bounds,
@@ -272,6 +276,7 @@ impl ObstructionGrid {
             .iter()
             .map(|s| std::mem::size_of::<FlatSubPatch>() + s.patch.homogeneous_points().len() * 32)
             .sum::<usize>()
+            + self.slabs.len() * std::mem::size_of::<SlabBox>()
             + self.tree.len() * std::mem::size_of::<Node>()
             + (self.cell_start.len() + self.cell_items.len()) * 4
     }
@@ -333,7 +338,7 @@ impl ObstructionGrid {
                 delta[k] = -self.cell[k] * inv_d[k];
             }
         }
-        let own_skip = own.filter(|&s| self.subs[s].slab.single_crossing(ray.d));
+        let own_skip = own.filter(|&s| self.slabs[s].single_crossing(ray.d));
         if own.is_some() {
             if own_skip.is_some() {
                 counters.own_skipped += 1;
@@ -358,11 +363,11 @@ impl ObstructionGrid {
                     tested[ntested] = s;
                 }
                 ntested += 1;
-                let sub = &self.subs[s as usize];
                 counters.slab_tests += 1;
-                if sub.slab.ray_interval(ray, t0, tmax).is_none() {
+                if self.slabs[s as usize].ray_interval(ray, t0, tmax).is_none() {
                     continue;
                 }
+                let sub = &self.subs[s as usize];
                 counters.sub_clips += 1;
                 let rr = Ray {
                     tmin: t0,

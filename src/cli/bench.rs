@@ -39,6 +39,9 @@ pub struct BenchArgs {
     /// Let the scene reference files outside its folder.
     #[arg(long)]
     pub allow_external_files: bool,
+    /// Time only the hybrid (for profiling); tables then omit clipping.
+    #[arg(long)]
+    pub hybrid_only: bool,
 }
 
 /// Primary rays through pixel centres, one scanline per image row.
@@ -121,7 +124,11 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
     let (mut hc, mut hh) = (0, 0);
     pool.install(|| {
         for _ in 0..a.reps {
-            let (t1, s1, n1) = pass(&clip, &lines);
+            let (t1, s1, n1) = if a.hybrid_only {
+                (f64::NAN, TraceStats::default(), 0)
+            } else {
+                pass(&clip, &lines)
+            };
             let (t2, s2, n2) = pass(&hybrid, &lines);
             tc.push(t1);
             th.push(t2);

@@ -112,8 +112,30 @@ pub fn newton(
             if f.length() > reach.max(1e-12 * (fu.length() + fv.length())) {
                 return NewtonOutcome::MaxIterations;
             }
-            let p = patch.eval(u, v);
-            let t = frame.dt.dot(p - frame.o);
+            // Beyond the paper: one more step with the same Jacobian rule, so
+            // the reported point carries the next order of accuracy (Cv⁴ for
+            // full Newton) at the cost of one evaluation; it is not counted.
+            let (p, pu, pv) = patch.first_derivatives(u, v);
+            let q = p - frame.o;
+            let f = DVec2::new(frame.n1.dot(q), frame.n2.dot(q));
+            let (fu, fv, det) = match opts.variant {
+                NewtonVariant::Simple => (fu, fv, det),
+                NewtonVariant::Full => {
+                    let fu = DVec2::new(frame.n1.dot(pu), frame.n2.dot(pu));
+                    let fv = DVec2::new(frame.n1.dot(pv), frame.n2.dot(pv));
+                    (fu, fv, fu.x * fv.y - fu.y * fv.x)
+                }
+            };
+            let (ru, rv) = (
+                u - (fv.y * f.x - fv.x * f.y) / det,
+                v - (fu.x * f.y - fu.y * f.x) / det,
+            );
+            if det != 0.0 && (0.0..=1.0).contains(&ru) && (0.0..=1.0).contains(&rv) {
+                let p = patch.eval(ru, rv);
+                let t = frame.dt.dot(p - frame.o);
+                return NewtonOutcome::Converged(PatchHit { t, u: ru, v: rv }, k);
+            }
+            let t = frame.dt.dot(q);
             return NewtonOutcome::Converged(PatchHit { t, u, v }, k);
         }
     }
