@@ -42,6 +42,10 @@ pub struct BenchArgs {
     /// Time only the hybrid (for profiling); tables then omit clipping.
     #[arg(long)]
     pub hybrid_only: bool,
+    /// Also print the paper's Table 5: full and simple Newton at each of
+    /// these tolerances, with the hit error against clipping at 1e-12.
+    #[arg(long, value_delimiter = ',')]
+    pub tolerances: Vec<f64>,
 }
 
 /// Primary rays through pixel centres, one scanline per image row.
@@ -63,24 +67,140 @@ pub fn camera_rays(scene: &Scene, width: usize, height: usize) -> Vec<Vec<Ray>> 
 
 /// One timed pass over all scanlines: seconds, counters, hit count.
 fn pass(accel: &ExactAccel, lines: &[Vec<Ray>]) -> (f64, TraceStats, usize) {
+    let (secs, s, hits) = pass_hits(accel, lines);
+    (
+        secs,
+        s,
+        hits.iter().flatten().filter(|h| h.is_some()).count(),
+    )
+}
+
+/// One timed pass returning every hit, scanline by scanline.
+fn pass_hits(accel: &ExactAccel, lines: &[Vec<Ray>]) -> (f64, TraceStats, Vec<Vec<Option<Hit>>>) {
     let t = Instant::now();
-    let per_line: Vec<(TraceStats, usize)> = lines
+    let per_line: Vec<(TraceStats, Vec<Option<Hit>>)> = lines
         .par_iter()
         .map_init(TraceContext::default, |ctx, rays| {
             ctx.stats = TraceStats::default();
             let mut hits: Vec<Option<Hit>> = vec![None; rays.len()];
             accel.closest_hits(rays, &mut hits, ctx);
-            (ctx.stats, hits.iter().filter(|h| h.is_some()).count())
+            (ctx.stats, hits)
         })
         .collect();
     let secs = t.elapsed().as_secs_f64();
     let mut s = TraceStats::default();
-    let mut n = 0;
-    for (st, h) in &per_line {
-        s.add(st);
-        n += h;
+    let mut all = Vec::with_capacity(per_line.len());
+    for (st, h) in per_line {
+        s.add(&st);
+        all.push(h);
     }
-    (secs, s, n)
+    (secs, s, all)
+}
+
+/// Hit-point error against a reference, relative to the scene diagonal:
+/// (max, mean) over rays both hit, and the number of hit/miss disagreements.
+fn hit_error(
+    accel: &ExactAccel,
+    reference: &ExactAccel,
+    lines: &[Vec<Ray>],
+    hits: &[Vec<Option<Hit>>],
+    refs: &[Vec<Option<Hit>>],
+    diag: f64,
+) -> (f64, f64, usize) {
+    let (mut max, mut sum, mut n, mut mismatch) = (0.0f64, 0.0, 0usize, 0usize);
+    for ((rays, a), b) in lines.iter().zip(hits).zip(refs) {
+        for ((r, x), y) in rays.iter().zip(a).zip(b) {
+            match (x, y) {
+                (Some(x), Some(y)) => {
+                    let e =
+                        (accel.interaction(r, x).p - reference.interaction(r, y).p).length() / diag;
+                    max = max.max(e);
+                    sum += e;
+                    n += 1;
+                }
+                (None, None) => {}
+                _ => mismatch += 1,
+            }
+        }
+    }
+    (max, sum / n.max(1) as f64, mismatch)
+}
+
+/// The paper's Table 5: primary rays with full and simple Newton at each
+/// tolerance, timed side by side, with the hit error against clipping at 1e-12.
+fn table5(
+    scene: &Scene,
+    lines: &[Vec<Ray>],
+    a: &BenchArgs,
+    pool: &rayon::ThreadPool,
+) -> serde_json::Value {
+    let diag = scene.bounds().diagonal().max(f64::MIN_POSITIVE);
+    let reference = ExactAccel::new(
+        scene,
+        ExactOptions {
+            method: Method::Clip,
+            tolerance: 1e-12,
+            ..ExactOptions::default()
+        },
+    );
+    let refs = pool.install(|| pass_hits(&reference, lines).2);
+    println!();
+    println!(
+        "Table 5 (primary rays; error = hit-point distance to clipping at 1e-12, / scene diagonal)"
+    );
+    println!("  tolerance  Newton   Conv./Call  iterations   time (s)   max error   mean error  mismatches");
+    let mut rows = Vec::new();
+    for &tol in &a.tolerances {
+        let accels: Vec<(NewtonVariant, ExactAccel)> = [NewtonVariant::Full, NewtonVariant::Simple]
+            .into_iter()
+            .map(|v| {
+                let o = ExactOptions {
+                    method: Method::Hybrid,
+                    tolerance: tol,
+                    newton: v,
+                    ..ExactOptions::default()
+                };
+                (v, ExactAccel::new(scene, o))
+            })
+            .collect();
+        // Alternate the variants, median time.
+        let mut times = vec![Vec::new(); 2];
+        let mut last = Vec::new();
+        pool.install(|| {
+            for _ in 0..a.reps {
+                last.clear();
+                for (k, (_, acc)) in accels.iter().enumerate() {
+                    let (t, st, hits) = pass_hits(acc, lines);
+                    times[k].push(t);
+                    last.push((st, hits));
+                }
+            }
+        });
+        for (k, (variant, acc)) in accels.iter().enumerate() {
+            let (st, hits) = &last[k];
+            let h = &st.hybrid;
+            let conv = h.newton_converged as f64 / h.newton_calls.max(1) as f64;
+            let iters = h.newton_iterations as f64 / h.newton_converged.max(1) as f64;
+            let secs = median(&mut times[k]);
+            let (emax, emean, mism) = hit_error(acc, &reference, lines, hits, &refs, diag);
+            println!(
+                "  {tol:>9.0e}  {:<7} {:>9.1}%  {:>10.2}  {:>9.4}  {:>10.2e}  {:>10.2e}  {:>10}",
+                format!("{variant:?}"),
+                100.0 * conv,
+                iters,
+                secs,
+                emax,
+                emean,
+                mism
+            );
+            rows.push(serde_json::json!({
+                "tolerance": tol, "newton": format!("{variant:?}"), "conv_per_call": conv,
+                "avg_iterations": iters, "seconds": secs, "hit_error_max": emax,
+                "hit_error_mean": emean, "hit_mismatches": mism,
+            }));
+        }
+    }
+    serde_json::Value::Array(rows)
 }
 
 fn median(v: &mut [f64]) -> f64 {
@@ -184,8 +304,14 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
             (hc as i64 - hh as i64).abs()
         );
     }
+    let t5 = if a.tolerances.is_empty() {
+        serde_json::Value::Null
+    } else {
+        table5(&scene, &lines, &a, &pool)
+    };
     if let Some(path) = &a.json {
         let v = serde_json::json!({
+            "table5": t5,
             "version": 1,
             "scene": a.scene.display().to_string(),
             "width": a.width, "height": a.height, "tolerance": a.tolerance,
