@@ -8,6 +8,7 @@
 pub mod accel;
 pub mod geometry;
 pub mod intersect;
+pub mod render;
 pub mod scene;
 pub mod surface;
 pub mod tessellate;

@@ -1,0 +1,103 @@
+//! The pinhole camera as the renderer uses it: image size and pixel → ray.
+
+use crate::geometry::Ray;
+use crate::scene::Camera;
+
+/// The image size used when neither width nor height is given and the camera
+/// fixes no aspect ratio (and the width when only the aspect is known).
+pub const DEFAULT_SIZE: u32 = 512;
+
+/// The image size from the requested width and height and the camera's
+/// aspect ratio (width / height), if it has one.
+///
+/// * both given: as given;
+/// * one given: the other from the aspect ratio (rounded, at least 1), or
+///   [`DEFAULT_SIZE`] without one;
+/// * none given: width [`DEFAULT_SIZE`], height from the aspect ratio, or
+///   [`DEFAULT_SIZE`] × [`DEFAULT_SIZE`] without one, so that the default
+///   image frames the scene as its camera intends.
+///
+/// A non-finite or non-positive aspect ratio counts as none.
+///
+/// ```
+/// use patchtrace::render::image_size;
+/// assert_eq!(image_size(None, None, Some(4.0 / 3.0)), (512, 384));
+/// assert_eq!(image_size(None, Some(300), Some(4.0 / 3.0)), (400, 300));
+/// assert_eq!(image_size(Some(640), None, None), (640, 512));
+/// assert_eq!(image_size(None, None, None), (512, 512));
+/// ```
+pub fn image_size(width: Option<u32>, height: Option<u32>, aspect: Option<f64>) -> (u32, u32) {
+    let aspect = aspect.filter(|a| a.is_finite() && *a > 0.0);
+    let from_w = |w: u32| match aspect {
+        Some(a) => ((w as f64 / a).round() as u32).max(1),
+        None => DEFAULT_SIZE,
+    };
+    let from_h = |h: u32| match aspect {
+        Some(a) => ((h as f64 * a).round().min(u32::MAX as f64) as u32).max(1),
+        None => DEFAULT_SIZE,
+    };
+    match (width, height) {
+        (Some(w), Some(h)) => (w, h),
+        (Some(w), None) => (w, from_w(w)),
+        (None, Some(h)) => (from_h(h), h),
+        (None, None) => (DEFAULT_SIZE, from_w(DEFAULT_SIZE)),
+    }
+}
+
+/// A camera bound to an image size: turns film positions into primary rays.
+///
+/// The projection uses the image's own aspect ratio (width / height) with the
+/// camera's vertical field of view, so pixels are square even when the image
+/// size does not match the camera's declared aspect ratio.
+#[derive(Clone, Debug)]
+pub struct RenderCamera {
+    camera: Camera,
+    width: u32,
+    height: u32,
+    aspect: f64,
+}
+
+impl RenderCamera {
+    /// Bind `camera` to a `width` × `height` image.
+    ///
+    /// # Panics
+    /// If `width` or `height` is zero.
+    pub fn new(camera: &Camera, width: u32, height: u32) -> Self {
+        assert!(width > 0 && height > 0, "empty image {width}x{height}");
+        RenderCamera {
+            camera: camera.clone(),
+            width,
+            height,
+            aspect: width as f64 / height as f64,
+        }
+    }
+
+    /// The camera.
+    pub fn camera(&self) -> &Camera {
+        &self.camera
+    }
+
+    /// Image width in pixels.
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    /// Image height in pixels.
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// The primary ray through film position `(x, y)`, in pixels from the
+    /// image's top-left corner (pixel `(i, j)` covers `[i, i+1] × [j, j+1]`,
+    /// its centre is `(i + ½, j + ½)`). The direction is unit length, so `t`
+    /// is the distance from the eye; the ray covers `(0, ∞)`.
+    #[inline]
+    pub fn ray(&self, x: f64, y: f64) -> Ray {
+        let ndc_x = 2.0 * x / self.width as f64 - 1.0;
+        let ndc_y = 1.0 - 2.0 * y / self.height as f64;
+        Ray::new(
+            self.camera.position,
+            self.camera.direction(ndc_x, ndc_y, self.aspect),
+        )
+    }
+}

@@ -1,0 +1,268 @@
+//! The renderer: a Whitted ray tracer over any [`Accelerator`], parallel over
+//! scanlines, with deterministic output for every thread count.
+//!
+//! Each image row is one job: its camera rays (all samples of all its pixels,
+//! ordered along x) go to [`Accelerator::closest_hits`] as one scanline batch,
+//! so a coherent backend can follow the scanline; then every sample is shaded
+//! by the [`Whitted`] integrator, whose reflection, refraction and shadow rays
+//! go through the `*_from` queries that know their origin hit. Rows run on a
+//! local rayon pool, each worker with its own [`TraceContext`]; rows come
+//! back in order and their counters are summed in row order.
+//!
+//! ```
+//! use patchtrace::accel::{ExactAccel, ExactOptions};
+//! use patchtrace::render::{render, RenderOptions};
+//! use patchtrace::scene::Scene;
+//! let scene = Scene { materials: vec![Default::default()], ..Scene::default() };
+//! let accel = ExactAccel::new(&scene, ExactOptions::default());
+//! let opts = RenderOptions { width: 4, height: 3, spp: 1, ..RenderOptions::default() };
+//! let out = render(&scene, &accel, &scene.camera_or_framing(), &opts, None).unwrap();
+//! assert_eq!(out.film.rgb.len(), 12);
+//! assert_eq!(out.stats.rays.camera, 12);
+//! ```
+//!
+//! [`TraceContext`]: crate::accel::TraceContext
+
+mod camera;
+mod film;
+mod integrator;
+pub mod light;
+pub mod material;
+mod output;
+mod progress;
+mod sampler;
+pub mod spawn;
+mod stats;
+
+pub use camera::{image_size, RenderCamera, DEFAULT_SIZE};
+pub use film::{encode_srgb8, linear_to_srgb, Film, PixelValue};
+pub use integrator::{Background, CameraSample, ThreadState, Whitted, MIN_WEIGHT};
+pub use output::{write_atomically, write_image, ImageFormat, OutputError};
+pub use progress::Progress;
+pub use sampler::{centre_sample, pixel_samples};
+pub use stats::{AccelTime, RayCounts, RayKind, RenderStats};
+
+use crate::accel::{Accelerator, Hit, TraceStats};
+use crate::geometry::Ray;
+use crate::scene::{Camera, Scene};
+use rayon::prelude::*;
+use std::time::Instant;
+
+/// How to render.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RenderOptions {
+    /// Image width in pixels.
+    pub width: u32,
+    /// Image height in pixels.
+    pub height: u32,
+    /// Samples per pixel (see [`pixel_samples`]).
+    pub spp: u32,
+    /// Longest path in rays: 1 traces camera (and shadow) rays only, 3 allows
+    /// two bounces.
+    pub max_depth: u32,
+    /// Worker threads; `None` for rayon's default (one per core).
+    pub threads: Option<usize>,
+    /// Jitter samples within their strata (by a fixed per-pixel hash).
+    pub jitter: bool,
+    /// Constant ambient radiance, times the diffuse albedo.
+    pub ambient: f64,
+    /// What rays that leave the scene see.
+    pub background: Background,
+}
+
+impl Default for RenderOptions {
+    /// 512 × 512, 4 samples per pixel (jittered 2 × 2), depth 3, all cores,
+    /// ambient 0.03, the default grey-blue background.
+    fn default() -> Self {
+        RenderOptions {
+            width: DEFAULT_SIZE,
+            height: DEFAULT_SIZE,
+            spp: 4,
+            max_depth: 3,
+            threads: None,
+            jitter: true,
+            ambient: 0.03,
+            background: Background::default(),
+        }
+    }
+}
+
+/// Why a render could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    /// Zero width, height, samples or depth, or a non-finite ambient term.
+    #[error("invalid render options: {0}")]
+    Options(String),
+    /// The worker pool could not be started.
+    #[error("cannot start {threads} worker threads: {source}")]
+    Threads {
+        /// Threads asked for.
+        threads: usize,
+        /// The pool's error.
+        source: rayon::ThreadPoolBuildError,
+    },
+}
+
+/// A finished render.
+#[derive(Clone, Debug)]
+pub struct RenderOutput {
+    /// The image and its channels.
+    pub film: Film,
+    /// Counters and timings.
+    pub stats: RenderStats,
+}
+
+/// One row's pixels and counters.
+struct Row {
+    pixels: Vec<PixelValue>,
+    rays: RayCounts,
+    trace: TraceStats,
+    time: AccelTime,
+    nonfinite: u64,
+}
+
+/// Render `scene` through `accel` from `camera`. `on_row` is called once for
+/// every finished row (from worker threads), e.g. to advance a progress bar.
+///
+/// The image depends only on the scene, the camera and the options other than
+/// `threads`: it is bit-identical for every thread count.
+///
+/// # Errors
+/// [`RenderError::Options`] for a zero size, sample count or depth, or a
+/// non-finite ambient term; [`RenderError::Threads`] when the worker pool
+/// cannot be started.
+pub fn render(
+    scene: &Scene,
+    accel: &dyn Accelerator,
+    camera: &Camera,
+    opts: &RenderOptions,
+    on_row: Option<&(dyn Fn() + Sync)>,
+) -> Result<RenderOutput, RenderError> {
+    if opts.width == 0 || opts.height == 0 {
+        return Err(RenderError::Options(format!(
+            "image size {}x{} is empty",
+            opts.width, opts.height
+        )));
+    }
+    if opts.spp == 0 || opts.max_depth == 0 {
+        return Err(RenderError::Options(
+            "samples per pixel and depth must be at least 1".into(),
+        ));
+    }
+    if !opts.ambient.is_finite() {
+        return Err(RenderError::Options(
+            "the ambient term must be finite".into(),
+        ));
+    }
+    let mut builder = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = opts.threads {
+        builder = builder.num_threads(n);
+    }
+    let pool = builder.build().map_err(|source| RenderError::Threads {
+        threads: opts.threads.unwrap_or(0),
+        source,
+    })?;
+    let threads = pool.current_num_threads();
+    let cam = RenderCamera::new(camera, opts.width, opts.height);
+    let whitted = Whitted::new(scene, accel, opts.max_depth, opts.ambient, opts.background);
+
+    let start = Instant::now();
+    let rows: Vec<Row> = pool.install(|| {
+        (0..opts.height)
+            .into_par_iter()
+            .map_init(
+                || ThreadState::new(opts.max_depth),
+                |st, y| {
+                    let row = render_row(&whitted, accel, &cam, opts, y, st);
+                    if let Some(f) = on_row {
+                        f();
+                    }
+                    row
+                },
+            )
+            .collect()
+    });
+    let render_time = start.elapsed();
+
+    let mut stats = RenderStats {
+        width: opts.width,
+        height: opts.height,
+        spp: opts.spp,
+        max_depth: opts.max_depth,
+        threads,
+        rays: RayCounts::new(opts.max_depth),
+        render_time,
+        ..RenderStats::default()
+    };
+    for r in &rows {
+        stats.rays.add(&r.rays);
+        stats.trace.add(&r.trace);
+        stats.accel_time.add(&r.time);
+        stats.nonfinite_samples += r.nonfinite;
+    }
+    let film = Film::from_pixels(
+        opts.width,
+        opts.height,
+        rows.into_iter().flat_map(|r| r.pixels),
+    );
+    Ok(RenderOutput { film, stats })
+}
+
+/// Render image row `y`; the row's counters are taken out of `st` (its
+/// scratch buffers stay for the next row).
+fn render_row(
+    whitted: &Whitted<'_>,
+    accel: &dyn Accelerator,
+    cam: &RenderCamera,
+    opts: &RenderOptions,
+    y: u32,
+    st: &mut ThreadState,
+) -> Row {
+    let spp = opts.spp as usize;
+    let n = cam.width() as usize * spp;
+    let mut rays: Vec<Ray> = Vec::with_capacity(n);
+    let mut centre = Vec::with_capacity(cam.width() as usize);
+    let mut samples = Vec::with_capacity(spp);
+    for x in 0..cam.width() {
+        pixel_samples(x, y, opts.spp, opts.jitter, &mut samples);
+        centre.push(centre_sample(&samples));
+        for &(sx, sy) in &samples {
+            rays.push(cam.ray(x as f64 + sx, y as f64 + sy));
+        }
+    }
+    let mut hits: Vec<Option<Hit>> = vec![None; n];
+    st.rays.camera += n as u64;
+    let t0 = Instant::now();
+    accel.closest_hits(&rays, &mut hits, &mut st.ctx);
+    st.time.camera += t0.elapsed();
+
+    let mut nonfinite = 0;
+    let mut pixels = Vec::with_capacity(cam.width() as usize);
+    for (x, c) in centre.iter().enumerate() {
+        let mut sum = glam::DVec3::ZERO;
+        let mut px = PixelValue::MISS;
+        for s in 0..spp {
+            let k = x * spp + s;
+            let cs = whitted.camera_sample(&rays[k], hits[k], st);
+            if cs.radiance.is_finite() {
+                sum += cs.radiance;
+            } else {
+                nonfinite += 1;
+            }
+            if s == *c {
+                px.depth = cs.t as f32;
+                px.normal = cs.normal.as_vec3().to_array();
+                px.surface_id = cs.surface.map_or(-1.0, |i| i as f32);
+            }
+        }
+        px.rgb = (sum / spp as f64).as_vec3().to_array();
+        pixels.push(px);
+    }
+    Row {
+        pixels,
+        rays: std::mem::replace(&mut st.rays, RayCounts::new(opts.max_depth)),
+        trace: std::mem::take(&mut st.ctx.stats),
+        time: std::mem::take(&mut st.time),
+        nonfinite,
+    }
+}

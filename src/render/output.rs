@@ -1,0 +1,244 @@
+//! Writing rendered images: 8-bit sRGB PNG or linear float OpenEXR, always
+//! through a temporary file renamed into place, so the output path never
+//! holds a truncated image.
+
+use super::film::Film;
+use std::io::{Cursor, Write};
+use std::path::{Path, PathBuf};
+
+/// An image file format, chosen by extension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ImageFormat {
+    /// PNG, 8-bit sRGB RGB.
+    Png,
+    /// OpenEXR, 32-bit float: `R`, `G`, `B` (linear), `Z` (distance to the
+    /// first hit, `+∞` for misses), `N.x`, `N.y`, `N.z` (world-space shading
+    /// normal facing the camera) and `surface_id` (input surface index, −1 for
+    /// a miss or a triangle mesh).
+    Exr,
+}
+
+impl ImageFormat {
+    /// The format for `path`'s extension (`.png` or `.exr`, any case).
+    ///
+    /// # Errors
+    /// [`OutputError::UnknownFormat`] for any other extension.
+    pub fn from_path(path: &Path) -> Result<Self, OutputError> {
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .unwrap_or("")
+            .to_ascii_lowercase();
+        match ext.as_str() {
+            "png" => Ok(ImageFormat::Png),
+            "exr" => Ok(ImageFormat::Exr),
+            _ => Err(OutputError::UnknownFormat(path.to_path_buf())),
+        }
+    }
+}
+
+/// Why an output file could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum OutputError {
+    /// Neither `.png` nor `.exr`.
+    #[error("{0}: unknown image format (use .png or .exr)")]
+    UnknownFormat(PathBuf),
+    /// The image could not be encoded.
+    #[error("{path}: cannot encode the image: {message}")]
+    Encode {
+        /// The output path.
+        path: PathBuf,
+        /// The encoder's message.
+        message: String,
+    },
+    /// The file could not be written or moved into place.
+    #[error("{path}: {source}")]
+    Io {
+        /// The output path.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+}
+
+/// Write `film` to `path` in the format of its extension.
+///
+/// # Errors
+/// [`OutputError`] for an unknown extension, an encoder failure or an I/O
+/// failure; the file at `path` is then left as it was.
+pub fn write_image(film: &Film, path: &Path) -> Result<(), OutputError> {
+    let format = ImageFormat::from_path(path)?;
+    let encode = |message: String| OutputError::Encode {
+        path: path.to_path_buf(),
+        message,
+    };
+    let bytes = match format {
+        ImageFormat::Png => encode_png(film).map_err(encode)?,
+        ImageFormat::Exr => encode_exr(film).map_err(encode)?,
+    };
+    write_atomically(path, &bytes)
+}
+
+/// The film as PNG bytes (8-bit sRGB).
+pub(crate) fn encode_png(film: &Film) -> Result<Vec<u8>, String> {
+    use image::ImageEncoder;
+    let mut out = Vec::new();
+    image::codecs::png::PngEncoder::new(&mut out)
+        .write_image(
+            &film.to_srgb8(),
+            film.width,
+            film.height,
+            image::ExtendedColorType::Rgb8,
+        )
+        .map_err(|e| e.to_string())?;
+    Ok(out)
+}
+
+/// The film as OpenEXR bytes (one layer, 32-bit float channels).
+pub(crate) fn encode_exr(film: &Film) -> Result<Vec<u8>, String> {
+    use exr::prelude::*;
+    let size = (film.width as usize, film.height as usize);
+    let ch = |name: &str, v: Vec<f32>| AnyChannel::new(name, FlatSamples::F32(v));
+    let comp = |k: usize, src: &[[f32; 3]]| src.iter().map(|c| c[k]).collect::<Vec<f32>>();
+    let channels: SmallVec<[AnyChannel<FlatSamples>; 4]> = vec![
+        ch("R", comp(0, &film.rgb)),
+        ch("G", comp(1, &film.rgb)),
+        ch("B", comp(2, &film.rgb)),
+        ch("Z", film.depth.clone()),
+        ch("N.x", comp(0, &film.normal)),
+        ch("N.y", comp(1, &film.normal)),
+        ch("N.z", comp(2, &film.normal)),
+        ch("surface_id", film.surface_id.clone()),
+    ]
+    .into();
+    let layer = Layer::new(
+        size,
+        LayerAttributes::named("patchtrace"),
+        Encoding::SMALL_LOSSLESS,
+        AnyChannels::sort(channels),
+    );
+    let mut out = Cursor::new(Vec::new());
+    Image::from_layer(layer)
+        .write()
+        .to_buffered(&mut out)
+        .map_err(|e| e.to_string())?;
+    Ok(out.into_inner())
+}
+
+/// Write `bytes` to a temporary file next to `path` (`.NAME.tmpPID`), flush it
+/// to disk and rename it over `path`. On failure the temporary file is
+/// removed and `path` is left as it was.
+///
+/// # Errors
+/// [`OutputError::Io`] when creating, writing or renaming fails.
+pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
+    let io = |source| OutputError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let name = path
+        .file_name()
+        .ok_or_else(|| io(std::io::Error::other("the output path has no file name")))?;
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let mut tmp_name = std::ffi::OsString::from(".");
+    tmp_name.push(name);
+    tmp_name.push(format!(".tmp{}", std::process::id()));
+    let tmp = dir.join(tmp_name);
+    let result = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        drop(f);
+        std::fs::rename(&tmp, path)
+    })();
+    if let Err(e) = result {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(io(e));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::render::film::PixelValue;
+
+    fn film() -> Film {
+        Film::from_pixels(
+            3,
+            2,
+            (0..6).map(|k| PixelValue {
+                rgb: [k as f32 / 5.0, 0.5, 2.0],
+                depth: if k == 0 { f32::INFINITY } else { k as f32 },
+                normal: [0.0, 1.0, 0.0],
+                surface_id: k as f32 - 1.0,
+            }),
+        )
+    }
+
+    #[test]
+    fn formats_by_extension() {
+        assert_eq!(
+            ImageFormat::from_path(Path::new("a/b.PNG")).unwrap(),
+            ImageFormat::Png
+        );
+        assert_eq!(
+            ImageFormat::from_path(Path::new("b.exr")).unwrap(),
+            ImageFormat::Exr
+        );
+        assert!(ImageFormat::from_path(Path::new("b.jpg")).is_err());
+        assert!(ImageFormat::from_path(Path::new("b")).is_err());
+    }
+
+    #[test]
+    fn png_and_exr_round_trip() {
+        let f = film();
+        let png = encode_png(&f).unwrap();
+        let img = image::load_from_memory(&png).unwrap().to_rgb8();
+        assert_eq!(img.dimensions(), (3, 2));
+        assert_eq!(img.into_raw(), f.to_srgb8());
+
+        let exr_bytes = encode_exr(&f).unwrap();
+        use exr::prelude::{read, ReadChannels, ReadLayers};
+        let img = read()
+            .no_deep_data()
+            .largest_resolution_level()
+            .all_channels()
+            .first_valid_layer()
+            .all_attributes()
+            .from_buffered(Cursor::new(exr_bytes))
+            .unwrap();
+        let layer = &img.layer_data;
+        let get = |name: &str| -> Vec<f32> {
+            let c = layer
+                .channel_data
+                .list
+                .iter()
+                .find(|c| c.name.to_string() == name)
+                .unwrap_or_else(|| panic!("no channel {name}"));
+            c.sample_data.values_as_f32().collect()
+        };
+        assert_eq!(get("Z"), f.depth);
+        assert_eq!(get("surface_id"), f.surface_id);
+        assert_eq!(get("R"), f.rgb.iter().map(|c| c[0]).collect::<Vec<_>>());
+        assert_eq!(get("N.y"), vec![1.0; 6]);
+    }
+
+    #[test]
+    fn atomic_write_replaces_and_cleans_up() {
+        let dir = std::env::temp_dir().join(format!("patchtrace-out-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("x.png");
+        write_image(&film(), &p).unwrap();
+        assert!(p.exists());
+        // A missing folder fails without leaving anything behind.
+        let bad = dir.join("missing").join("y.png");
+        assert!(write_image(&film(), &bad).is_err());
+        let left: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
+        assert_eq!(left.len(), 1);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
