@@ -20,6 +20,8 @@ enum Command {
     /// Convert foreign data or generate the paper's scenes.
     #[command(subcommand)]
     Convert(cli::convert::ConvertCommand),
+    /// Render an image (PNG or EXR) of a scene with a Whitted ray tracer.
+    Render(cli::render::RenderArgs),
     /// Intersect rays read from a JSON-lines file with a scene.
     TraceRays(cli::trace_rays::TraceRaysArgs),
 }
@@ -29,6 +31,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Info(a) => cli::info::run(a),
         Command::Convert(c) => cli::convert::run(c),
+        Command::Render(a) => cli::render::run(a),
         Command::TraceRays(a) => cli::trace_rays::run(a),
     };
     match result {

@@ -1,0 +1,132 @@
+//! `patchtrace render SCENE -o OUT.png|OUT.exr`: a Whitted-style image of a
+//! scene through the exact backend.
+
+use anyhow::{bail, Context, Result};
+use patchtrace::accel::{ExactAccel, ExactOptions, Method};
+use patchtrace::render::{
+    image_size, render, write_atomically, ImageFormat, Progress, RenderOptions,
+};
+use patchtrace::scene::{load_scene, LoadOptions};
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Patch intersection method on the command line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum MethodArg {
+    /// Coherent Newton + obstruction detection, clipping as fallback.
+    Hybrid,
+    /// Pure Bézier clipping.
+    Clip,
+}
+
+/// Arguments of `render`.
+#[derive(clap::Args)]
+pub struct RenderArgs {
+    /// Scene file (.bpt, .gltf or .glb).
+    pub scene: PathBuf,
+    /// Output image: .png (8-bit sRGB) or .exr (float RGB, Z, N, surface_id).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Image width [default: 512, or from the height and the camera's aspect].
+    #[arg(long)]
+    pub width: Option<u32>,
+    /// Image height [default: from the width and the camera's aspect, or 512].
+    #[arg(long)]
+    pub height: Option<u32>,
+    /// Samples per pixel (stratified, deterministic jitter).
+    #[arg(long, default_value_t = 4)]
+    pub spp: u32,
+    /// Longest path in rays (1: camera rays and shadows only).
+    #[arg(long, default_value_t = 3)]
+    pub depth: u32,
+    /// Patch intersection method.
+    #[arg(long, value_enum, default_value_t = MethodArg::Hybrid)]
+    pub method: MethodArg,
+    /// Convergence tolerance on |Δu| + |Δv| (the paper's Cv).
+    #[arg(long, default_value_t = 1e-4)]
+    pub tolerance: f64,
+    /// Worker threads [default: one per core].
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Write timings and counters as JSON to this file.
+    #[arg(long)]
+    pub stats: Option<PathBuf>,
+    /// Test secondary rays against their own surface even when the
+    /// obstruction test proves it unnecessary (the paper's §5 off).
+    #[arg(long)]
+    pub no_self_skip: bool,
+    /// Let the scene reference files outside its folder or by absolute path.
+    #[arg(long)]
+    pub allow_external_files: bool,
+}
+
+/// Render the scene and write the image (and the statistics).
+pub fn run(a: RenderArgs) -> Result<()> {
+    // Fail on a bad output name before spending time on the render.
+    ImageFormat::from_path(&a.output)?;
+    if !(a.tolerance.is_finite() && a.tolerance > 0.0) {
+        bail!("--tolerance must be a positive number, not {}", a.tolerance);
+    }
+    if a.spp == 0 {
+        bail!("--spp must be at least 1");
+    }
+    if a.depth == 0 {
+        bail!("--depth must be at least 1");
+    }
+    if a.width == Some(0) || a.height == Some(0) {
+        bail!("--width and --height must be at least 1");
+    }
+    if a.threads == Some(0) {
+        bail!("--threads must be at least 1");
+    }
+
+    let t_setup = Instant::now();
+    let load = LoadOptions {
+        allow_external_files: a.allow_external_files,
+    };
+    let scene = load_scene(&a.scene, &load)?;
+    let camera = scene.camera_or_framing();
+    let (width, height) = image_size(a.width, a.height, camera.aspect);
+    let accel = ExactAccel::new(
+        &scene,
+        ExactOptions {
+            method: match a.method {
+                MethodArg::Hybrid => Method::Hybrid,
+                MethodArg::Clip => Method::Clip,
+            },
+            tolerance: a.tolerance,
+            self_skip: !a.no_self_skip,
+        },
+    );
+    let setup = t_setup.elapsed();
+
+    let opts = RenderOptions {
+        width,
+        height,
+        spp: a.spp,
+        max_depth: a.depth,
+        threads: a.threads,
+        ..RenderOptions::default()
+    };
+    let progress = Progress::new(height as u64, true);
+    let tick = || progress.row_done();
+    let out = render(&scene, &accel, &camera, &opts, Some(&tick));
+    progress.finish();
+    let out = out?;
+
+    patchtrace::render::write_image(&out.film, &a.output)?;
+    if let Some(path) = &a.stats {
+        let mut json = serde_json::to_string_pretty(&out.stats.to_json(setup))?;
+        json.push('\n');
+        write_atomically(path, json.as_bytes())
+            .with_context(|| format!("writing the statistics to {}", path.display()))?;
+    }
+    eprintln!("{}", out.stats.summary(setup));
+    if out.stats.nonfinite_samples > 0 {
+        eprintln!(
+            "warning: {} samples had non-finite radiance (written as black)",
+            out.stats.nonfinite_samples
+        );
+    }
+    Ok(())
+}
