@@ -444,6 +444,10 @@ fn sphere_and_floor_shadows_are_exact_and_free_of_acne() {
     }
 }
 
+/// A patch for the brute-force finder: degrees, Euclidean control points and
+/// the control-point box (min, max).
+type BrutePatch = (usize, usize, Vec<[f64; 4]>, [DVec3; 2]);
+
 /// Patch Euclidean control points, for the brute-force finder.
 fn euclidean(p: &ScenePatch) -> (usize, usize, Vec<[f64; 4]>) {
     let (n, m) = p.patch.degree();
@@ -452,12 +456,7 @@ fn euclidean(p: &ScenePatch) -> (usize, usize, Vec<[f64; 4]>) {
 
 /// Whether the ray from `o` along `d` meets any patch beyond `tmin`, by the
 /// independent brute-force finder; `None` when it cannot tell (tangent).
-fn brute_occluded(
-    patches: &[(usize, usize, Vec<[f64; 4]>, [DVec3; 2])],
-    o: DVec3,
-    d: DVec3,
-    tmin: f64,
-) -> Option<bool> {
+fn brute_occluded(patches: &[BrutePatch], o: DVec3, d: DVec3, tmin: f64) -> Option<bool> {
     let mut undecided = false;
     for (n, m, pts, b) in patches {
         // Slab test against the control-point box first.
