@@ -38,7 +38,7 @@ pub use camera::{image_size, RenderCamera, DEFAULT_SIZE};
 pub use film::{encode_srgb8, linear_to_srgb, Film, PixelValue};
 pub use integrator::{Background, CameraSample, ThreadState, Whitted, MIN_WEIGHT};
 pub use output::{write_atomically, write_image, ImageFormat, OutputError};
-pub use progress::Progress;
+pub use progress::{Progress, SHOW_AFTER};
 pub use sampler::{centre_sample, pixel_samples};
 pub use stats::{AccelTime, RayCounts, RayKind, RenderStats};
 
