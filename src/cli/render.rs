@@ -27,10 +27,12 @@ pub struct RenderArgs {
     /// Output image: .png (8-bit sRGB) or .exr (float RGB, Z, N, surface_id).
     #[arg(short, long)]
     pub output: PathBuf,
-    /// Image width [default: 512, or from the height and the camera's aspect].
+    /// Image width [default: 512, or from the height and the camera's aspect
+    /// (square without one)].
     #[arg(long)]
     pub width: Option<u32>,
-    /// Image height [default: from the width and the camera's aspect, or 512].
+    /// Image height [default: from the width and the camera's aspect (square
+    /// without one), or 512].
     #[arg(long)]
     pub height: Option<u32>,
     /// Samples per pixel (stratified, deterministic jitter).

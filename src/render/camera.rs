@@ -12,7 +12,7 @@ pub const DEFAULT_SIZE: u32 = 512;
 ///
 /// * both given: as given;
 /// * one given: the other from the aspect ratio (rounded, at least 1), or
-///   [`DEFAULT_SIZE`] without one;
+///   the same (a square image) without one;
 /// * none given: width [`DEFAULT_SIZE`], height from the aspect ratio, or
 ///   [`DEFAULT_SIZE`] × [`DEFAULT_SIZE`] without one, so that the default
 ///   image frames the scene as its camera intends.
@@ -23,18 +23,19 @@ pub const DEFAULT_SIZE: u32 = 512;
 /// use patchtrace::render::image_size;
 /// assert_eq!(image_size(None, None, Some(4.0 / 3.0)), (512, 384));
 /// assert_eq!(image_size(None, Some(300), Some(4.0 / 3.0)), (400, 300));
-/// assert_eq!(image_size(Some(640), None, None), (640, 512));
+/// assert_eq!(image_size(Some(640), None, None), (640, 640));
+/// assert_eq!(image_size(Some(640), Some(100), Some(4.0 / 3.0)), (640, 100));
 /// assert_eq!(image_size(None, None, None), (512, 512));
 /// ```
 pub fn image_size(width: Option<u32>, height: Option<u32>, aspect: Option<f64>) -> (u32, u32) {
     let aspect = aspect.filter(|a| a.is_finite() && *a > 0.0);
     let from_w = |w: u32| match aspect {
         Some(a) => ((w as f64 / a).round() as u32).max(1),
-        None => DEFAULT_SIZE,
+        None => w,
     };
     let from_h = |h: u32| match aspect {
         Some(a) => ((h as f64 * a).round().min(u32::MAX as f64) as u32).max(1),
-        None => DEFAULT_SIZE,
+        None => h,
     };
     match (width, height) {
         (Some(w), Some(h)) => (w, h),

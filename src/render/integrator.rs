@@ -8,6 +8,9 @@
 //! glass (through [`Accelerator::closest_hit_from`]), see
 //! [`crate::render::material`]. Misses see the background.
 //!
+//! A scene without lights gets a directional headlight (see
+//! [`crate::render::light::headlight`]), so bare patch files render lit.
+//!
 //! Shadow rays treat every surface as opaque: glass casts a full shadow (a
 //! Whitted tracer cannot focus light through it anyway, and this keeps shadow
 //! rays on the cheap any-hit path).
@@ -17,13 +20,13 @@
 //! normal `ng` (see [`crate::render::spawn`]). The solid/inside test of glass
 //! uses `ng`, which the scene's patches orient outwards.
 
-use super::light::sample_light;
+use super::light::{headlight, sample_light};
 use super::material::{fresnel_dielectric, reflect, refract, schlick, Bsdf};
 use super::spawn::{spawn_ray, spawn_ray_to};
 use super::stats::{AccelTime, RayCounts, RayKind};
 use crate::accel::{Accelerator, Hit, SurfaceInteraction, TraceContext};
 use crate::geometry::Ray;
-use crate::scene::{Light, Material, Scene};
+use crate::scene::{Camera, Light, Material, Scene};
 use glam::DVec3;
 use std::time::Instant;
 
@@ -105,7 +108,7 @@ pub struct CameraSample {
 /// The Whitted integrator.
 pub struct Whitted<'a> {
     accel: &'a dyn Accelerator,
-    lights: &'a [Light],
+    lights: Vec<Light>,
     bsdfs: Vec<Bsdf>,
     fallback: Bsdf,
     max_depth: u32,
@@ -117,16 +120,25 @@ impl<'a> Whitted<'a> {
     /// An integrator for `scene` (its lights and materials) traced through
     /// `accel`, with paths of at most `max_depth` rays (1: camera rays only),
     /// ambient radiance `ambient` (times the diffuse albedo) and `background`.
+    /// A scene without lights is lit by the [`headlight`] of `camera`.
+    ///
+    /// [`headlight`]: crate::render::light::headlight
     pub fn new(
-        scene: &'a Scene,
+        scene: &Scene,
+        camera: &Camera,
         accel: &'a dyn Accelerator,
         max_depth: u32,
         ambient: f64,
         background: Background,
     ) -> Self {
+        let lights = if scene.lights.is_empty() {
+            vec![headlight(camera)]
+        } else {
+            scene.lights.clone()
+        };
         Whitted {
             accel,
-            lights: &scene.lights,
+            lights,
             bsdfs: scene.materials.iter().map(Bsdf::new).collect(),
             fallback: Bsdf::new(&Material::default()),
             max_depth: max_depth.max(1),
@@ -274,7 +286,7 @@ impl<'a> Whitted<'a> {
         st: &mut ThreadState,
     ) -> DVec3 {
         let mut l = DVec3::ZERO;
-        for light in self.lights {
+        for light in &self.lights {
             let Some(ls) = sample_light(light, si.p) else {
                 continue;
             };

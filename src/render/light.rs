@@ -6,7 +6,7 @@
 //! inner and outer angle, with glTF's reference formula (the square of a
 //! linear ramp in the cosine).
 
-use crate::scene::{Light, LightKind};
+use crate::scene::{Camera, Light, LightKind};
 use glam::DVec3;
 
 /// What a light delivers at a point.
@@ -66,6 +66,24 @@ pub fn sample_light(light: &Light, p: DVec3) -> Option<LightSample> {
         position,
         irradiance,
     })
+}
+
+/// Irradiance (lux) of the [`headlight`].
+pub const HEADLIGHT_LUX: f64 = 2.5;
+
+/// The light used for scenes that have none (patch files carry no lights): a
+/// white directional light over the camera's left shoulder, so shapes read
+/// with shading and shadows falling down and to the right.
+pub fn headlight(camera: &Camera) -> Light {
+    let right = camera.forward.cross(camera.up);
+    let towards_light = -camera.forward + 0.8 * camera.up - 0.5 * right;
+    let direction = (-towards_light).try_normalize().unwrap_or(-DVec3::Y);
+    Light {
+        name: "headlight".into(),
+        kind: LightKind::Directional { direction },
+        color: DVec3::ONE,
+        intensity: HEADLIGHT_LUX,
+    }
 }
 
 /// glTF's spot attenuation for a direction at `cos_angle` from the axis.

@@ -164,7 +164,14 @@ pub fn render(
     })?;
     let threads = pool.current_num_threads();
     let cam = RenderCamera::new(camera, opts.width, opts.height);
-    let whitted = Whitted::new(scene, accel, opts.max_depth, opts.ambient, opts.background);
+    let whitted = Whitted::new(
+        scene,
+        camera,
+        accel,
+        opts.max_depth,
+        opts.ambient,
+        opts.background,
+    );
 
     let start = Instant::now();
     let rows: Vec<Row> = pool.install(|| {
