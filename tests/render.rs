@@ -605,6 +605,8 @@ fn every_scene_renders_finite_pixels() {
             out.film.surface_id.iter().any(|&i| i >= 0.0),
             "{name}: nothing hit"
         );
+        // Patch files have no lights: the headlight must light them.
+        assert!(out.stats.rays.shadow_total() > 0, "{name}: no light");
     }
 }
 
