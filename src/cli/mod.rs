@@ -3,4 +3,5 @@
 pub mod bench;
 pub mod convert;
 pub mod info;
+pub mod render;
 pub mod trace_rays;
