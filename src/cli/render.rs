@@ -98,6 +98,7 @@ pub fn run(a: RenderArgs) -> Result<()> {
             },
             tolerance: a.tolerance,
             self_skip: !a.no_self_skip,
+            ..ExactOptions::default()
         },
     );
     let setup = t_setup.elapsed();

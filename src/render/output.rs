@@ -3,7 +3,7 @@
 //! holds a truncated image.
 
 use super::film::Film;
-use std::io::{Cursor, Write};
+use std::io::Cursor;
 use std::path::{Path, PathBuf};
 
 /// An image file format, chosen by extension.
@@ -125,40 +125,19 @@ pub(crate) fn encode_exr(film: &Film) -> Result<Vec<u8>, String> {
     Ok(out.into_inner())
 }
 
-/// Write `bytes` to a temporary file next to `path` (`.NAME.tmpPID`), flush it
-/// to disk and rename it over `path`. On failure the temporary file is
-/// removed and `path` is left as it was.
+/// Write `bytes` to a temporary file next to `path`, then rename it over
+/// `path` ([`crate::scene::write_atomically`], with this module's error type).
 ///
 /// # Errors
 /// [`OutputError::Io`] when creating, writing or renaming fails.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
-    let io = |source| OutputError::Io {
-        path: path.to_path_buf(),
-        source,
-    };
-    let name = path
-        .file_name()
-        .ok_or_else(|| io(std::io::Error::other("the output path has no file name")))?;
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    let mut tmp_name = std::ffi::OsString::from(".");
-    tmp_name.push(name);
-    tmp_name.push(format!(".tmp{}", std::process::id()));
-    let tmp = dir.join(tmp_name);
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        drop(f);
-        std::fs::rename(&tmp, path)
-    })();
-    if let Err(e) = result {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(io(e));
-    }
-    Ok(())
+    crate::scene::write_atomically(path, bytes).map_err(|e| match e {
+        crate::scene::WriteError::Io { path, source } => OutputError::Io { path, source },
+        other => OutputError::Io {
+            path: path.to_path_buf(),
+            source: std::io::Error::other(other.to_string()),
+        },
+    })
 }
 
 #[cfg(test)]
