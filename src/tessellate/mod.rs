@@ -2,6 +2,10 @@
 //! into glTF for other viewers, and (with [`resolution_for_tolerance`]) dense
 //! tessellations for triangle-based baselines.
 
+mod scene_mesh;
+
+pub use scene_mesh::{shared_edges, tessellate_scene, EdgeMatch, TessellatedScene, NO_INDEX};
+
 use crate::surface::RationalBezierPatch;
 use glam::DVec3;
 
