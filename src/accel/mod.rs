@@ -2,11 +2,27 @@
 //! backends. The integrator never knows which one it has.
 
 mod bvh;
+#[cfg(feature = "embree")]
+pub mod embree;
+#[cfg(feature = "embree")]
+mod embree_sys;
 mod exact;
 pub mod obstruction;
 
 pub use bvh::{Bvh, BvhNode};
 pub use exact::{ExactAccel, ExactOptions, Method};
+
+#[cfg(feature = "embree")]
+pub use embree::{EmbreeAccel, EmbreeError, HitSource, TESSELLATION_MESH};
+
+/// Whether this build has the Embree baseline (the `embree` cargo feature).
+pub fn embree_available() -> bool {
+    cfg!(feature = "embree")
+}
+
+/// What the CLI says when `--method embree` is asked of a build without it.
+pub const EMBREE_MISSING: &str = "--method embree needs the `embree` cargo feature: \
+apt-get install libembree-dev, then cargo build --release --features embree";
 
 use crate::geometry::{Aabb, Ray};
 use crate::intersect::ClipStats;
