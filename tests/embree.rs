@@ -203,3 +203,52 @@ fn agrees_with_exact_away_from_silhouettes_and_error_follows_tolerance() {
         }
     }
 }
+
+/// Throughput of single rays (not a correctness test): `cargo test --release
+/// --features embree --test embree -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn throughput_single_rays() {
+    let scene = load("teapot.gltf");
+    let cam = scene.camera_or_framing();
+    let n = 1024;
+    let rays: Vec<Ray> = (0..n * n)
+        .map(|k| {
+            let (i, j) = (k % n, k / n);
+            let x = 2.0 * (i as f64 + 0.5) / n as f64 - 1.0;
+            let y = 1.0 - 2.0 * (j as f64 + 0.5) / n as f64;
+            Ray::new(cam.position, cam.direction(x, y, 1.0))
+        })
+        .collect();
+    for tol in [1e-3, 1e-4, 1e-5] {
+        let emb = EmbreeAccel::new(&scene, tol).unwrap();
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let t0 = Instant::now();
+            let hits: usize = pool.install(|| {
+                rays.par_chunks(n)
+                    .map(|row| {
+                        let mut ctx = TraceContext::default();
+                        let mut h = vec![None; row.len()];
+                        emb.closest_hits(row, &mut h, &mut ctx);
+                        h.iter().filter(|h| h.is_some()).count()
+                    })
+                    .sum()
+            });
+            (rays.len() as f64 / t0.elapsed().as_secs_f64() / 1e6, hits)
+        };
+        let (m1, hits) = run(1);
+        let (m2, _) = run(2);
+        eprintln!(
+            "teapot tol {tol:e}: {} tris, build {:.3} s, {:.1} MiB Embree, {:.0}% hit, \
+             {m1:.2} Mrays/s 1 thread, {m2:.2} Mrays/s 2 threads",
+            emb.tessellation().triangle_count(),
+            emb.build_seconds(),
+            emb.embree_bytes() as f64 / 1048576.0,
+            100.0 * hits as f64 / rays.len() as f64
+        );
+    }
+}
