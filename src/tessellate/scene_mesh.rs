@@ -162,8 +162,8 @@ pub fn shared_edges(scene: &Scene, tol_abs: f64) -> Vec<[Option<EdgeMatch>; 4]> 
     let mut edges = Vec::with_capacity(4 * np);
     for (pi, sp) in scene.patches.iter().enumerate() {
         let collapsed = sp.patch.collapsed_edges();
-        for e in 0..4 {
-            if collapsed[e] {
+        for (e, &pole) in collapsed.iter().enumerate() {
+            if pole {
                 continue;
             }
             let pts = edge_points(&sp.patch, e);
