@@ -252,3 +252,35 @@ fn throughput_single_rays() {
         );
     }
 }
+
+#[test]
+fn invalid_rays_miss_and_occlusion_matches_closest_hit() {
+    let scene = load("teapot.gltf");
+    let emb = EmbreeAccel::new(&scene, 1e-3).unwrap();
+    let mut ctx = TraceContext::default();
+    let c = emb.bounds().center();
+    let far = c + glam::DVec3::new(0.0, 0.0, 10.0 * emb.bounds().diagonal());
+    let toward = c - far;
+    // The Debian build aborts on these unless they are sanitised.
+    for r in [
+        Ray::new(far, glam::DVec3::new(f64::NAN, 0.0, -1.0)),
+        Ray::new(far, glam::DVec3::new(f64::INFINITY, 0.0, -1.0)),
+        Ray::new(far, glam::DVec3::ZERO),
+        Ray::with_range(far, toward, 1.0, 0.5),
+        Ray::with_range(far, toward, 0.0, f64::NAN),
+        Ray::new(far, glam::DVec3::new(1e-300, 0.0, 0.0)),
+    ] {
+        assert!(emb.closest_hit(&r, &mut ctx).is_none(), "{r:?}");
+        assert!(!emb.occluded(&r, &mut ctx), "{r:?}");
+    }
+    let r = Ray::new(far, toward);
+    let h = emb.closest_hit(&r, &mut ctx).expect("the centre is hit");
+    assert!(emb.occluded(&r, &mut ctx));
+    assert!(!emb.occluded(&Ray::with_range(far, toward, 0.0, 0.99 * h.t), &mut ctx));
+    let si = emb.interaction(&r, &h);
+    assert!((si.p - r.at(h.t)).length() < 1e-5 * emb.bounds().diagonal());
+    assert!(
+        si.p_error > 0.0
+            && si.p_error < 1e-5 * emb.bounds().diagonal() + 1e-5 * si.p.abs().max_element()
+    );
+}
