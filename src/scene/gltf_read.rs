@@ -37,12 +37,23 @@ use std::path::{Path, PathBuf};
 
 /// Load a `.gltf` or `.glb` file (recognised by content: GLB starts `glTF`).
 pub(crate) fn load_gltf(path: &Path, opts: &LoadOptions) -> Result<Scene, LoadError> {
+    let bytes = std::fs::read(path)
+        .map_err(|e| LoadError::new(path, Location::File, LoadErrorKind::Io(e.to_string())))?;
+    load_gltf_bytes(&bytes, path, opts)
+}
+
+/// Load glTF (JSON or GLB) from bytes; `path` names the file in errors and
+/// is the folder that relative URIs resolve against.
+pub(crate) fn load_gltf_bytes(
+    bytes: &[u8],
+    path: &Path,
+    opts: &LoadOptions,
+) -> Result<Scene, LoadError> {
     let file_err = |kind| LoadError::new(path, Location::File, kind);
-    let bytes = std::fs::read(path).map_err(|e| file_err(LoadErrorKind::Io(e.to_string())))?;
     let (json, blob) = if bytes.starts_with(glb::MAGIC) {
-        glb::split(&bytes).map_err(|e| file_err(LoadErrorKind::Gltf(e)))?
+        glb::split(bytes).map_err(|e| file_err(LoadErrorKind::Gltf(e)))?
     } else {
-        (bytes.as_slice(), None)
+        (bytes, None)
     };
     let raw: Value = serde_json::from_slice(json)
         .map_err(|e| file_err(LoadErrorKind::Gltf(format!("JSON syntax: {e}"))))?;

@@ -53,6 +53,16 @@ pub struct LoadOptions {
     pub allow_external_files: bool,
 }
 
+/// Load a glTF scene (JSON or GLB, told apart by content) from bytes already
+/// in memory, as if read from `path` (named in errors; relative URIs resolve
+/// against its folder). The entry point for fuzzing the loader.
+///
+/// # Errors
+/// As [`load_scene`].
+pub fn load_gltf_bytes(bytes: &[u8], path: &Path, opts: &LoadOptions) -> Result<Scene, LoadError> {
+    gltf_read::load_gltf_bytes(bytes, path, opts)
+}
+
 /// Load a scene, choosing the format by extension: `.bpt` (patch file),
 /// `.gltf` or `.glb` (glTF 2.0), case-insensitively.
 ///
