@@ -35,6 +35,7 @@ fn accel(scene: &Scene) -> ExactAccel {
             method: Method::Hybrid,
             tolerance: 1e-4,
             self_skip: true,
+            ..ExactOptions::default()
         },
     )
 }
@@ -285,6 +286,7 @@ fn backend_options_do_not_change_the_image() {
                 method,
                 tolerance: 1e-4,
                 self_skip,
+                ..ExactOptions::default()
             },
         );
         render(&s, &a, &cam, &o, None).unwrap().film.to_srgb8()

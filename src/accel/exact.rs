@@ -289,6 +289,39 @@ impl ExactAccel {
         h
     }
 
+    /// A secondary ray against the patch it leaves from: the §5 grid walk
+    /// when self-skip is on, the ordinary patch test otherwise; counted as a
+    /// self test either way (Table 3).
+    fn own_patch(
+        &self,
+        p: u32,
+        origin: &Hit,
+        ray: &Ray,
+        tmax: f64,
+        query: Query,
+        ctx: &mut TraceContext,
+    ) -> Option<Hit> {
+        if self.opts.self_skip && !self.grids.is_empty() {
+            ctx.stats.patch_tests += 1;
+            self.self_patch(p, origin, ray, tmax, ctx).map(|h| Hit {
+                t: h.t,
+                prim: Prim::Patch(p),
+                u: h.u,
+                v: h.v,
+            })
+        } else {
+            ctx.stats.self_calls += 1;
+            let i = self.prim_of_patch(p);
+            self.test_prim(i, ray, tmax, query, ctx)
+        }
+    }
+
+    /// Index in `prims` of patch `p` (patches come first, in order).
+    #[inline]
+    fn prim_of_patch(&self, p: u32) -> usize {
+        p as usize
+    }
+
     fn test_prim(
         &self,
         i: usize,
@@ -380,22 +413,15 @@ impl Accelerator for ExactAccel {
     }
 
     fn closest_hit_from(&self, ray: &Ray, origin: &Hit, ctx: &mut TraceContext) -> Option<Hit> {
-        let own = match origin.prim {
-            Prim::Patch(p) if self.opts.self_skip && !self.grids.is_empty() => p,
-            _ => return self.closest_hit(ray, ctx),
+        let Prim::Patch(own) = origin.prim else {
+            return self.closest_hit(ray, ctx);
         };
         ctx.stats.rays += 1;
         let mut best = None;
         self.bvh.traverse(ray, ray.tmax, |i, tmax| {
             let h = match self.prims[i] {
                 Prim::Patch(p) if p == own => {
-                    ctx.stats.patch_tests += 1;
-                    self.self_patch(p, origin, ray, tmax, ctx).map(|h| Hit {
-                        t: h.t,
-                        prim: Prim::Patch(p),
-                        u: h.u,
-                        v: h.v,
-                    })?
+                    self.own_patch(p, origin, ray, tmax, Query::Closest, ctx)?
                 }
                 _ => self.test_prim(i, ray, tmax, Query::Closest, ctx)?,
             };
@@ -406,16 +432,14 @@ impl Accelerator for ExactAccel {
     }
 
     fn occluded_from(&self, ray: &Ray, origin: &Hit, ctx: &mut TraceContext) -> bool {
-        let own = match origin.prim {
-            Prim::Patch(p) if self.opts.self_skip && !self.grids.is_empty() => p,
-            _ => return self.occluded(ray, ctx),
+        let Prim::Patch(own) = origin.prim else {
+            return self.occluded(ray, ctx);
         };
         ctx.stats.rays += 1;
         self.bvh.any(ray, |i| match self.prims[i] {
-            Prim::Patch(p) if p == own => {
-                ctx.stats.patch_tests += 1;
-                self.self_patch(p, origin, ray, ray.tmax, ctx).is_some()
-            }
+            Prim::Patch(p) if p == own => self
+                .own_patch(p, origin, ray, ray.tmax, Query::Any, ctx)
+                .is_some(),
             _ => self.test_prim(i, ray, ray.tmax, Query::Any, ctx).is_some(),
         })
     }

@@ -42,6 +42,11 @@ pub struct BenchArgs {
     /// Time only the hybrid (for profiling); tables then omit clipping.
     #[arg(long)]
     pub hybrid_only: bool,
+    /// Also print the paper's Tables 3 and 4: secondary and shadow rays of a
+    /// render (depth 3, one sample per pixel) with and without the §5
+    /// self-test skipping, alternating, median time.
+    #[arg(long)]
+    pub secondary: bool,
     /// Also print the paper's Table 5: full and simple Newton at each of
     /// these tolerances, with the hit error against clipping at 1e-12.
     #[arg(long, value_delimiter = ',')]
@@ -124,6 +129,146 @@ fn hit_error(
         }
     }
     (max, sum / n.max(1) as f64, mismatch)
+}
+
+/// The paper's Tables 3 and 4: a Whitted render (depth 3, 1 spp, the
+/// hybrid) with the §5 self-test skipping off and on, alternating; the
+/// accelerator's time and counters by ray kind and depth.
+fn tables34(
+    scene: &Scene,
+    a: &BenchArgs,
+    pool: &rayon::ThreadPool,
+) -> anyhow::Result<serde_json::Value> {
+    use patchtrace::render::{render, RenderOptions};
+    let camera = scene.camera_or_framing();
+    let opts = RenderOptions {
+        width: a.width as u32,
+        height: a.height as u32,
+        spp: 1,
+        max_depth: 3,
+        threads: Some(pool.current_num_threads()),
+        ..RenderOptions::default()
+    };
+    let accel = |self_skip| {
+        ExactAccel::new(
+            scene,
+            ExactOptions {
+                method: Method::Hybrid,
+                tolerance: a.tolerance,
+                self_skip,
+                ..ExactOptions::default()
+            },
+        )
+    };
+    let (before, after) = (accel(false), accel(true));
+    let mut runs: [Vec<patchtrace::render::RenderStats>; 2] = [Vec::new(), Vec::new()];
+    for _ in 0..a.reps {
+        for (k, acc) in [&before, &after].into_iter().enumerate() {
+            runs[k].push(render(scene, acc, &camera, &opts, None)?.stats);
+        }
+    }
+    // Median thread-seconds per kind and depth.
+    let med = |k: usize, f: &dyn Fn(&patchtrace::render::RenderStats) -> f64| {
+        let mut v: Vec<f64> = runs[k].iter().map(f).collect();
+        median(&mut v)
+    };
+    let depth_time = |d: usize| {
+        move |s: &patchtrace::render::RenderStats| {
+            s.accel_time
+                .secondary_by_depth
+                .get(d)
+                .map_or(0.0, |t| t.as_secs_f64())
+        }
+    };
+    let shadow_time = |s: &patchtrace::render::RenderStats| s.accel_time.shadow.as_secs_f64();
+    let (b, f) = (&runs[0][0], &runs[1][0]);
+    let sec = |s: &patchtrace::render::RenderStats, d: usize| {
+        s.trace_by_kind
+            .secondary
+            .get(d)
+            .copied()
+            .unwrap_or_default()
+    };
+    println!();
+    // Self tests that needed Bézier clipping: all of them before, those the
+    // grid could not rule out after.
+    let needed = |t: &TraceStats| t.self_calls - t.self_avoided;
+    println!(
+        "Table 3 (ray/own-patch tests that needed Bezier clipping; shadow self tests avoided)"
+    );
+    println!("  ray depth             2nd          3rd");
+    println!(
+        "  before improvement   {:>10}   {:>10}",
+        needed(&sec(b, 1)),
+        needed(&sec(b, 2))
+    );
+    println!(
+        "  after improvement    {:>10}   {:>10}",
+        needed(&sec(f, 1)),
+        needed(&sec(f, 2))
+    );
+    println!(
+        "  clipping calls: before {}, after {} (all secondary and shadow rays)",
+        b.trace_by_kind
+            .secondary
+            .iter()
+            .map(|t| t.clip.calls)
+            .sum::<u64>()
+            + b.trace_by_kind.shadow.clip.calls,
+        f.trace_by_kind
+            .secondary
+            .iter()
+            .map(|t| t.clip.calls)
+            .sum::<u64>()
+            + f.trace_by_kind.shadow.clip.calls
+    );
+    let sh = &f.trace_by_kind.shadow;
+    let avoid = sh.self_avoided as f64 / sh.self_calls.max(1) as f64;
+    println!(
+        "  shadow rays: Avoid/Call {:.1}% ({} of {} ray-own-patch pairs)",
+        100.0 * avoid,
+        sh.self_avoided,
+        sh.self_calls
+    );
+    println!();
+    println!("Table 4 (accelerator thread-seconds, median of {})", a.reps);
+    println!("  ray depth            2nd        3rd        shadow");
+    let row = |k: usize| {
+        (
+            med(k, &depth_time(1)),
+            med(k, &depth_time(2)),
+            med(k, &shadow_time),
+        )
+    };
+    let (b2, b3, bs) = row(0);
+    let (a2, a3, as_) = row(1);
+    println!("  before improvement  {b2:>8.4}   {b3:>8.4}   {bs:>8.4}");
+    println!("  after improvement   {a2:>8.4}   {a3:>8.4}   {as_:>8.4}");
+    let ratio = |x: f64, y: f64| if y > 0.0 { x / y } else { f64::NAN };
+    println!(
+        "  speed-up            {:>7.2}x   {:>7.2}x   {:>7.2}x",
+        ratio(b2, a2),
+        ratio(b3, a3),
+        ratio(bs, as_)
+    );
+    println!(
+        "  rays: 2nd {}, 3rd {}, shadow {}",
+        b.rays.by_depth().get(1).copied().unwrap_or(0),
+        b.rays.by_depth().get(2).copied().unwrap_or(0),
+        b.rays.shadow_total()
+    );
+    Ok(serde_json::json!({
+        "table3": {
+            "self_tests_clipped_before": [needed(&sec(b, 1)), needed(&sec(b, 2))],
+            "self_tests_clipped_after": [needed(&sec(f, 1)), needed(&sec(f, 2))],
+            "shadow_self_calls": sh.self_calls, "shadow_self_avoided": sh.self_avoided, "shadow_avoid_per_call": avoid,
+        },
+        "table4": {
+            "before_seconds": {"depth2": b2, "depth3": b3, "shadow": bs},
+            "after_seconds": {"depth2": a2, "depth3": a3, "shadow": as_},
+            "speedup": {"depth2": ratio(b2, a2), "depth3": ratio(b3, a3), "shadow": ratio(bs, as_)},
+        },
+    }))
 }
 
 /// The paper's Table 5: primary rays with full and simple Newton at each
@@ -304,6 +449,11 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
             (hc as i64 - hh as i64).abs()
         );
     }
+    let t34 = if a.secondary {
+        tables34(&scene, &a, &pool)?
+    } else {
+        serde_json::Value::Null
+    };
     let t5 = if a.tolerances.is_empty() {
         serde_json::Value::Null
     } else {
@@ -312,6 +462,7 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
     if let Some(path) = &a.json {
         let v = serde_json::json!({
             "table5": t5,
+            "tables34": t34,
             "version": 1,
             "scene": a.scene.display().to_string(),
             "width": a.width, "height": a.height, "tolerance": a.tolerance,

@@ -70,11 +70,16 @@ impl Background {
     }
 }
 
-/// Per-thread state: the accelerator's context and the render's counters.
+/// Per-thread state: the accelerator's contexts and the render's counters.
 #[derive(Debug, Default)]
 pub struct ThreadState {
-    /// Scratch buffers and trace counters of the accelerator.
+    /// Scratch buffers and trace counters of the accelerator (camera rays).
     pub ctx: TraceContext,
+    /// Contexts of reflection and refraction rays, by depth (index 0 unused),
+    /// so their counters stay apart (Table 3).
+    pub secondary_ctx: Vec<TraceContext>,
+    /// Context of shadow rays.
+    pub shadow_ctx: TraceContext,
     /// Rays traced by kind and depth.
     pub rays: RayCounts,
     /// Time inside the accelerator.
@@ -86,6 +91,10 @@ impl ThreadState {
     pub fn new(max_depth: u32) -> Self {
         ThreadState {
             ctx: TraceContext::default(),
+            secondary_ctx: (0..max_depth.max(1))
+                .map(|_| TraceContext::default())
+                .collect(),
+            shadow_ctx: TraceContext::default(),
             rays: RayCounts::new(max_depth),
             time: AccelTime::default(),
         }
@@ -179,9 +188,22 @@ impl<'a> Whitted<'a> {
         st: &mut ThreadState,
     ) -> DVec3 {
         st.rays.count(kind, depth);
+        let d = (depth.max(1) - 1) as usize;
+        if st.secondary_ctx.len() <= d {
+            st.secondary_ctx.resize_with(d + 1, TraceContext::default);
+        }
+        if st.time.secondary_by_depth.len() <= d {
+            st.time
+                .secondary_by_depth
+                .resize(d + 1, std::time::Duration::ZERO);
+        }
         let t0 = Instant::now();
-        let hit = self.accel.closest_hit_from(ray, origin, &mut st.ctx);
-        st.time.secondary += t0.elapsed();
+        let hit = self
+            .accel
+            .closest_hit_from(ray, origin, &mut st.secondary_ctx[d]);
+        let dt = t0.elapsed();
+        st.time.secondary += dt;
+        st.time.secondary_by_depth[d] += dt;
         self.shade(ray, hit, depth, weight, st, None)
     }
 
@@ -304,7 +326,7 @@ impl<'a> Whitted<'a> {
             };
             st.rays.count(RayKind::Shadow, depth);
             let t0 = Instant::now();
-            let blocked = self.accel.occluded_from(&ray, hit, &mut st.ctx);
+            let blocked = self.accel.occluded_from(&ray, hit, &mut st.shadow_ctx);
             st.time.shadow += t0.elapsed();
             if !blocked {
                 l += f * ls.irradiance;

@@ -40,9 +40,9 @@ pub use integrator::{Background, CameraSample, ThreadState, Whitted, MIN_WEIGHT}
 pub use output::{write_atomically, write_image, ImageFormat, OutputError};
 pub use progress::{Progress, SHOW_AFTER};
 pub use sampler::{centre_sample, pixel_samples};
-pub use stats::{AccelTime, RayCounts, RayKind, RenderStats};
+pub use stats::{AccelTime, RayCounts, RayKind, RenderStats, TraceByKind};
 
-use crate::accel::{Accelerator, Hit, TraceStats};
+use crate::accel::{Accelerator, Hit};
 use crate::geometry::Ray;
 use crate::scene::{Camera, Scene};
 use rayon::prelude::*;
@@ -116,7 +116,7 @@ pub struct RenderOutput {
 struct Row {
     pixels: Vec<PixelValue>,
     rays: RayCounts,
-    trace: TraceStats,
+    trace: TraceByKind,
     time: AccelTime,
     nonfinite: u64,
 }
@@ -203,10 +203,17 @@ pub fn render(
     };
     for r in &rows {
         stats.rays.add(&r.rays);
-        stats.trace.add(&r.trace);
+        stats.trace_by_kind.add(&r.trace);
         stats.accel_time.add(&r.time);
         stats.nonfinite_samples += r.nonfinite;
     }
+    let k = &stats.trace_by_kind;
+    let mut total = k.camera;
+    total.add(&k.shadow);
+    for s in &k.secondary {
+        total.add(s);
+    }
+    stats.trace = total;
     let film = Film::from_pixels(
         opts.width,
         opts.height,
@@ -268,7 +275,15 @@ fn render_row(
     Row {
         pixels,
         rays: std::mem::replace(&mut st.rays, RayCounts::new(opts.max_depth)),
-        trace: std::mem::take(&mut st.ctx.stats),
+        trace: TraceByKind {
+            camera: std::mem::take(&mut st.ctx.stats),
+            secondary: st
+                .secondary_ctx
+                .iter_mut()
+                .map(|c| std::mem::take(&mut c.stats))
+                .collect(),
+            shadow: std::mem::take(&mut st.shadow_ctx.stats),
+        },
         time: std::mem::take(&mut st.time),
         nonfinite,
     }

@@ -107,12 +107,14 @@ impl RayCounts {
 }
 
 /// Time spent inside the accelerator, summed over threads, by ray kind.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct AccelTime {
     /// Camera rays (the scanline batches).
     pub camera: Duration,
     /// Reflection and refraction rays.
     pub secondary: Duration,
+    /// Reflection and refraction rays by depth (index 0 is depth 1, unused).
+    pub secondary_by_depth: Vec<Duration>,
     /// Shadow rays.
     pub shadow: Duration,
 }
@@ -123,6 +125,43 @@ impl AccelTime {
         self.camera += o.camera;
         self.secondary += o.secondary;
         self.shadow += o.shadow;
+        if self.secondary_by_depth.len() < o.secondary_by_depth.len() {
+            self.secondary_by_depth
+                .resize(o.secondary_by_depth.len(), Duration::ZERO);
+        }
+        for (a, b) in self
+            .secondary_by_depth
+            .iter_mut()
+            .zip(&o.secondary_by_depth)
+        {
+            *a += *b;
+        }
+    }
+}
+
+/// The accelerator's counters split by ray kind, for the paper's Table 3.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct TraceByKind {
+    /// Camera rays.
+    pub camera: TraceStats,
+    /// Reflection and refraction rays by depth (index 0 is depth 1, unused).
+    pub secondary: Vec<TraceStats>,
+    /// Shadow rays.
+    pub shadow: TraceStats,
+}
+
+impl TraceByKind {
+    /// Add another set.
+    pub fn add(&mut self, o: &TraceByKind) {
+        self.camera.add(&o.camera);
+        self.shadow.add(&o.shadow);
+        if self.secondary.len() < o.secondary.len() {
+            self.secondary
+                .resize(o.secondary.len(), TraceStats::default());
+        }
+        for (a, b) in self.secondary.iter_mut().zip(&o.secondary) {
+            a.add(b);
+        }
     }
 }
 
@@ -144,6 +183,8 @@ pub struct RenderStats {
     pub rays: RayCounts,
     /// The accelerator's counters, summed over threads.
     pub trace: TraceStats,
+    /// The same counters by ray kind.
+    pub trace_by_kind: TraceByKind,
     /// Samples whose radiance came out NaN or infinite (written as black);
     /// expected to be zero.
     pub nonfinite_samples: u64,
