@@ -222,6 +222,42 @@ pub struct Scene {
 }
 
 impl Scene {
+    /// A scene of bare patches: each its own surface over `[0, 1]²`, all
+    /// with the default material, no camera, no lights (tests, embedders).
+    ///
+    /// ```
+    /// use glam::DVec3;
+    /// use patchtrace::scene::Scene;
+    /// use patchtrace::surface::RationalBezierPatch;
+    /// let p = RationalBezierPatch::from_points(1, 1, &[DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::ONE]).unwrap();
+    /// let s = Scene::from_patches(vec![p]);
+    /// assert_eq!((s.surfaces.len(), s.patches.len()), (1, 1));
+    /// ```
+    pub fn from_patches(patches: Vec<RationalBezierPatch>) -> Self {
+        let mut scene = Scene {
+            materials: vec![Material::default()],
+            ..Default::default()
+        };
+        for (i, patch) in patches.into_iter().enumerate() {
+            scene.surfaces.push(SurfaceInfo {
+                kind: SurfaceKind::Bezier,
+                degree: patch.degree(),
+                domain: ((0.0, 1.0), (0.0, 1.0)),
+                material: 0,
+                name: String::new(),
+                first_patch: i,
+                patch_count: 1,
+            });
+            scene.patches.push(ScenePatch {
+                patch,
+                surface: i,
+                u_range: (0.0, 1.0),
+                v_range: (0.0, 1.0),
+            });
+        }
+        scene
+    }
+
     /// Bounds of every patch and mesh.
     pub fn bounds(&self) -> Aabb {
         let mut b = Aabb::EMPTY;
