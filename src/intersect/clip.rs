@@ -15,7 +15,8 @@
 //!   widened by a few ulps, so a root on a box or patch boundary is never lost;
 //! - the clipping line comes from a non-degenerate edge when one collapses;
 //! - a box is accepted only when Newton polish converges *inside* it (a
-//!   verified simple root, accurate to ulps), or when its control net has
+//!   verified simple root, accurate to ulps; for closest-hit queries also
+//!   provably the box's only root), or when its control net has
 //!   shrunk below a geometric tolerance relative to the patch (poles, tangent
 //!   rays, double roots, where Newton's Jacobian is singular): never an
 //!   unverified midpoint at a depth cap;
@@ -79,6 +80,8 @@ pub struct ClipScratch {
     root: Vec<DVec4>,
     nets: Vec<DVec4>,
     stack: Vec<Item>,
+    /// The net of the region a polish searched (uniqueness test).
+    region: Vec<DVec4>,
 }
 
 /// A parameter box still to examine; its control net is the last `K` points
@@ -191,11 +194,19 @@ pub fn clip_patch(
             }
             it.tlo = b.tmin;
             let psize = (it.u1 - it.u0) + (it.v1 - it.v0);
-            // Accept a verified simple root by Newton polish.
+            // Accept a verified simple root by Newton polish. A closest-hit
+            // query also needs it to be the region's only root: Newton from
+            // the centre of a box holding a close pair (a grazing entry and
+            // exit) converges to either, and the nearer would be lost.
             if psize <= cv && psize <= it.polish_after {
                 match polish(&scratch.root, n, m, &it, res_floor) {
-                    Some(h) => break Outcome::Root(h, true),
-                    None => it.polish_after = 0.5 * psize,
+                    Some(h)
+                        if query == Query::Any
+                            || single_root(&scratch.root, &mut scratch.region, n, m, &it) =>
+                    {
+                        break Outcome::Root(h, true)
+                    }
+                    _ => it.polish_after = 0.5 * psize,
                 }
             }
             // Accept by size when the net is geometrically tiny (poles, tangents).
@@ -572,17 +583,70 @@ fn eval_hit(root: &[DVec4], n: usize, m: usize, u: f64, v: f64) -> PatchHit {
     PatchHit { t: h.z / h.w, u, v }
 }
 
+/// The parameter region a polish of box `it` may converge in: the box,
+/// widened by 10% (and a little more) on each side, within the patch.
+fn polish_region(it: &Item) -> (f64, f64, f64, f64) {
+    let (wu, wv) = (it.u1 - it.u0, it.v1 - it.v0);
+    let pad_u = 0.1 * wu + 1e-12;
+    let pad_v = 0.1 * wv + 1e-12;
+    (
+        (it.u0 - pad_u).max(0.0),
+        (it.u1 + pad_u).min(1.0),
+        (it.v0 - pad_v).max(0.0),
+        (it.v1 + pad_v).min(1.0),
+    )
+}
+
+/// Whether the ray has at most one root in the polish region of box `it`.
+///
+/// Roots are the zeros of the polynomial map `G = (X, Y)` (the first two
+/// homogeneous ray-frame coordinates; `W > 0`). For two points of the
+/// (convex) region, `G(q) − G(p) = Δu·A + Δv·B` with `A` in the convex hull
+/// of the control vectors of `∂G/∂u` and `B` in that of `∂G/∂v`; when every
+/// pair of those control vectors has a determinant of the same strict sign,
+/// `det(A, B) ≠ 0` and `G(q) = G(p)` forces `q = p`: `G` is injective, so it
+/// has at most one zero there.
+fn single_root(root: &[DVec4], region: &mut Vec<DVec4>, n: usize, m: usize, it: &Item) -> bool {
+    let (u0, u1, v0, v1) = polish_region(it);
+    region.clear();
+    region.extend_from_slice(root);
+    restrict(region, n, m, Dir::U, u0, u1);
+    restrict(region, n, m, Dir::V, v0, v1);
+    let at = |i: usize, j: usize| {
+        let q = region[j * (n + 1) + i];
+        DVec2::new(q.x, q.y)
+    };
+    let mut sign = 0.0;
+    for j in 0..=m {
+        for i in 0..n {
+            let a = at(i + 1, j) - at(i, j);
+            for jj in 0..m {
+                for ii in 0..=n {
+                    let b = at(ii, jj + 1) - at(ii, jj);
+                    let det = a.perp_dot(b);
+                    // Rounding of the determinant itself.
+                    if !(det.abs() > 4.0 * f64::EPSILON * a.length() * b.length()) {
+                        return false;
+                    }
+                    if sign == 0.0 {
+                        sign = det.signum();
+                    } else if det.signum() != sign {
+                        return false;
+                    }
+                }
+            }
+        }
+    }
+    true
+}
+
 /// Newton's method on the projected 2D system (Eq. 6–9) from the box centre,
 /// used to polish a clipped box. Succeeds only when it converges inside the
 /// box (slightly widened), so the box's own root is the one found; it iterates
 /// until the residual reaches the rounding floor `res_floor` or the step is a
 /// few ulps, so the point is exact whatever the parametrisation's speed.
 fn polish(root: &[DVec4], n: usize, m: usize, it: &Item, res_floor: f64) -> Option<PatchHit> {
-    let (wu, wv) = (it.u1 - it.u0, it.v1 - it.v0);
-    let pad_u = 0.1 * wu + 1e-12;
-    let pad_v = 0.1 * wv + 1e-12;
-    let (lo_u, hi_u) = ((it.u0 - pad_u).max(0.0), (it.u1 + pad_u).min(1.0));
-    let (lo_v, hi_v) = ((it.v0 - pad_v).max(0.0), (it.v1 + pad_v).min(1.0));
+    let (lo_u, hi_u, lo_v, hi_v) = polish_region(it);
     let (mut u, mut v) = (0.5 * (it.u0 + it.u1), 0.5 * (it.v0 + it.v1));
     for _ in 0..12 {
         let (h, hu, hv) = eval_frame(root, n, m, u, v);
