@@ -16,10 +16,11 @@
 //! - the clipping line comes from a non-degenerate edge when one collapses;
 //! - a box is accepted only when Newton polish converges *inside* it (a
 //!   verified simple root, accurate to ulps; for closest-hit queries also
-//!   provably the box's only root), or when its control net has
-//!   shrunk below a geometric tolerance relative to the patch (poles, tangent
-//!   rays, double roots, where Newton's Jacobian is singular): never an
-//!   unverified midpoint at a depth cap;
+//!   provably the box's only root), or when its control net lies within a
+//!   geometric tolerance of the ray relative to the patch (poles, tangent
+//!   rays, double roots, where Newton's Jacobian is singular; a regular root
+//!   in such a piece is still polished to ulps): never an unverified midpoint
+//!   at a depth cap;
 //! - closest-hit queries visit boxes nearest first and prune by the ray-frame
 //!   `t` bounds of the net, so only the roots that matter are refined.
 
@@ -147,8 +148,9 @@ pub fn clip_patch(
     let dlen = ray.d.length();
     let diag = ((hi - lo).truncate() * glam::DVec3::new(1.0, 1.0, dlen)).length();
     // Acceptance by size is for singular cases only (poles, tangents, double
-    // roots), where Newton cannot certify the root: demand a net of 1e-12 of
-    // the patch, floored at rounding. Regular roots are polished to ulps.
+    // roots), where Newton cannot certify the root: demand a net within 1e-12
+    // of the patch of the ray, floored at rounding. Regular roots are
+    // polished to ulps.
     let eps_geo = (1e-12 * diag).max(4.0 * eta);
     // Residual at which Newton polish stops: rounding of the Euclidean
     // ray-frame coordinates.
@@ -185,7 +187,7 @@ pub fn clip_patch(
         let outcome = loop {
             let net = &scratch.nets[off..off + k];
             // Reject when the ray misses the hull or the t-range is outside.
-            let mut b = NetBounds::of(net, eta);
+            let b = NetBounds::of(net, eta);
             if !b.contains_origin() {
                 break Outcome::Empty;
             }
@@ -209,10 +211,25 @@ pub fn clip_patch(
                     _ => it.polish_after = 0.5 * psize,
                 }
             }
-            // Accept by size when the net is geometrically tiny (poles, tangents).
-            b.tspan *= dlen;
-            if b.extent() <= eps_geo {
+            // Accept by size when the whole net lies within eps_geo of the
+            // ray: every point of the piece is a root within tolerance (poles,
+            // tangent rays, double roots). Only the distance from the ray
+            // counts, not the length along it: at grazing incidence the
+            // rounding floor keeps a stretch ~η/sin α long of boxes it cannot
+            // reject, and demanding that boxes be tiny along the ray too made
+            // closest-hit crawl through that stretch a box at a time.
+            if b.ext1.hypot(b.ext2) <= eps_geo {
                 let (u, v) = (0.5 * (it.u0 + it.u1), 0.5 * (it.v0 + it.v1));
+                // A regular root in the piece (a grazing entry, where the box
+                // centre is only a root up to the rounding floor) is found to
+                // ulps by Newton from the centre, free of the box; keep it when
+                // it lies in this piece's t-range.
+                let patch = (-EDGE_PAD, 1.0 + EDGE_PAD, -EDGE_PAD, 1.0 + EDGE_PAD);
+                if let Some(h) = newton(&scratch.root, n, m, (u, v), patch, res_floor) {
+                    if h.t >= b.tmin - eps_t && h.t <= b.tmax + eps_t {
+                        break Outcome::Root(h, true);
+                    }
+                }
                 break Outcome::Root(eval_hit(&scratch.root, n, m, u, v), false);
             }
             // One pass: clip u, then v.
@@ -296,7 +313,6 @@ struct NetBounds {
     pos2: bool,
     tmin: f64,
     tmax: f64,
-    tspan: f64,
     ext1: f64,
     ext2: f64,
 }
@@ -333,7 +349,6 @@ impl NetBounds {
             pos2,
             tmin,
             tmax,
-            tspan: tmax - tmin,
             ext1: hi1 - lo1,
             ext2: hi2 - lo2,
         }
@@ -342,12 +357,6 @@ impl NetBounds {
     #[inline]
     fn contains_origin(&self) -> bool {
         self.neg1 && self.pos1 && self.neg2 && self.pos2
-    }
-
-    /// Diagonal of the net's box (t already scaled to length).
-    #[inline]
-    fn extent(&self) -> f64 {
-        (self.ext1 * self.ext1 + self.ext2 * self.ext2 + self.tspan * self.tspan).sqrt()
     }
 }
 
@@ -583,17 +592,23 @@ fn eval_hit(root: &[DVec4], n: usize, m: usize, u: f64, v: f64) -> PatchHit {
     PatchHit { t: h.z / h.w, u, v }
 }
 
+/// Newton may step this far (parameter units) beyond the patch: a root on a
+/// seam is, after rounding, as likely just outside the patch as inside; the
+/// converged point is clamped back onto it.
+const EDGE_PAD: f64 = 1e-12;
+
 /// The parameter region a polish of box `it` may converge in: the box,
-/// widened by 10% (and a little more) on each side, within the patch.
+/// widened by 10% (and a little more) on each side, within the patch
+/// widened by [`EDGE_PAD`].
 fn polish_region(it: &Item) -> (f64, f64, f64, f64) {
     let (wu, wv) = (it.u1 - it.u0, it.v1 - it.v0);
     let pad_u = 0.1 * wu + 1e-12;
     let pad_v = 0.1 * wv + 1e-12;
     (
-        (it.u0 - pad_u).max(0.0),
-        (it.u1 + pad_u).min(1.0),
-        (it.v0 - pad_v).max(0.0),
-        (it.v1 + pad_v).min(1.0),
+        (it.u0 - pad_u).max(-EDGE_PAD),
+        (it.u1 + pad_u).min(1.0 + EDGE_PAD),
+        (it.v0 - pad_v).max(-EDGE_PAD),
+        (it.v1 + pad_v).min(1.0 + EDGE_PAD),
     )
 }
 
@@ -608,6 +623,7 @@ fn polish_region(it: &Item) -> (f64, f64, f64, f64) {
 /// has at most one zero there.
 fn single_root(root: &[DVec4], region: &mut Vec<DVec4>, n: usize, m: usize, it: &Item) -> bool {
     let (u0, u1, v0, v1) = polish_region(it);
+    let (u0, u1, v0, v1) = (u0.max(0.0), u1.min(1.0), v0.max(0.0), v1.min(1.0));
     region.clear();
     region.extend_from_slice(root);
     restrict(region, n, m, Dir::U, u0, u1);
@@ -646,14 +662,34 @@ fn single_root(root: &[DVec4], region: &mut Vec<DVec4>, n: usize, m: usize, it: 
 /// until the residual reaches the rounding floor `res_floor` or the step is a
 /// few ulps, so the point is exact whatever the parametrisation's speed.
 fn polish(root: &[DVec4], n: usize, m: usize, it: &Item, res_floor: f64) -> Option<PatchHit> {
-    let (lo_u, hi_u, lo_v, hi_v) = polish_region(it);
-    let (mut u, mut v) = (0.5 * (it.u0 + it.u1), 0.5 * (it.v0 + it.v1));
+    let centre = (0.5 * (it.u0 + it.u1), 0.5 * (it.v0 + it.v1));
+    newton(root, n, m, centre, polish_region(it), res_floor)
+}
+
+/// Newton's method from `start`, failing when an iterate leaves `region`
+/// (`(u0, u1, v0, v1)`), the Jacobian is ill-conditioned, or it does not
+/// converge in 12 steps. A root found within [`EDGE_PAD`] outside the patch
+/// is reported at the nearest point of the patch.
+fn newton(
+    root: &[DVec4],
+    n: usize,
+    m: usize,
+    start: (f64, f64),
+    region: (f64, f64, f64, f64),
+    res_floor: f64,
+) -> Option<PatchHit> {
+    let (lo_u, hi_u, lo_v, hi_v) = region;
+    let (mut u, mut v) = start;
     for _ in 0..12 {
         let (h, hu, hv) = eval_frame(root, n, m, u, v);
         let inv = 1.0 / h.w;
         let f = DVec2::new(h.x, h.y) * inv;
         if f.length() <= res_floor {
-            return Some(PatchHit { t: h.z * inv, u, v });
+            return Some(if (0.0..=1.0).contains(&u) && (0.0..=1.0).contains(&v) {
+                PatchHit { t: h.z * inv, u, v }
+            } else {
+                eval_hit(root, n, m, u.clamp(0.0, 1.0), v.clamp(0.0, 1.0))
+            });
         }
         let fu = (DVec2::new(hu.x, hu.y) - f * hu.w) * inv;
         let fv = (DVec2::new(hv.x, hv.y) - f * hv.w) * inv;
@@ -670,7 +706,7 @@ fn polish(root: &[DVec4], n: usize, m: usize, it: &Item, res_floor: f64) -> Opti
             return None;
         }
         if du.abs() + dv.abs() <= 4.0 * f64::EPSILON {
-            return Some(eval_hit(root, n, m, u, v));
+            return Some(eval_hit(root, n, m, u.clamp(0.0, 1.0), v.clamp(0.0, 1.0)));
         }
     }
     None
