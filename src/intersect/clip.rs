@@ -274,7 +274,7 @@ pub fn clip_patch(
             }
             Outcome::Split => {
                 stats.splits += 1;
-                split_item(scratch, off, n, m, it);
+                split_item(scratch, off, n, m, it, dlen);
             }
         }
     }
@@ -495,14 +495,32 @@ fn restrict(net: &mut [DVec4], n: usize, m: usize, dir: Dir, a: f64, b: f64) {
     }
 }
 
-/// Split the box on top of the arena in half along its longer projected
-/// direction and push both halves, the nearer one on top.
-fn split_item(s: &mut ClipScratch, off: usize, n: usize, m: usize, it: Item) {
+/// Split the box on top of the arena in half along its longer direction and
+/// push both halves, the nearer one on top.
+///
+/// Length is that of the longest control polygon in each direction, in the
+/// ray frame with `t` scaled to length (`dlen = |d|`). Corner distances in
+/// the projected plane would miss a piece lying along the ray and symmetric
+/// about its contact (a grazing pair of roots): its corners project onto
+/// each other, that direction would never be split, and the two roots never
+/// separated.
+fn split_item(s: &mut ClipScratch, off: usize, n: usize, m: usize, it: Item, dlen: f64) {
     let k = (n + 1) * (m + 1);
     let net = &s.nets[off..off + k];
-    let at = |i: usize, j: usize| p2(net[j * (n + 1) + i]);
-    let ext_u = (at(n, 0) - at(0, 0)).length() + (at(n, m) - at(0, m)).length();
-    let ext_v = (at(0, m) - at(0, 0)).length() + (at(n, m) - at(n, 0)).length();
+    let at = |i: usize, j: usize| {
+        let e = euclid(net[j * (n + 1) + i]);
+        glam::DVec3::new(e.x, e.y, e.z * dlen)
+    };
+    let polygon = |pts: &mut dyn Iterator<Item = glam::DVec3>| {
+        let first = pts.next().unwrap_or_default();
+        pts.fold((0.0, first), |(l, p), q| (l + (q - p).length(), q)).0
+    };
+    let ext_u = (0..=m)
+        .map(|j| polygon(&mut (0..=n).map(|i| at(i, j))))
+        .fold(0.0, f64::max);
+    let ext_v = (0..=n)
+        .map(|i| polygon(&mut (0..=m).map(|j| at(i, j))))
+        .fold(0.0, f64::max);
     let dir = if ext_u >= ext_v { Dir::U } else { Dir::V };
     s.nets.extend_from_within(off..off + k);
     let (left, right) = s.nets[off..].split_at_mut(k);
