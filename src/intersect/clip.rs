@@ -206,7 +206,7 @@ pub fn clip_patch(
                         if query == Query::Any
                             || single_root(&scratch.root, &mut scratch.region, n, m, &it) =>
                     {
-                        break Outcome::Root(h, true)
+                        break Outcome::Root(h, true, h.t)
                     }
                     _ => it.polish_after = 0.5 * psize,
                 }
@@ -220,17 +220,33 @@ pub fn clip_patch(
             // closest-hit crawl through that stretch a box at a time.
             if b.ext1.hypot(b.ext2) <= eps_geo {
                 let (u, v) = (0.5 * (it.u0 + it.u1), 0.5 * (it.v0 + it.v1));
-                // A regular root in the piece (a grazing entry, where the box
-                // centre is only a root up to the rounding floor) is found to
-                // ulps by Newton from the centre, free of the box; keep it when
-                // it lies in this piece's t-range.
-                let patch = (-EDGE_PAD, 1.0 + EDGE_PAD, -EDGE_PAD, 1.0 + EDGE_PAD);
-                if let Some(h) = newton(&scratch.root, n, m, (u, v), patch, res_floor) {
-                    if h.t >= b.tmin - eps_t && h.t <= b.tmax + eps_t {
-                        break Outcome::Root(h, true);
+                // The piece is only within eps_geo of the ray; at grazing
+                // incidence that spans eps_geo/sin α along it. Newton from the
+                // centre, free over the patch (and a little beyond), finds
+                // the actual crossing to ulps.
+                let reach = (-BEYOND, 1.0 + BEYOND, -BEYOND, 1.0 + BEYOND);
+                match newton(&scratch.root, n, m, (u, v), reach, res_floor) {
+                    // A root of this patch: report it. (If the piece itself
+                    // held another, that one is within the tolerance.) The
+                    // piece and everything between it and the root along the
+                    // ray are one root within tolerance, so the piece's front
+                    // bounds the search from then on: otherwise every box of
+                    // that stretch is refined only to converge to the same
+                    // root, box by box.
+                    Some(h) if on_patch(h.u, h.v) => {
+                        let h = clamp_hit(&scratch.root, n, m, h);
+                        let claim = if b.tmin > ray.tmin { h.t.min(b.tmin) } else { h.t };
+                        break Outcome::Root(h, true, claim);
                     }
+                    // The crossing is just beyond this patch's edge: on a seam
+                    // it belongs to the neighbour, which finds it exactly (at a
+                    // free edge the ray misses by less than the tolerance).
+                    Some(_) => break Outcome::Empty,
+                    // Singular or wandering (poles, tangents): the centre.
+                    None => {}
                 }
-                break Outcome::Root(eval_hit(&scratch.root, n, m, u, v), false);
+                let h = eval_hit(&scratch.root, n, m, u, v);
+                break Outcome::Root(h, false, h.t);
             }
             // One pass: clip u, then v.
             let net = &mut scratch.nets[off..off + k];
@@ -257,7 +273,7 @@ pub fn clip_patch(
         };
         match outcome {
             Outcome::Empty => scratch.nets.truncate(off),
-            Outcome::Root(h, polished) => {
+            Outcome::Root(h, polished, claim) => {
                 scratch.nets.truncate(off);
                 if h.t > ray.tmin && h.t < tmax {
                     if polished {
@@ -265,7 +281,7 @@ pub fn clip_patch(
                     } else {
                         stats.by_size += 1;
                     }
-                    tmax = h.t;
+                    tmax = h.t.min(claim);
                     best = Some(h);
                     if query == Query::Any {
                         break;
@@ -287,7 +303,9 @@ pub fn clip_patch(
 
 enum Outcome {
     Empty,
-    Root(PatchHit, bool),
+    /// A root, whether it was polished, and the `t` from which on the
+    /// search is settled by it (its own `t`, or less: see the size branch).
+    Root(PatchHit, bool, f64),
     Split,
 }
 
@@ -615,6 +633,11 @@ fn eval_hit(root: &[DVec4], n: usize, m: usize, u: f64, v: f64) -> PatchHit {
 /// converged point is clamped back onto it.
 const EDGE_PAD: f64 = 1e-12;
 
+/// How far beyond the patch (parameter units) the Newton run of a size-
+/// accepted piece may go to tell a crossing just past the patch's edge
+/// (the neighbour's) from one on the patch.
+const BEYOND: f64 = 1e-6;
+
 /// The parameter region a polish of box `it` may converge in: the box,
 /// widened by 10% (and a little more) on each side, within the patch
 /// widened by [`EDGE_PAD`].
@@ -681,13 +704,29 @@ fn single_root(root: &[DVec4], region: &mut Vec<DVec4>, n: usize, m: usize, it: 
 /// few ulps, so the point is exact whatever the parametrisation's speed.
 fn polish(root: &[DVec4], n: usize, m: usize, it: &Item, res_floor: f64) -> Option<PatchHit> {
     let centre = (0.5 * (it.u0 + it.u1), 0.5 * (it.v0 + it.v1));
-    newton(root, n, m, centre, polish_region(it), res_floor)
+    newton(root, n, m, centre, polish_region(it), res_floor).map(|h| clamp_hit(root, n, m, h))
+}
+
+/// Whether `(u, v)` is on the patch, up to [`EDGE_PAD`].
+#[inline]
+fn on_patch(u: f64, v: f64) -> bool {
+    let r = -EDGE_PAD..=1.0 + EDGE_PAD;
+    r.contains(&u) && r.contains(&v)
+}
+
+/// A root found up to [`EDGE_PAD`] outside the patch, moved onto it.
+fn clamp_hit(root: &[DVec4], n: usize, m: usize, h: PatchHit) -> PatchHit {
+    if (0.0..=1.0).contains(&h.u) && (0.0..=1.0).contains(&h.v) {
+        h
+    } else {
+        eval_hit(root, n, m, h.u.clamp(0.0, 1.0), h.v.clamp(0.0, 1.0))
+    }
 }
 
 /// Newton's method from `start`, failing when an iterate leaves `region`
-/// (`(u0, u1, v0, v1)`), the Jacobian is ill-conditioned, or it does not
-/// converge in 12 steps. A root found within [`EDGE_PAD`] outside the patch
-/// is reported at the nearest point of the patch.
+/// (`(u0, u1, v0, v1)`, which may reach beyond the patch), the Jacobian is
+/// ill-conditioned, or it does not converge in 12 steps. The point is not
+/// clamped: see [`clamp_hit`].
 fn newton(
     root: &[DVec4],
     n: usize,
@@ -700,14 +739,14 @@ fn newton(
     let (mut u, mut v) = start;
     for _ in 0..12 {
         let (h, hu, hv) = eval_frame(root, n, m, u, v);
+        // Off the patch the weight may vanish (wild weights): no root there.
+        if !(h.w > 0.0) {
+            return None;
+        }
         let inv = 1.0 / h.w;
         let f = DVec2::new(h.x, h.y) * inv;
         if f.length() <= res_floor {
-            return Some(if (0.0..=1.0).contains(&u) && (0.0..=1.0).contains(&v) {
-                PatchHit { t: h.z * inv, u, v }
-            } else {
-                eval_hit(root, n, m, u.clamp(0.0, 1.0), v.clamp(0.0, 1.0))
-            });
+            return Some(PatchHit { t: h.z * inv, u, v });
         }
         let fu = (DVec2::new(hu.x, hu.y) - f * hu.w) * inv;
         let fv = (DVec2::new(hv.x, hv.y) - f * hv.w) * inv;
@@ -724,7 +763,7 @@ fn newton(
             return None;
         }
         if du.abs() + dv.abs() <= 4.0 * f64::EPSILON {
-            return Some(eval_hit(root, n, m, u.clamp(0.0, 1.0), v.clamp(0.0, 1.0)));
+            return Some(eval_hit(root, n, m, u, v));
         }
     }
     None
