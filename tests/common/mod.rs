@@ -1,1 +1,2 @@
 pub mod brute;
+pub mod hard;
