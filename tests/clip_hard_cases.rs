@@ -324,13 +324,12 @@ fn shoot_at_pole(
             max_p = max_p.max(dp);
             max_n = max_n.max(if dn.is_nan() { f64::INFINITY } else { dn });
             assert!(dp <= 1e-9, "{label}: hit {:?} is {dp:e} from the pole; ray {r:?}", si.p);
-            // Outward and unit. The angle bound is loose on purpose: a root
-            // within ulps of a collapsed edge has a tangent of length ~δ
-            // there, and the cross-product normal (surface code, not the
-            // clipper) loses ε·|P|/δ of its direction (measured ~4e-6 at the
-            // teapot's knob; 0 on the sphere).
+            // Outward, unit, and the pole's own normal. (The surface's
+            // cross-product normal loses ε·|P|/δ of its direction at a
+            // distance δ from a collapsed edge; with the root reported within
+            // ~1e-13 of the pole it uses the limit instead: measured 0.)
             assert!(
-                si.ns.dot(n) > 0.0 && dn <= 1e-4,
+                si.ns.dot(n) > 0.0 && dn <= 1e-6,
                 "{label}: normal {:?} at the pole, want {n:?}; ray {r:?} hit {h:?}",
                 si.ns
             );
