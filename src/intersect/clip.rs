@@ -15,10 +15,12 @@
 //!   widened by a few ulps, so a root on a box or patch boundary is never lost;
 //! - the clipping line comes from a non-degenerate edge when one collapses;
 //! - a box is accepted only when Newton polish converges *inside* it (a
-//!   verified simple root, accurate to ulps), or when its control net has
-//!   shrunk below a geometric tolerance relative to the patch (poles, tangent
-//!   rays, double roots, where Newton's Jacobian is singular): never an
-//!   unverified midpoint at a depth cap;
+//!   verified simple root, accurate to ulps; for closest-hit queries also
+//!   provably the box's only root), or when its control net lies within a
+//!   geometric tolerance of the ray relative to the patch (poles, tangent
+//!   rays, double roots, where Newton's Jacobian is singular; a regular root
+//!   in such a piece is still polished to ulps): never an unverified midpoint
+//!   at a depth cap;
 //! - closest-hit queries visit boxes nearest first and prune by the ray-frame
 //!   `t` bounds of the net, so only the roots that matter are refined.
 
@@ -79,6 +81,8 @@ pub struct ClipScratch {
     root: Vec<DVec4>,
     nets: Vec<DVec4>,
     stack: Vec<Item>,
+    /// The net of the region a polish searched (uniqueness test).
+    region: Vec<DVec4>,
 }
 
 /// A parameter box still to examine; its control net is the last `K` points
@@ -144,8 +148,9 @@ pub fn clip_patch(
     let dlen = ray.d.length();
     let diag = ((hi - lo).truncate() * glam::DVec3::new(1.0, 1.0, dlen)).length();
     // Acceptance by size is for singular cases only (poles, tangents, double
-    // roots), where Newton cannot certify the root: demand a net of 1e-12 of
-    // the patch, floored at rounding. Regular roots are polished to ulps.
+    // roots), where Newton cannot certify the root: demand a net within 1e-12
+    // of the patch of the ray, floored at rounding. Regular roots are
+    // polished to ulps.
     let eps_geo = (1e-12 * diag).max(4.0 * eta);
     // Residual at which Newton polish stops: rounding of the Euclidean
     // ray-frame coordinates.
@@ -182,7 +187,7 @@ pub fn clip_patch(
         let outcome = loop {
             let net = &scratch.nets[off..off + k];
             // Reject when the ray misses the hull or the t-range is outside.
-            let mut b = NetBounds::of(net, eta);
+            let b = NetBounds::of(net, eta);
             if !b.contains_origin() {
                 break Outcome::Empty;
             }
@@ -191,18 +196,57 @@ pub fn clip_patch(
             }
             it.tlo = b.tmin;
             let psize = (it.u1 - it.u0) + (it.v1 - it.v0);
-            // Accept a verified simple root by Newton polish.
+            // Accept a verified simple root by Newton polish. A closest-hit
+            // query also needs it to be the region's only root: Newton from
+            // the centre of a box holding a close pair (a grazing entry and
+            // exit) converges to either, and the nearer would be lost.
             if psize <= cv && psize <= it.polish_after {
                 match polish(&scratch.root, n, m, &it, res_floor) {
-                    Some(h) => break Outcome::Root(h, true),
-                    None => it.polish_after = 0.5 * psize,
+                    Some(h)
+                        if query == Query::Any
+                            || single_root(&scratch.root, &mut scratch.region, n, m, &it) =>
+                    {
+                        break Outcome::Root(h, true, h.t)
+                    }
+                    _ => it.polish_after = 0.5 * psize,
                 }
             }
-            // Accept by size when the net is geometrically tiny (poles, tangents).
-            b.tspan *= dlen;
-            if b.extent() <= eps_geo {
+            // Accept by size when the whole net lies within eps_geo of the
+            // ray: every point of the piece is a root within tolerance (poles,
+            // tangent rays, double roots). Only the distance from the ray
+            // counts, not the length along it: at grazing incidence the
+            // rounding floor keeps a stretch ~η/sin α long of boxes it cannot
+            // reject, and demanding that boxes be tiny along the ray too made
+            // closest-hit crawl through that stretch a box at a time.
+            if b.ext1.hypot(b.ext2) <= eps_geo {
                 let (u, v) = (0.5 * (it.u0 + it.u1), 0.5 * (it.v0 + it.v1));
-                break Outcome::Root(eval_hit(&scratch.root, n, m, u, v), false);
+                // The piece is only within eps_geo of the ray; at grazing
+                // incidence that spans eps_geo/sin α along it. Newton from the
+                // centre, free over the patch (and a little beyond), finds
+                // the actual crossing to ulps.
+                let reach = (-BEYOND, 1.0 + BEYOND, -BEYOND, 1.0 + BEYOND);
+                match newton(&scratch.root, n, m, (u, v), reach, res_floor) {
+                    // A root of this patch: report it. (If the piece itself
+                    // held another, that one is within the tolerance.) The
+                    // piece and everything between it and the root along the
+                    // ray are one root within tolerance, so the piece's front
+                    // bounds the search from then on: otherwise every box of
+                    // that stretch is refined only to converge to the same
+                    // root, box by box.
+                    Some(h) if on_patch(h.u, h.v) => {
+                        let h = clamp_hit(&scratch.root, n, m, h);
+                        let claim = if b.tmin > ray.tmin { h.t.min(b.tmin) } else { h.t };
+                        break Outcome::Root(h, true, claim);
+                    }
+                    // The crossing is just beyond this patch's edge: on a seam
+                    // it belongs to the neighbour, which finds it exactly (at a
+                    // free edge the ray misses by less than the tolerance).
+                    Some(_) => break Outcome::Empty,
+                    // Singular or wandering (poles, tangents): the centre.
+                    None => {}
+                }
+                let h = eval_hit(&scratch.root, n, m, u, v);
+                break Outcome::Root(h, false, h.t);
             }
             // One pass: clip u, then v.
             let net = &mut scratch.nets[off..off + k];
@@ -229,7 +273,7 @@ pub fn clip_patch(
         };
         match outcome {
             Outcome::Empty => scratch.nets.truncate(off),
-            Outcome::Root(h, polished) => {
+            Outcome::Root(h, polished, claim) => {
                 scratch.nets.truncate(off);
                 if h.t > ray.tmin && h.t < tmax {
                     if polished {
@@ -237,7 +281,7 @@ pub fn clip_patch(
                     } else {
                         stats.by_size += 1;
                     }
-                    tmax = h.t;
+                    tmax = h.t.min(claim);
                     best = Some(h);
                     if query == Query::Any {
                         break;
@@ -246,7 +290,7 @@ pub fn clip_patch(
             }
             Outcome::Split => {
                 stats.splits += 1;
-                split_item(scratch, off, n, m, it);
+                split_item(scratch, off, n, m, it, dlen);
             }
         }
     }
@@ -259,7 +303,9 @@ pub fn clip_patch(
 
 enum Outcome {
     Empty,
-    Root(PatchHit, bool),
+    /// A root, whether it was polished, and the `t` from which on the
+    /// search is settled by it (its own `t`, or less: see the size branch).
+    Root(PatchHit, bool, f64),
     Split,
 }
 
@@ -285,7 +331,6 @@ struct NetBounds {
     pos2: bool,
     tmin: f64,
     tmax: f64,
-    tspan: f64,
     ext1: f64,
     ext2: f64,
 }
@@ -322,7 +367,6 @@ impl NetBounds {
             pos2,
             tmin,
             tmax,
-            tspan: tmax - tmin,
             ext1: hi1 - lo1,
             ext2: hi2 - lo2,
         }
@@ -331,12 +375,6 @@ impl NetBounds {
     #[inline]
     fn contains_origin(&self) -> bool {
         self.neg1 && self.pos1 && self.neg2 && self.pos2
-    }
-
-    /// Diagonal of the net's box (t already scaled to length).
-    #[inline]
-    fn extent(&self) -> f64 {
-        (self.ext1 * self.ext1 + self.ext2 * self.ext2 + self.tspan * self.tspan).sqrt()
     }
 }
 
@@ -475,14 +513,32 @@ fn restrict(net: &mut [DVec4], n: usize, m: usize, dir: Dir, a: f64, b: f64) {
     }
 }
 
-/// Split the box on top of the arena in half along its longer projected
-/// direction and push both halves, the nearer one on top.
-fn split_item(s: &mut ClipScratch, off: usize, n: usize, m: usize, it: Item) {
+/// Split the box on top of the arena in half along its longer direction and
+/// push both halves, the nearer one on top.
+///
+/// Length is that of the longest control polygon in each direction, in the
+/// ray frame with `t` scaled to length (`dlen = |d|`). Corner distances in
+/// the projected plane would miss a piece lying along the ray and symmetric
+/// about its contact (a grazing pair of roots): its corners project onto
+/// each other, that direction would never be split, and the two roots never
+/// separated.
+fn split_item(s: &mut ClipScratch, off: usize, n: usize, m: usize, it: Item, dlen: f64) {
     let k = (n + 1) * (m + 1);
     let net = &s.nets[off..off + k];
-    let at = |i: usize, j: usize| p2(net[j * (n + 1) + i]);
-    let ext_u = (at(n, 0) - at(0, 0)).length() + (at(n, m) - at(0, m)).length();
-    let ext_v = (at(0, m) - at(0, 0)).length() + (at(n, m) - at(n, 0)).length();
+    let at = |i: usize, j: usize| {
+        let e = euclid(net[j * (n + 1) + i]);
+        glam::DVec3::new(e.x, e.y, e.z * dlen)
+    };
+    let polygon = |pts: &mut dyn Iterator<Item = glam::DVec3>| {
+        let first = pts.next().unwrap_or_default();
+        pts.fold((0.0, first), |(l, p), q| (l + (q - p).length(), q)).0
+    };
+    let ext_u = (0..=m)
+        .map(|j| polygon(&mut (0..=n).map(|i| at(i, j))))
+        .fold(0.0, f64::max);
+    let ext_v = (0..=n)
+        .map(|i| polygon(&mut (0..=m).map(|j| at(i, j))))
+        .fold(0.0, f64::max);
     let dir = if ext_u >= ext_v { Dir::U } else { Dir::V };
     s.nets.extend_from_within(off..off + k);
     let (left, right) = s.nets[off..].split_at_mut(k);
@@ -572,20 +628,121 @@ fn eval_hit(root: &[DVec4], n: usize, m: usize, u: f64, v: f64) -> PatchHit {
     PatchHit { t: h.z / h.w, u, v }
 }
 
+/// Newton may step this far (parameter units) beyond the patch: a root on a
+/// seam is, after rounding, as likely just outside the patch as inside; the
+/// converged point is clamped back onto it.
+const EDGE_PAD: f64 = 1e-12;
+
+/// How far beyond the patch (parameter units) the Newton run of a size-
+/// accepted piece may go to tell a crossing just past the patch's edge
+/// (the neighbour's) from one on the patch.
+const BEYOND: f64 = 1e-6;
+
+/// The parameter region a polish of box `it` may converge in: the box,
+/// widened by 10% (and a little more) on each side, within the patch
+/// widened by [`EDGE_PAD`].
+fn polish_region(it: &Item) -> (f64, f64, f64, f64) {
+    let (wu, wv) = (it.u1 - it.u0, it.v1 - it.v0);
+    let pad_u = 0.1 * wu + 1e-12;
+    let pad_v = 0.1 * wv + 1e-12;
+    (
+        (it.u0 - pad_u).max(-EDGE_PAD),
+        (it.u1 + pad_u).min(1.0 + EDGE_PAD),
+        (it.v0 - pad_v).max(-EDGE_PAD),
+        (it.v1 + pad_v).min(1.0 + EDGE_PAD),
+    )
+}
+
+/// Whether the ray has at most one root in the polish region of box `it`.
+///
+/// Roots are the zeros of the polynomial map `G = (X, Y)` (the first two
+/// homogeneous ray-frame coordinates; `W > 0`). For two points of the
+/// (convex) region, `G(q) − G(p) = Δu·A + Δv·B` with `A` in the convex hull
+/// of the control vectors of `∂G/∂u` and `B` in that of `∂G/∂v`; when every
+/// pair of those control vectors has a determinant of the same strict sign,
+/// `det(A, B) ≠ 0` and `G(q) = G(p)` forces `q = p`: `G` is injective, so it
+/// has at most one zero there.
+fn single_root(root: &[DVec4], region: &mut Vec<DVec4>, n: usize, m: usize, it: &Item) -> bool {
+    let (u0, u1, v0, v1) = polish_region(it);
+    let (u0, u1, v0, v1) = (u0.max(0.0), u1.min(1.0), v0.max(0.0), v1.min(1.0));
+    region.clear();
+    region.extend_from_slice(root);
+    restrict(region, n, m, Dir::U, u0, u1);
+    restrict(region, n, m, Dir::V, v0, v1);
+    let at = |i: usize, j: usize| {
+        let q = region[j * (n + 1) + i];
+        DVec2::new(q.x, q.y)
+    };
+    let mut sign = 0.0;
+    for j in 0..=m {
+        for i in 0..n {
+            let a = at(i + 1, j) - at(i, j);
+            for jj in 0..m {
+                for ii in 0..=n {
+                    let b = at(ii, jj + 1) - at(ii, jj);
+                    let det = a.perp_dot(b);
+                    // Rounding of the determinant itself.
+                    if !(det.abs() > 4.0 * f64::EPSILON * a.length() * b.length()) {
+                        return false;
+                    }
+                    if sign == 0.0 {
+                        sign = det.signum();
+                    } else if det.signum() != sign {
+                        return false;
+                    }
+                }
+            }
+        }
+    }
+    true
+}
+
 /// Newton's method on the projected 2D system (Eq. 6–9) from the box centre,
 /// used to polish a clipped box. Succeeds only when it converges inside the
 /// box (slightly widened), so the box's own root is the one found; it iterates
 /// until the residual reaches the rounding floor `res_floor` or the step is a
 /// few ulps, so the point is exact whatever the parametrisation's speed.
 fn polish(root: &[DVec4], n: usize, m: usize, it: &Item, res_floor: f64) -> Option<PatchHit> {
-    let (wu, wv) = (it.u1 - it.u0, it.v1 - it.v0);
-    let pad_u = 0.1 * wu + 1e-12;
-    let pad_v = 0.1 * wv + 1e-12;
-    let (lo_u, hi_u) = ((it.u0 - pad_u).max(0.0), (it.u1 + pad_u).min(1.0));
-    let (lo_v, hi_v) = ((it.v0 - pad_v).max(0.0), (it.v1 + pad_v).min(1.0));
-    let (mut u, mut v) = (0.5 * (it.u0 + it.u1), 0.5 * (it.v0 + it.v1));
+    let centre = (0.5 * (it.u0 + it.u1), 0.5 * (it.v0 + it.v1));
+    newton(root, n, m, centre, polish_region(it), res_floor).map(|h| clamp_hit(root, n, m, h))
+}
+
+/// Whether `(u, v)` is on the patch, up to [`EDGE_PAD`].
+#[inline]
+fn on_patch(u: f64, v: f64) -> bool {
+    let r = -EDGE_PAD..=1.0 + EDGE_PAD;
+    r.contains(&u) && r.contains(&v)
+}
+
+/// A root found up to [`EDGE_PAD`] outside the patch, moved onto it.
+fn clamp_hit(root: &[DVec4], n: usize, m: usize, h: PatchHit) -> PatchHit {
+    if (0.0..=1.0).contains(&h.u) && (0.0..=1.0).contains(&h.v) {
+        h
+    } else {
+        eval_hit(root, n, m, h.u.clamp(0.0, 1.0), h.v.clamp(0.0, 1.0))
+    }
+}
+
+/// Newton's method from `start`, failing when an iterate leaves `region`
+/// (`(u0, u1, v0, v1)`, which may reach beyond the patch), the Jacobian is
+/// ill-conditioned, or it does not converge in 12 steps. The point is not
+/// clamped: see [`clamp_hit`].
+fn newton(
+    root: &[DVec4],
+    n: usize,
+    m: usize,
+    start: (f64, f64),
+    region: (f64, f64, f64, f64),
+    res_floor: f64,
+) -> Option<PatchHit> {
+    let (lo_u, hi_u, lo_v, hi_v) = region;
+    let (mut u, mut v) = start;
     for _ in 0..12 {
         let (h, hu, hv) = eval_frame(root, n, m, u, v);
+        // Off the patch the weight may vanish (wild weights): no root there.
+        if !(h.w > 0.0) {
+            return None;
+        }
         let inv = 1.0 / h.w;
         let f = DVec2::new(h.x, h.y) * inv;
         if f.length() <= res_floor {
