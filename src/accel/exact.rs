@@ -5,6 +5,7 @@ use super::obstruction::ObstructionGrid;
 use super::{Accelerator, Bvh, Hit, Prim, Seed, SurfaceInteraction, TraceContext};
 use crate::geometry::{Aabb, Ray};
 use crate::intersect::{
+    clip::hull_may_hit,
     clip_patch, newton, triangle::intersect_triangle, NewtonOptions, NewtonOutcome, NewtonVariant,
     PatchHit, Query, RayFrame,
 };
@@ -231,6 +232,10 @@ impl ExactAccel {
                     return (found.t < tmax).then_some(found);
                 }
             }
+        }
+        // A miss is proven most cheaply by the control net's hull.
+        if !hull_may_hit(patch, ray, tmax) {
+            return None;
         }
         // No seed, or Newton failed: Bézier clipping, on the flat sub-patches
         // whose slab boxes the ray enters (the grid finds them; a ray that

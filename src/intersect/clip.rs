@@ -768,3 +768,34 @@ fn newton(
     }
     None
 }
+
+/// A cheap necessary condition for `ray` to meet `patch` in `(tmin, tmax)`:
+/// the control net, in the ray's frame, straddles both planes through the
+/// ray and reaches into the `t` range (the first test of [`clip_patch`],
+/// with the same rounding floor). `false` proves a miss.
+pub fn hull_may_hit(patch: &RationalBezierPatch, ray: &Ray, tmax: f64) -> bool {
+    let frame = RayFrame::new(ray);
+    let olen = frame.o.length();
+    let (mut neg1, mut pos1, mut neg2, mut pos2) = (false, false, false, false);
+    let (mut tlo, mut thi) = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut reach: f64 = 0.0;
+    let mut pts = [DVec4::ZERO; MAX_ORDER * MAX_ORDER];
+    let hp = patch.homogeneous_points();
+    for (k, h) in hp.iter().enumerate() {
+        pts[k] = frame.project(*h);
+        reach = reach.max((h.truncate() / h.w).length() + olen);
+    }
+    let eta = 64.0 * f64::EPSILON * reach;
+    for q in &pts[..hp.len()] {
+        let inv = 1.0 / q.w;
+        let (x, y, t) = (q.x * inv, q.y * inv, q.z * inv);
+        neg1 |= x <= eta;
+        pos1 |= x >= -eta;
+        neg2 |= y <= eta;
+        pos2 |= y >= -eta;
+        tlo = tlo.min(t);
+        thi = thi.max(t);
+    }
+    let eps_t = eta / ray.d.length().max(f64::MIN_POSITIVE);
+    neg1 && pos1 && neg2 && pos2 && thi >= ray.tmin - eps_t && tlo <= tmax + eps_t
+}
