@@ -6,6 +6,7 @@
 #![deny(missing_docs)]
 
 pub mod accel;
+pub mod compare;
 pub mod geometry;
 pub mod intersect;
 pub mod render;

@@ -26,6 +26,9 @@ enum Command {
     TraceRays(cli::trace_rays::TraceRaysArgs),
     /// The paper's Tables 1 and 2: pure clipping against the hybrid, side by side.
     Bench(cli::bench::BenchArgs),
+    /// Speed against error: the exact hybrid and the Embree baseline against
+    /// an exact reference (JSON report and SVG plot).
+    Compare(cli::compare::CompareArgs),
 }
 
 fn main() -> ExitCode {
@@ -36,6 +39,7 @@ fn main() -> ExitCode {
         Command::Render(a) => cli::render::run(a),
         Command::TraceRays(a) => cli::trace_rays::run(a),
         Command::Bench(a) => cli::bench::run(a),
+        Command::Compare(a) => cli::compare::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,8 +1,9 @@
 //! `patchtrace render SCENE -o OUT.png|OUT.exr`: a Whitted-style image of a
-//! scene through the exact backend.
+//! scene through the exact backend (or the Embree baseline on a tessellation,
+//! `--method embree`, with the `embree` feature).
 
 use anyhow::{bail, Context, Result};
-use patchtrace::accel::{ExactAccel, ExactOptions, Method};
+use patchtrace::accel::{Accelerator, ExactAccel, ExactOptions, Method};
 use patchtrace::render::{
     image_size, render, write_atomically, ImageFormat, Progress, RenderOptions,
 };
@@ -17,6 +18,8 @@ pub enum MethodArg {
     Hybrid,
     /// Pure Bézier clipping.
     Clip,
+    /// Embree 3 on a dense tessellation (needs the `embree` cargo feature).
+    Embree,
 }
 
 /// Arguments of `render`.
@@ -47,6 +50,10 @@ pub struct RenderArgs {
     /// Convergence tolerance on |Δu| + |Δv| (the paper's Cv).
     #[arg(long, default_value_t = 1e-4)]
     pub tolerance: f64,
+    /// Tessellation tolerance of `--method embree`, relative to the scene's
+    /// bounding-box diagonal.
+    #[arg(long, default_value_t = 1e-4)]
+    pub tess_tolerance: f64,
     /// Worker threads [default: one per core].
     #[arg(long)]
     pub threads: Option<usize>,
@@ -81,6 +88,15 @@ pub fn run(a: RenderArgs) -> Result<()> {
     if a.threads == Some(0) {
         bail!("--threads must be at least 1");
     }
+    if !(a.tess_tolerance.is_finite() && a.tess_tolerance > 0.0) {
+        bail!(
+            "--tess-tolerance must be a positive number, not {}",
+            a.tess_tolerance
+        );
+    }
+    if a.method == MethodArg::Embree && !patchtrace::accel::embree_available() {
+        bail!("{}", patchtrace::accel::EMBREE_MISSING);
+    }
 
     let t_setup = Instant::now();
     let load = LoadOptions {
@@ -89,18 +105,22 @@ pub fn run(a: RenderArgs) -> Result<()> {
     let scene = load_scene(&a.scene, &load)?;
     let camera = scene.camera_or_framing();
     let (width, height) = image_size(a.width, a.height, camera.aspect);
-    let accel = ExactAccel::new(
-        &scene,
-        ExactOptions {
-            method: match a.method {
-                MethodArg::Hybrid => Method::Hybrid,
-                MethodArg::Clip => Method::Clip,
+    let accel: Box<dyn Accelerator> = match a.method {
+        MethodArg::Hybrid | MethodArg::Clip => Box::new(ExactAccel::new(
+            &scene,
+            ExactOptions {
+                method: if a.method == MethodArg::Hybrid {
+                    Method::Hybrid
+                } else {
+                    Method::Clip
+                },
+                tolerance: a.tolerance,
+                self_skip: !a.no_self_skip,
+                ..ExactOptions::default()
             },
-            tolerance: a.tolerance,
-            self_skip: !a.no_self_skip,
-            ..ExactOptions::default()
-        },
-    );
+        )),
+        MethodArg::Embree => embree_accel(&scene, a.tess_tolerance)?,
+    };
     let setup = t_setup.elapsed();
 
     let opts = RenderOptions {
@@ -113,7 +133,7 @@ pub fn run(a: RenderArgs) -> Result<()> {
     };
     let progress = Progress::new(height as u64, true);
     let tick = || progress.row_done();
-    let out = render(&scene, &accel, &camera, &opts, Some(&tick));
+    let out = render(&scene, accel.as_ref(), &camera, &opts, Some(&tick));
     progress.finish();
     let out = out?;
 
@@ -132,4 +152,30 @@ pub fn run(a: RenderArgs) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// The Embree baseline over a tessellation within `tess_tolerance` of the
+/// scene diagonal.
+#[cfg(feature = "embree")]
+fn embree_accel(
+    scene: &patchtrace::scene::Scene,
+    tess_tolerance: f64,
+) -> Result<Box<dyn Accelerator>> {
+    let acc = patchtrace::accel::EmbreeAccel::new(scene, tess_tolerance)?;
+    eprintln!(
+        "embree: {} triangles, tessellation {:.3} s, build {:.3} s",
+        acc.tessellation().triangle_count(),
+        acc.tessellation_seconds(),
+        acc.build_seconds()
+    );
+    Ok(Box::new(acc))
+}
+
+/// Without the feature: the message saying how to get it.
+#[cfg(not(feature = "embree"))]
+fn embree_accel(
+    _scene: &patchtrace::scene::Scene,
+    _tess_tolerance: f64,
+) -> Result<Box<dyn Accelerator>> {
+    bail!("{}", patchtrace::accel::EMBREE_MISSING)
 }
