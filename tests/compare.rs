@@ -82,7 +82,7 @@ fn compare_writes_a_complete_report_and_plot() {
         }
         let (coarse, fine) = (&embree[0], &embree[1]);
         assert!(fine["triangles"].as_u64() > coarse["triangles"].as_u64());
-        for k in ["hit_error_mean", "hit_error_p99", "hit_error_max"] {
+        for k in ["hit_error_mean", "hit_error_p99", "hit_error_max_same_surface"] {
             assert!(
                 fine[k].as_f64().unwrap() < coarse[k].as_f64().unwrap(),
                 "{k}: {fine} against {coarse}"
