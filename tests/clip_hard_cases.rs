@@ -60,7 +60,9 @@ fn sphere_setup(s: f64, c: DVec3, tol: f64) -> (Engine, Sphere) {
     let scene = scene_of(&sphere_patches(1.0), |p| c + s * p);
     let sph = Sphere { c, r: s };
     let mut e = Engine::new(&scene, tol, s);
-    e.dist = Some(Box::new(move |p: DVec3| ((p - sph.c).length() - sph.r).abs()));
+    e.dist = Some(Box::new(move |p: DVec3| {
+        ((p - sph.c).length() - sph.r).abs()
+    }));
     (e, sph)
 }
 
@@ -95,7 +97,16 @@ fn assert_all(all: &[(String, Tally)]) {
         let r = std::panic::catch_unwind(|| t.assert_clean(label));
         if r.is_err() {
             for (l, t) in all {
-                eprintln!("{l}: leaks {} false {} wrong-t {} any {} accel {} nan {} far {}", t.leaks, t.false_hits, t.wrong_t, t.any_mismatch, t.accel_mismatch, t.nan, t.ambiguous_far);
+                eprintln!(
+                    "{l}: leaks {} false {} wrong-t {} any {} accel {} nan {} far {}",
+                    t.leaks,
+                    t.false_hits,
+                    t.wrong_t,
+                    t.any_mismatch,
+                    t.accel_mismatch,
+                    t.nan,
+                    t.ambiguous_far
+                );
             }
             panic!("{label} failed (see above)");
         }
@@ -129,7 +140,14 @@ fn grazing_rays_on_sphere_and_torus() {
             let n = rng.unit();
             let p = sph.r * n;
             let tg = rng.tangent(n);
-            let r = grazing_ray(p, n, tg, alpha, rng.range(1.5, 3.0), rng.log_range(0.25, 4.0));
+            let r = grazing_ray(
+                p,
+                n,
+                tg,
+                alpha,
+                rng.range(1.5, 3.0),
+                rng.log_range(0.25, 4.0),
+            );
             let want = sph.answer(&r);
             es.tally = Tally::default();
             es.check(&r, &want, &format!("sphere α=1e-{e}"));
@@ -137,7 +155,14 @@ fn grazing_rays_on_sphere_and_torus() {
             // Torus: a random point (elliptic and hyperbolic parts alike).
             let (p, n) = tor.point(rng.range(0.0, TAU), rng.range(0.0, TAU));
             let tg = rng.tangent(n);
-            let r = grazing_ray(p, n, tg, alpha, rng.range(1.0, 3.0), rng.log_range(0.25, 4.0));
+            let r = grazing_ray(
+                p,
+                n,
+                tg,
+                alpha,
+                rng.range(1.0, 3.0),
+                rng.log_range(0.25, 4.0),
+            );
             let want = tor.answer(&r);
             et.tally = Tally::default();
             et.check(&r, &want, &format!("torus α=1e-{e}"));
@@ -149,7 +174,6 @@ fn grazing_rays_on_sphere_and_torus() {
     eprintln!("grazing: {:.2?}", start.elapsed());
     assert_all(&all);
 }
-
 
 // ---------------------------------------------------------------------------
 // 2. Silhouettes
@@ -211,27 +235,51 @@ fn silhouette_scanlines_and_near_tangent_rays() {
         for k in 0..2000 {
             let s = (rr + r) * (0.99 + 0.02 * k as f64 / 1999.0);
             let ry = ray(tor.c + s * e - 3.0 * dn, dn);
-            check_into(&mut et, &mut t_scan, &ry, &tor.answer(&ry), "torus scan (a)");
+            check_into(
+                &mut et,
+                &mut t_scan,
+                &ry,
+                &tor.answer(&ry),
+                "torus scan (a)",
+            );
         }
         for base in [rr + r, rr - r] {
             for k in 0..1000 {
                 let s = base * (0.99 + 0.02 * k as f64 / 999.0);
                 let ry = ray(tor.c + s * e + DVec3::new(0.0, 0.0, 2.0), -DVec3::Z);
-                check_into(&mut et, &mut t_scan, &ry, &tor.answer(&ry), "torus scan (b)");
+                check_into(
+                    &mut et,
+                    &mut t_scan,
+                    &ry,
+                    &tor.answer(&ry),
+                    "torus scan (b)",
+                );
             }
         }
         let y0 = rng.range(-0.9, 0.9) * rr;
         for k in 0..1000 {
             let z = r * (0.99 + 0.02 * k as f64 / 999.0);
             let ry = ray(tor.c + y0 * e + DVec3::new(0.0, 0.0, z) - 3.0 * dn, dn);
-            check_into(&mut et, &mut t_scan, &ry, &tor.answer(&ry), "torus scan (c)");
+            check_into(
+                &mut et,
+                &mut t_scan,
+                &ry,
+                &tor.answer(&ry),
+                "torus scan (c)",
+            );
         }
         let dn = rng.unit();
         let e = rng.tangent(dn);
         for k in 0..2000 {
             let s = (rr + r) * (0.5 + 0.55 * k as f64 / 1999.0);
             let ry = ray(tor.c + s * e - 3.0 * dn, dn);
-            check_into(&mut et, &mut t_scan, &ry, &tor.answer(&ry), "torus scan (d)");
+            check_into(
+                &mut et,
+                &mut t_scan,
+                &ry,
+                &tor.answer(&ry),
+                "torus scan (d)",
+            );
         }
     }
     all.push(("torus scanlines".to_string(), t_scan));
@@ -250,13 +298,23 @@ fn silhouette_scanlines_and_near_tangent_rays() {
                 let f = 1.0 + side * delta;
                 let rays = [
                     ray(tor.c + (rr + r) * f * ee - 3.0 * dn, dn),
-                    ray(tor.c + (rr + r) * f * ee + DVec3::new(0.0, 0.0, 2.0), -DVec3::Z),
-                    ray(tor.c + (rr - r) / f * ee + DVec3::new(0.0, 0.0, 2.0), -DVec3::Z),
+                    ray(
+                        tor.c + (rr + r) * f * ee + DVec3::new(0.0, 0.0, 2.0),
+                        -DVec3::Z,
+                    ),
+                    ray(
+                        tor.c + (rr - r) / f * ee + DVec3::new(0.0, 0.0, 2.0),
+                        -DVec3::Z,
+                    ),
                     ray(tor.c + DVec3::new(0.0, 0.0, r * f) - 3.0 * dn, dn),
                 ];
                 for ry in rays {
                     let want = tor.answer(&ry);
-                    assert_eq!(want.t.is_some(), side < 0.0, "reference itself at δ=1e-{e}: {ry:?}");
+                    assert_eq!(
+                        want.t.is_some(),
+                        side < 0.0,
+                        "reference itself at δ=1e-{e}: {ry:?}"
+                    );
                     check_into(&mut et, &mut t, &ry, &want, &format!("torus (1±1e-{e})"));
                 }
             }
@@ -323,7 +381,11 @@ fn shoot_at_pole(
             let dn = si.ns.angle_between(n);
             max_p = max_p.max(dp);
             max_n = max_n.max(if dn.is_nan() { f64::INFINITY } else { dn });
-            assert!(dp <= 1e-9, "{label}: hit {:?} is {dp:e} from the pole; ray {r:?}", si.p);
+            assert!(
+                dp <= 1e-9,
+                "{label}: hit {:?} is {dp:e} from the pole; ray {r:?}",
+                si.p
+            );
             // Outward, unit, and the pole's own normal. (The surface's
             // cross-product normal loses ε·|P|/δ of its direction at a
             // distance δ from a collapsed edge; with the root reported within
@@ -350,7 +412,16 @@ fn poles_and_collapsed_edges() {
     ] {
         let mut t = Tally::default();
         let dirs = hemisphere_dirs(n, 200, 1e-3);
-        let (dp, dn) = shoot_at_pole(&mut es, &mut t, sph.r * pole, n, sph.r, &dirs, &mut rng, name);
+        let (dp, dn) = shoot_at_pole(
+            &mut es,
+            &mut t,
+            sph.r * pole,
+            n,
+            sph.r,
+            &dirs,
+            &mut rng,
+            name,
+        );
         eprintln!("sphere {name} pole: max |p − pole|/R {dp:.3e}, max normal angle {dn:.3e}");
         all.push((format!("sphere {name} pole"), t));
     }
@@ -423,7 +494,10 @@ fn sphere_and_torus_seams_have_no_cracks() {
         let p = nudge(p, across, (rng.next_u64() % 7) as i32 - 3);
         let n = p.normalize();
         let w = rng.hemisphere(n, 1e-3);
-        let r = ray(p + rs * rng.range(0.2, 4.0) * w, -rng.log_range(0.25, 4.0) * w);
+        let r = ray(
+            p + rs * rng.range(0.2, 4.0) * w,
+            -rng.log_range(0.25, 4.0) * w,
+        );
         let want = sph.answer(&r);
         assert!(want.t.is_some());
         check_into(&mut es, &mut t, &r, &want, "sphere seam");
@@ -441,7 +515,10 @@ fn sphere_and_torus_seams_have_no_cracks() {
         let (phi, theta) = match k % 3 {
             0 => (us[rng.next_u64() as usize % 3], rng.range(0.0, TAU)),
             1 => (rng.range(0.0, TAU), vs[rng.next_u64() as usize % 4]),
-            _ => (us[rng.next_u64() as usize % 3], vs[rng.next_u64() as usize % 4]),
+            _ => (
+                us[rng.next_u64() as usize % 3],
+                vs[rng.next_u64() as usize % 4],
+            ),
         };
         let (p, n) = tor.point(phi, theta);
         let p = nudge(p, rng.unit(), (rng.next_u64() % 7) as i32 - 3);
@@ -463,10 +540,25 @@ fn sphere_and_torus_seams_have_no_cracks() {
     let mut escapes = 0;
     for _ in 0..5000 {
         let w = rng.unit();
-        let r = ray(sph.c + rs * rng.range(1.1, 5.0) * w, -w * rng.log_range(0.25, 4.0));
-        check_into(&mut es, &mut t_in, &r, &sph.answer(&r), "sphere through centre");
+        let r = ray(
+            sph.c + rs * rng.range(1.1, 5.0) * w,
+            -w * rng.log_range(0.25, 4.0),
+        );
+        check_into(
+            &mut es,
+            &mut t_in,
+            &r,
+            &sph.answer(&r),
+            "sphere through centre",
+        );
         let r = ray(sph.c, rng.unit() * rng.log_range(0.25, 4.0));
-        let out = check_into(&mut es, &mut t_in, &r, &sph.answer(&r), "sphere from centre");
+        let out = check_into(
+            &mut es,
+            &mut t_in,
+            &r,
+            &sph.answer(&r),
+            "sphere from centre",
+        );
         escapes += out.accel.is_none() as usize + out.clip.is_none() as usize;
         let phi = rng.range(0.0, TAU);
         let cc = tor.c + tor.big * DVec3::new(phi.cos(), phi.sin(), 0.0);
@@ -477,9 +569,21 @@ fn sphere_and_torus_seams_have_no_cracks() {
             }
         };
         let r = ray(o, (cc - o) * rng.log_range(0.25, 4.0));
-        check_into(&mut et, &mut t_in, &r, &tor.answer(&r), "torus through tube centre");
+        check_into(
+            &mut et,
+            &mut t_in,
+            &r,
+            &tor.answer(&r),
+            "torus through tube centre",
+        );
         let r = ray(cc, rng.unit() * rng.log_range(0.25, 4.0));
-        let out = check_into(&mut et, &mut t_in, &r, &tor.answer(&r), "torus from tube centre");
+        let out = check_into(
+            &mut et,
+            &mut t_in,
+            &r,
+            &tor.answer(&r),
+            "torus from tube centre",
+        );
         escapes += out.accel.is_none() as usize + out.clip.is_none() as usize;
     }
     eprintln!("rays from inside: escapes {escapes}");
@@ -568,9 +672,16 @@ fn teapot_seams_have_no_cracks() {
         }
     }
     corners.retain(|c| {
-        c.1.len() == 4 && c.1.iter().all(|&(k, u, v)| unit_normal(&nets, k, u, v).is_some())
+        c.1.len() == 4
+            && c.1
+                .iter()
+                .all(|&(k, u, v)| unit_normal(&nets, k, u, v).is_some())
     });
-    eprintln!("teapot: {} shared edges, {} 4-patch corners", seams.len(), corners.len());
+    eprintln!(
+        "teapot: {} shared edges, {} 4-patch corners",
+        seams.len(),
+        corners.len()
+    );
     assert!(seams.len() >= 30 && corners.len() >= 8);
 
     let mut e = Engine::new(&scene, TOL, 3.5);
@@ -581,7 +692,10 @@ fn teapot_seams_have_no_cracks() {
         // every patch there; the ray comes from in front of all of them.
         let (p, normals) = if made % 4 == 3 {
             let c = &corners[rng.next_u64() as usize % corners.len()];
-            let ns: Vec<_> = c.1.iter().map(|&(k, u, v)| unit_normal(&nets, k, u, v).unwrap()).collect();
+            let ns: Vec<_> =
+                c.1.iter()
+                    .map(|&(k, u, v)| unit_normal(&nets, k, u, v).unwrap())
+                    .collect();
             (c.0, ns)
         } else {
             let sm = &seams[rng.next_u64() as usize % seams.len()];
@@ -591,7 +705,10 @@ fn teapot_seams_have_no_cracks() {
             let (ub, vb) = edge_uv(sm.b.1, sb);
             let (n, m, pts) = &nets[sm.a.0];
             let p = DVec3::from(brute::eval(*n, *m, pts, ua, va).0);
-            let (Some(na), Some(nb)) = (unit_normal(&nets, sm.a.0, ua, va), unit_normal(&nets, sm.b.0, ub, vb)) else {
+            let (Some(na), Some(nb)) = (
+                unit_normal(&nets, sm.a.0, ua, va),
+                unit_normal(&nets, sm.b.0, ub, vb),
+            ) else {
                 continue;
             };
             (p, vec![na, nb])
@@ -640,7 +757,13 @@ fn tangent_rays_and_close_root_pairs() {
             let delta = if e == 0 { 0.0 } else { 10f64.powi(-e) };
             let q = sph.r * (p - delta * n);
             let r = ray(q - 3.0 * tg, tg * rng.log_range(0.25, 4.0));
-            check_into(&mut es, &mut t_sph, &r, &sph.answer(&r), &format!("sphere tangent δ=1e-{e}"));
+            check_into(
+                &mut es,
+                &mut t_sph,
+                &r,
+                &sph.answer(&r),
+                &format!("sphere tangent δ=1e-{e}"),
+            );
         }
     }
     all.push(("sphere tangent/near-tangent".to_string(), t_sph));
@@ -661,7 +784,10 @@ fn tangent_rays_and_close_root_pairs() {
             let delta = if e == 0 { 0.0 } else { 10f64.powi(-e) };
             let rays = [
                 ray((rr + r - delta) * er - 3.0 * eph, eph),
-                ray(DVec3::new(0.0, 0.0, r - delta) + rng.range(-0.5, 0.5) * eph - 3.0 * er, er),
+                ray(
+                    DVec3::new(0.0, 0.0, r - delta) + rng.range(-0.5, 0.5) * eph - 3.0 * er,
+                    er,
+                ),
                 ray((rr - r + delta) * er + DVec3::new(0.0, 0.0, 2.0), -DVec3::Z),
                 ray((rr - r + delta) * er - 3.0 * eph, eph),
                 {
@@ -671,8 +797,17 @@ fn tangent_rays_and_close_root_pairs() {
                 },
             ];
             for ry in rays {
-                let ry = Ray { d: ry.d * rng.log_range(0.25, 4.0), ..ry };
-                check_into(&mut et, &mut t_tor, &ry, &tor.answer(&ry), &format!("torus tangent δ=1e-{e}"));
+                let ry = Ray {
+                    d: ry.d * rng.log_range(0.25, 4.0),
+                    ..ry
+                };
+                check_into(
+                    &mut et,
+                    &mut t_tor,
+                    &ry,
+                    &tor.answer(&ry),
+                    &format!("torus tangent δ=1e-{e}"),
+                );
             }
         }
     }
@@ -744,11 +879,16 @@ fn folded_patch_closest_root_matches_brute_force() {
             }
         }
     }
-    eprintln!("fold: rays with a 2nd layer {layers2}, 3rd layer {layers3}; {:.2?}", start.elapsed());
-    assert!(layers3 > 50, "the fold must be pierced three times often ({layers3})");
+    eprintln!(
+        "fold: rays with a 2nd layer {layers2}, 3rd layer {layers3}; {:.2?}",
+        start.elapsed()
+    );
+    assert!(
+        layers3 > 50,
+        "the fold must be pierced three times often ({layers3})"
+    );
     assert_all(&[("folded patch".to_string(), t)]);
 }
-
 
 // ---------------------------------------------------------------------------
 // 6. Any-hit queries with ray windows
@@ -768,7 +908,11 @@ fn ray_set(rng: &mut Rng, torus: bool, count: usize) -> Vec<Ray> {
     while rays.len() < count {
         let (p, n) = if torus {
             let seam = rng.next_u64() % 2 == 0;
-            let phi = if seam { TAU / 3.0 * (rng.next_u64() % 3) as f64 } else { rng.range(0.0, TAU) };
+            let phi = if seam {
+                TAU / 3.0 * (rng.next_u64() % 3) as f64
+            } else {
+                rng.range(0.0, TAU)
+            };
             tor.point(phi, rng.range(0.0, TAU))
         } else {
             let n = rng.unit();
@@ -846,15 +990,32 @@ fn any_hit_agrees_with_closest_hit_on_ray_windows() {
                 continue; // the windows below need a clear, well-conditioned root
             }
             let eps = 1e-6 * t1;
-            for (tmin, tmax) in [(0.0, t1 - eps), (t1 + eps, f64::INFINITY), (0.0, t1 + eps), (t1 - eps, t1 + eps)] {
+            for (tmin, tmax) in [
+                (0.0, t1 - eps),
+                (t1 + eps, f64::INFINITY),
+                (0.0, t1 + eps),
+                (t1 - eps, t1 + eps),
+            ] {
                 let rw = Ray::with_range(r.o, r.d, tmin, tmax);
                 let want = want_of(&rw);
-                check_into(&mut e, &mut t, &rw, &want, &format!("window ({tmin:.3}, {tmax:.3})"));
+                check_into(
+                    &mut e,
+                    &mut t,
+                    &rw,
+                    &want,
+                    &format!("window ({tmin:.3}, {tmax:.3})"),
+                );
                 windows += 1;
             }
         }
-        eprintln!("{}: {windows} windowed rays", if torus { "torus" } else { "sphere" });
-        all.push((format!("any-hit {}", if torus { "torus" } else { "sphere" }), t));
+        eprintln!(
+            "{}: {windows} windowed rays",
+            if torus { "torus" } else { "sphere" }
+        );
+        all.push((
+            format!("any-hit {}", if torus { "torus" } else { "sphere" }),
+            t,
+        ));
     }
     // The teapot (brute force) with windows around its first root.
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/teapot.bpt");
@@ -863,7 +1024,11 @@ fn any_hit_agrees_with_closest_hit_on_ray_windows() {
     let mut e = Engine::new(&scene, TOL, 3.5);
     let mut t = Tally::default();
     for _ in 0..300 {
-        let target = DVec3::new(rng.range(-3.0, 3.4), rng.range(-2.0, 2.0), rng.range(0.0, 3.15));
+        let target = DVec3::new(
+            rng.range(-3.0, 3.4),
+            rng.range(-2.0, 2.0),
+            rng.range(0.0, 3.15),
+        );
         let o = target + rng.range(3.0, 8.0) * rng.unit();
         let r = ray(o, (target - o) * rng.log_range(0.25, 4.0));
         let want = brute_answer(&nets, &r);
@@ -905,7 +1070,10 @@ fn answers_are_scale_and_translation_invariant() {
         for s in [1e-4, 1.0, 1e5] {
             for shift in [0.0, 1e3] {
                 let c = shift * s * far;
-                let label = format!("{} ×{s:e} +{shift:e}×scale", if torus { "torus" } else { "sphere" });
+                let label = format!(
+                    "{} ×{s:e} +{shift:e}×scale",
+                    if torus { "torus" } else { "sphere" }
+                );
                 let (mut e, want_of): (Engine, Box<dyn Fn(&Ray) -> Answer>) = if torus {
                     let (e, t) = torus_setup(s, c, TOL);
                     (e, Box::new(move |r: &Ray| t.answer(r)))
@@ -927,14 +1095,20 @@ fn answers_are_scale_and_translation_invariant() {
                     }
                 }
                 eprintln!("{label}: max relative Δt (sin ≥ 1e-2) {max_rel:.3e}");
-                assert!(max_rel <= T_REL, "{label}: relative error {max_rel:e} > {T_REL:e}");
+                assert!(
+                    max_rel <= T_REL,
+                    "{label}: relative error {max_rel:e} > {T_REL:e}"
+                );
                 if let Some(p) = &pattern {
                     let diff = p
                         .iter()
                         .zip(&this)
                         .filter(|(a, b)| a.is_some() && b.is_some() && a != b)
                         .count();
-                    assert_eq!(diff, 0, "{label}: hit/miss differs from scale 1e-4 on {diff} rays");
+                    assert_eq!(
+                        diff, 0,
+                        "{label}: hit/miss differs from scale 1e-4 on {diff} rays"
+                    );
                 } else {
                     pattern = Some(this);
                 }
@@ -977,7 +1151,10 @@ fn tight_tolerance_hits_lie_on_the_analytic_surface() {
         for _ in 0..2000 {
             let n = rng.unit();
             let w = rng.hemisphere(n, 0.05);
-            let r = ray(sph.r * n + s * rng.range(0.5, 3.0) * w, -w * rng.log_range(0.25, 4.0) * s);
+            let r = ray(
+                sph.r * n + s * rng.range(0.5, 3.0) * w,
+                -w * rng.log_range(0.25, 4.0) * s,
+            );
             let out = check_into(&mut es, &mut ts, &r, &sph.answer(&r), "tight sphere");
             if let Some(h) = out.accel {
                 let si = es.accel.interaction(&r, &h);
@@ -1006,8 +1183,16 @@ fn tight_tolerance_hits_lie_on_the_analytic_surface() {
         eprintln!(
             "tight tolerance, scale {s:e}: sphere ||p|−R| ≤ {sp:.1} ulps·R at the hit point; the ray point {sq:.1} ulps·(|o|+max|P|) ({sq_r:.1} ulps·R); torus |g| ≤ {tp:.1} ulps·(R+r) at the hit point; the ray point {tq:.1} ulps·(|o|+max|P|) ({tq_r:.1} ulps·(R+r))"
         );
-        for (what, v) in [("sphere hit point", sp), ("sphere ray point", sq), ("torus hit point", tp), ("torus ray point", tq)] {
-            assert!(v <= 16.0, "scale {s:e}: {what} off the analytic surface by {v:.1} ulps (> 16)");
+        for (what, v) in [
+            ("sphere hit point", sp),
+            ("sphere ray point", sq),
+            ("torus hit point", tp),
+            ("torus ray point", tq),
+        ] {
+            assert!(
+                v <= 16.0,
+                "scale {s:e}: {what} off the analytic surface by {v:.1} ulps (> 16)"
+            );
         }
         all.push((format!("tight sphere ×{s:e}"), ts));
         all.push((format!("tight torus ×{s:e}"), tt));
@@ -1015,4 +1200,3 @@ fn tight_tolerance_hits_lie_on_the_analytic_surface() {
     eprintln!("tight tolerance: {:.2?}", start.elapsed());
     assert_all(&all);
 }
-

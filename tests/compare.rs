@@ -9,7 +9,9 @@ use std::process::Command;
 
 #[test]
 fn flip_and_psnr_through_the_public_api() {
-    let a: Vec<[f32; 3]> = (0..24 * 24).map(|i| [(i % 24) as f32 / 24.0, 0.5, 0.2]).collect();
+    let a: Vec<[f32; 3]> = (0..24 * 24)
+        .map(|i| [(i % 24) as f32 / 24.0, 0.5, 0.2])
+        .collect();
     assert_eq!(flip_mean(&a, &a, 24, 24, DEFAULT_PPD), 0.0);
     assert_eq!(psnr_db(&a, &a), f64::INFINITY);
     let b = vec![[0.0f32; 3]; 24 * 24];
@@ -30,7 +32,12 @@ fn compare_writes_a_complete_report_and_plot() {
         .arg("--plot")
         .arg(&svg)
         .args(["--width", "48", "--height", "48"])
-        .args(["--tolerances", "1e-4,1e-10", "--tess-tolerances", "1e-2,1e-4"])
+        .args([
+            "--tolerances",
+            "1e-4,1e-10",
+            "--tess-tolerances",
+            "1e-2,1e-4",
+        ])
         .args(["--threads", "2"])
         .output()
         .unwrap();
@@ -42,7 +49,16 @@ fn compare_writes_a_complete_report_and_plot() {
     let plot = std::fs::read_to_string(&svg).unwrap();
     assert!(plot.starts_with("<svg") && plot.contains("</svg>"));
     let r: Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
-    for k in ["version", "scene", "width", "height", "machine", "reference", "exact", "embree"] {
+    for k in [
+        "version",
+        "scene",
+        "width",
+        "height",
+        "machine",
+        "reference",
+        "exact",
+        "embree",
+    ] {
         assert!(r.get(k).is_some(), "missing {k}");
     }
     assert_eq!(r["width"], 48);
@@ -82,7 +98,11 @@ fn compare_writes_a_complete_report_and_plot() {
         }
         let (coarse, fine) = (&embree[0], &embree[1]);
         assert!(fine["triangles"].as_u64() > coarse["triangles"].as_u64());
-        for k in ["hit_error_mean", "hit_error_p99", "hit_error_max_same_surface"] {
+        for k in [
+            "hit_error_mean",
+            "hit_error_p99",
+            "hit_error_max_same_surface",
+        ] {
             assert!(
                 fine[k].as_f64().unwrap() < coarse[k].as_f64().unwrap(),
                 "{k}: {fine} against {coarse}"
@@ -90,7 +110,10 @@ fn compare_writes_a_complete_report_and_plot() {
         }
     } else {
         assert!(embree.is_empty());
-        assert!(r["embree_note"].as_str().unwrap().contains("--features embree"));
+        assert!(r["embree_note"]
+            .as_str()
+            .unwrap()
+            .contains("--features embree"));
     }
     std::fs::remove_dir_all(&dir).ok();
 }
@@ -102,12 +125,23 @@ fn render_method_embree_without_the_feature_fails_cleanly() {
     }
     let out = std::env::temp_dir().join(format!("pt-embree-{}.png", std::process::id()));
     let o = Command::new(env!("CARGO_BIN_EXE_patchtrace"))
-        .args(["render", "scenes/teapot.gltf", "--method", "embree", "--width", "8", "-o"])
+        .args([
+            "render",
+            "scenes/teapot.gltf",
+            "--method",
+            "embree",
+            "--width",
+            "8",
+            "-o",
+        ])
         .arg(&out)
         .output()
         .unwrap();
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success());
-    assert!(stderr.contains(patchtrace::accel::EMBREE_MISSING), "{stderr}");
+    assert!(
+        stderr.contains(patchtrace::accel::EMBREE_MISSING),
+        "{stderr}"
+    );
     assert!(!stderr.contains("panicked"), "{stderr}");
 }

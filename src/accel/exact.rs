@@ -5,7 +5,6 @@ use super::obstruction::ObstructionGrid;
 use super::{Accelerator, Bvh, Hit, Prim, Seed, SurfaceInteraction, TraceContext};
 use crate::geometry::{Aabb, Ray};
 use crate::intersect::{
-    clip::hull_may_hit,
     clip_patch, newton, triangle::intersect_triangle, NewtonOptions, NewtonOutcome, NewtonVariant,
     PatchHit, Query, RayFrame,
 };
@@ -190,6 +189,7 @@ impl ExactAccel {
                     let end = (h.t - self.gap[p as usize] / ray.d.length()).min(tmax);
                     let closer = if end > ray.tmin {
                         grid.closest_on_segment(
+                            &self.patches[p as usize].patch,
                             ray,
                             ray.tmin,
                             end,
@@ -233,14 +233,11 @@ impl ExactAccel {
                 }
             }
         }
-        // A miss is proven most cheaply by the control net's hull.
-        if !hull_may_hit(patch, ray, tmax) {
-            return None;
-        }
         // No seed, or Newton failed: Bézier clipping, on the flat sub-patches
         // whose slab boxes the ray enters (the grid finds them; a ray that
         // enters the patch's box but none of them costs no clipping at all).
         let h = self.grids[p as usize].closest_on_segment(
+            &self.patches[p as usize].patch,
             ray,
             ray.tmin,
             tmax,
@@ -279,6 +276,7 @@ impl ExactAccel {
         ctx.stats.self_calls += 1;
         let before = ctx.stats.grid.sub_clips;
         let h = grid.closest_on_segment(
+            &self.patches[p as usize].patch,
             ray,
             ray.tmin,
             tmax,

@@ -16,7 +16,7 @@
 //! own patch or the genuine self-hit is found (§5).
 
 use crate::geometry::{Aabb, Ray};
-use crate::intersect::{clip_patch, ClipScratch, ClipStats, PatchHit, Query};
+use crate::intersect::{clip_patch_region, ClipScratch, ClipStats, PatchHit, Query};
 use crate::surface::RationalBezierPatch;
 use glam::DVec3;
 
@@ -167,8 +167,6 @@ pub struct FlatSubPatch {
     pub v0: f64,
     /// See `u0`.
     pub v1: f64,
-    /// The sub-patch itself, for clipping.
-    pub patch: RationalBezierPatch,
     /// Its oriented-slab box.
     pub slab: SlabBox,
 }
@@ -272,10 +270,7 @@ impl ObstructionGrid {
 
     /// Bytes held.
     pub fn memory_bytes(&self) -> usize {
-        self.subs
-            .iter()
-            .map(|s| std::mem::size_of::<FlatSubPatch>() + s.patch.homogeneous_points().len() * 32)
-            .sum::<usize>()
+        self.subs.len() * std::mem::size_of::<FlatSubPatch>()
             + self.slabs.len() * std::mem::size_of::<SlabBox>()
             + self.tree.len() * std::mem::size_of::<Node>()
             + (self.cell_start.len() + self.cell_items.len()) * 4
@@ -301,6 +296,7 @@ impl ObstructionGrid {
     #[allow(clippy::too_many_arguments)]
     pub fn closest_on_segment(
         &self,
+        patch: &RationalBezierPatch,
         ray: &Ray,
         t0: f64,
         t1: f64,
@@ -374,9 +370,16 @@ impl ObstructionGrid {
                     tmax,
                     ..*ray
                 };
-                if let Some(h) =
-                    clip_patch(&sub.patch, &rr, tolerance, Query::Closest, scratch, stats)
-                {
+                let region = (sub.u0, sub.u1, sub.v0, sub.v1);
+                if let Some(h) = clip_patch_region(
+                    patch,
+                    region,
+                    &rr,
+                    tolerance,
+                    Query::Closest,
+                    scratch,
+                    stats,
+                ) {
                     tmax = h.t;
                     best = Some(PatchHit {
                         t: h.t,
@@ -459,7 +462,6 @@ fn build_tree(
             u1: bx.1,
             v0: bx.2,
             v1: bx.3,
-            patch: sub,
             slab,
         });
         return me;

@@ -26,7 +26,11 @@ pub struct CompareArgs {
     #[arg(long)]
     pub height: Option<u32>,
     /// Embree tessellation tolerances, relative to the scene diagonal.
-    #[arg(long, value_delimiter = ',', default_value = "1e-2,1e-3,1e-4,1e-5,1e-6")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "1e-2,1e-3,1e-4,1e-5,1e-6"
+    )]
     pub tess_tolerances: Vec<f64>,
     /// The hybrid's Newton tolerances.
     #[arg(long, value_delimiter = ',', default_value = "1e-4,1e-6,1e-8,1e-10")]

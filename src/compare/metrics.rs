@@ -258,7 +258,8 @@ fn convolve(img: &[f64], w: usize, h: usize, kx: &[f64], ky: &[f64]) -> Vec<f64>
 /// discrete 2D mass), so the whole filter sums to 1.
 fn csf_filter(img: &[f64], w: usize, h: usize, terms: &[(f64, f64)], ppd: f64) -> Vec<f64> {
     let b_max = terms.iter().map(|t| t.1).fold(0.0, f64::max);
-    let radius = (3.0 * (b_max / (2.0 * std::f64::consts::PI.powi(2))).sqrt() * ppd).ceil() as usize;
+    let radius =
+        (3.0 * (b_max / (2.0 * std::f64::consts::PI.powi(2))).sqrt() * ppd).ceil() as usize;
     let mut masses = Vec::new();
     for &(a, b) in terms {
         let sigma_deg = (b / (2.0 * std::f64::consts::PI.powi(2))).sqrt();
@@ -333,14 +334,23 @@ pub fn flip_map(
     ppd: f64,
 ) -> Vec<f64> {
     let n = width * height;
-    assert!(reference.len() == n && test.len() == n, "image size mismatch");
+    assert!(
+        reference.len() == n && test.len() == n,
+        "image size mismatch"
+    );
     if n == 0 {
         return Vec::new();
     }
     let opp = |img: &[[f32; 3]]| -> [Vec<f64>; 3] {
         let mut ch = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
         for (i, c) in img.iter().enumerate() {
-            let lin = c.map(|v| if v.is_nan() { 0.0 } else { (v as f64).clamp(0.0, 1.0) });
+            let lin = c.map(|v| {
+                if v.is_nan() {
+                    0.0
+                } else {
+                    (v as f64).clamp(0.0, 1.0)
+                }
+            });
             let o = xyz_to_ycxcz(rgb_to_xyz(lin));
             for k in 0..3 {
                 ch[k][i] = o[k];
@@ -360,7 +370,11 @@ pub fn flip_map(
             .collect();
         let lab: Vec<[f64; 3]> = (0..n)
             .map(|i| {
-                let rgb = xyz_to_rgb(ycxcz_to_xyz([filtered[0][i], filtered[1][i], filtered[2][i]]));
+                let rgb = xyz_to_rgb(ycxcz_to_xyz([
+                    filtered[0][i],
+                    filtered[1][i],
+                    filtered[2][i],
+                ]));
                 hunt_lab(rgb)
             })
             .collect();

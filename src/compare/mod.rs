@@ -182,12 +182,7 @@ fn measure(
     })
 }
 
-fn entry(
-    m: &Measured,
-    reference: &Measured,
-    diagonal: f64,
-    opts: &CompareOptions,
-) -> Entry {
+fn entry(m: &Measured, reference: &Measured, diagonal: f64, opts: &CompareOptions) -> Entry {
     let e = HitErrors::compute(&reference.samples, &m.samples, diagonal);
     let psnr = psnr_db(&reference.film.rgb, &m.film.rgb);
     Entry {

@@ -39,7 +39,9 @@ fn decade_range(vals: impl Iterator<Item = f64>) -> (f64, f64) {
     }
     (
         10f64.powf(lo.log10().floor()),
-        10f64.powf((hi.log10() + 1e-9).ceil()).max(10f64.powf(lo.log10().floor() + 1.0)),
+        10f64
+            .powf((hi.log10() + 1e-9).ceil())
+            .max(10f64.powf(lo.log10().floor() + 1.0)),
     )
 }
 
@@ -73,15 +75,25 @@ pub fn svg(report: &Report) -> Result<String, PlotError> {
             .map_err(|e| err(&e))?;
         chart
             .configure_mesh()
-            .x_desc("primary hit error, max (solid) and p99 (light), relative to the scene diagonal")
+            .x_desc(
+                "primary hit error, max (solid) and p99 (light), relative to the scene diagonal",
+            )
             .y_desc("setup + trace (s)")
             .x_label_formatter(&|x| format!("{x:.0e}"))
             .y_label_formatter(&|y| format!("{y:.0e}"))
             .draw()
             .map_err(|e| err(&e))?;
         let series: [(&str, &[(f64, f64, String)], RGBColor); 4] = [
-            ("exact hybrid, max error (Newton tolerance)", &exact, RGBColor(0, 90, 200)),
-            ("Embree, max error (tessellation tolerance)", &embree, RGBColor(210, 60, 20)),
+            (
+                "exact hybrid, max error (Newton tolerance)",
+                &exact,
+                RGBColor(0, 90, 200),
+            ),
+            (
+                "Embree, max error (tessellation tolerance)",
+                &embree,
+                RGBColor(210, 60, 20),
+            ),
             ("exact hybrid, p99 error", &exact99, RGBColor(120, 170, 240)),
             ("Embree, p99 error", &embree99, RGBColor(240, 160, 120)),
         ];
@@ -103,7 +115,11 @@ pub fn svg(report: &Report) -> Result<String, PlotError> {
             chart
                 .draw_series(pts.iter().map(|p| {
                     EmptyElement::at((p.0, p.1))
-                        + Text::new(p.2.clone(), (6, -14), ("sans-serif", 12).into_font().color(&colour))
+                        + Text::new(
+                            p.2.clone(),
+                            (6, -14),
+                            ("sans-serif", 12).into_font().color(&colour),
+                        )
                 }))
                 .map_err(|e| err(&e))?;
         }

@@ -127,7 +127,9 @@ impl Target {
         let metrics: [(&str, fn(&Entry) -> f64); 3] = [
             ("hit_error_max", |e| e.hit_error_max),
             ("hit_error_p99", |e| e.hit_error_p99),
-            ("hit_error_max_same_surface", |e| e.hit_error_max_same_surface),
+            ("hit_error_max_same_surface", |e| {
+                e.hit_error_max_same_surface
+            }),
         ];
         let checks = metrics
             .iter()
@@ -207,14 +209,23 @@ impl Report {
         let _ = writeln!(
             s,
             "{} at {}x{} (spp {}, depth {}), {} threads, {} ({} cores)",
-            self.scene, self.width, self.height, self.spp, self.depth, self.threads,
-            self.machine.cpu, self.machine.nproc
+            self.scene,
+            self.width,
+            self.height,
+            self.spp,
+            self.depth,
+            self.threads,
+            self.machine.cpu,
+            self.machine.nproc
         );
         let _ = writeln!(
             s,
             "| method | tolerance | triangles | setup s | trace s | setup+trace s | render s | memory MiB | hit err max | max same surf. | mean | p99 | normal max ° | silhouette px | other-surface px | FLIP | PSNR dB | FLIP alt | PSNR alt |"
         );
-        let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+        let _ = writeln!(
+            s,
+            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+        );
         let all = std::iter::once(&self.reference)
             .chain(&self.exact)
             .chain(&self.embree);
@@ -254,12 +265,14 @@ impl Report {
                 "target at {} ≤ {:.0e}: exact {} ({}), embree {} ({}) → {}",
                 c.metric,
                 self.target.error,
-                c.exact_tolerance.map_or("none".into(), |t| format!("{t:.0e}")),
+                c.exact_tolerance
+                    .map_or("none".into(), |t| format!("{t:.0e}")),
                 match (c.exact_seconds, c.exact_memory_bytes) {
                     (Some(t), Some(m)) => format!("{t:.3} s, {:.2} MiB", mib(m)),
                     _ => "–".into(),
                 },
-                c.embree_tess_tolerance.map_or("none".into(), |t| format!("{t:.0e}")),
+                c.embree_tess_tolerance
+                    .map_or("none".into(), |t| format!("{t:.0e}")),
                 match (c.embree_seconds, c.embree_memory_bytes) {
                     (Some(t), Some(m)) => format!("{t:.3} s, {:.2} MiB", mib(m)),
                     _ => "–".into(),

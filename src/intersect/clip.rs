@@ -121,6 +121,30 @@ pub fn clip_patch(
     scratch: &mut ClipScratch,
     stats: &mut ClipStats,
 ) -> Option<PatchHit> {
+    clip_patch_region(
+        patch,
+        (0.0, 1.0, 0.0, 1.0),
+        ray,
+        tolerance,
+        query,
+        scratch,
+        stats,
+    )
+}
+
+/// [`clip_patch`] on the sub-patch over `region = (u0, u1, v0, v1)` of
+/// `patch`, without building it: the net is restricted in the ray's frame.
+/// The root's `(u, v)` are local to the region (`[0, 1]²` spans it); the
+/// rounding floor and acceptance sizes are those of the whole patch.
+pub fn clip_patch_region(
+    patch: &RationalBezierPatch,
+    region: (f64, f64, f64, f64),
+    ray: &Ray,
+    tolerance: f64,
+    query: Query,
+    scratch: &mut ClipScratch,
+    stats: &mut ClipStats,
+) -> Option<PatchHit> {
     stats.calls += 1;
     let frame = RayFrame::new(ray);
     let (n, m) = patch.degree();
@@ -140,6 +164,9 @@ pub fn clip_patch(
         hi = hi.max(e);
         scratch.root.push(q);
     }
+    let (u0, u1, v0, v1) = region;
+    restrict(&mut scratch.root, n, m, Dir::U, u0, u1);
+    restrict(&mut scratch.root, n, m, Dir::V, v0, v1);
     // Projection rounds each homogeneous coordinate by about eps·w·(|x| + |o|).
     // Subdivision forms positive combinations, so the error of every sub-net
     // point stays below eps·w·reach for its own weight w: a Euclidean floor
@@ -235,7 +262,11 @@ pub fn clip_patch(
                     // root, box by box.
                     Some(h) if on_patch(h.u, h.v) => {
                         let h = clamp_hit(&scratch.root, n, m, h);
-                        let claim = if b.tmin > ray.tmin { h.t.min(b.tmin) } else { h.t };
+                        let claim = if b.tmin > ray.tmin {
+                            h.t.min(b.tmin)
+                        } else {
+                            h.t
+                        };
                         break Outcome::Root(h, true, claim);
                     }
                     // The crossing is just beyond this patch's edge: on a seam
@@ -531,7 +562,8 @@ fn split_item(s: &mut ClipScratch, off: usize, n: usize, m: usize, it: Item, dle
     };
     let polygon = |pts: &mut dyn Iterator<Item = glam::DVec3>| {
         let first = pts.next().unwrap_or_default();
-        pts.fold((0.0, first), |(l, p), q| (l + (q - p).length(), q)).0
+        pts.fold((0.0, first), |(l, p), q| (l + (q - p).length(), q))
+            .0
     };
     let ext_u = (0..=m)
         .map(|j| polygon(&mut (0..=n).map(|i| at(i, j))))
@@ -767,35 +799,4 @@ fn newton(
         }
     }
     None
-}
-
-/// A cheap necessary condition for `ray` to meet `patch` in `(tmin, tmax)`:
-/// the control net, in the ray's frame, straddles both planes through the
-/// ray and reaches into the `t` range (the first test of [`clip_patch`],
-/// with the same rounding floor). `false` proves a miss.
-pub fn hull_may_hit(patch: &RationalBezierPatch, ray: &Ray, tmax: f64) -> bool {
-    let frame = RayFrame::new(ray);
-    let olen = frame.o.length();
-    let (mut neg1, mut pos1, mut neg2, mut pos2) = (false, false, false, false);
-    let (mut tlo, mut thi) = (f64::INFINITY, f64::NEG_INFINITY);
-    let mut reach: f64 = 0.0;
-    let mut pts = [DVec4::ZERO; MAX_ORDER * MAX_ORDER];
-    let hp = patch.homogeneous_points();
-    for (k, h) in hp.iter().enumerate() {
-        pts[k] = frame.project(*h);
-        reach = reach.max((h.truncate() / h.w).length() + olen);
-    }
-    let eta = 64.0 * f64::EPSILON * reach;
-    for q in &pts[..hp.len()] {
-        let inv = 1.0 / q.w;
-        let (x, y, t) = (q.x * inv, q.y * inv, q.z * inv);
-        neg1 |= x <= eta;
-        pos1 |= x >= -eta;
-        neg2 |= y <= eta;
-        pos2 |= y >= -eta;
-        tlo = tlo.min(t);
-        thi = thi.max(t);
-    }
-    let eps_t = eta / ray.d.length().max(f64::MIN_POSITIVE);
-    neg1 && pos1 && neg2 && pos2 && thi >= ray.tmin - eps_t && tlo <= tmax + eps_t
 }

@@ -5,7 +5,7 @@ pub mod frame;
 pub mod newton;
 pub mod triangle;
 
-pub use clip::{clip_patch, ClipScratch, ClipStats, Query};
+pub use clip::{clip_patch, clip_patch_region, ClipScratch, ClipStats, Query};
 pub use frame::RayFrame;
 pub use newton::{newton, NewtonOptions, NewtonOutcome, NewtonVariant};
 

@@ -305,7 +305,11 @@ impl Torus {
     /// The surface point at main angle `phi` and tube angle `theta` (0 = outer
     /// equator, π/2 = top), with its unit outward normal.
     pub fn point(&self, phi: f64, theta: f64) -> (DVec3, DVec3) {
-        let n = DVec3::new(theta.cos() * phi.cos(), theta.cos() * phi.sin(), theta.sin());
+        let n = DVec3::new(
+            theta.cos() * phi.cos(),
+            theta.cos() * phi.sin(),
+            theta.sin(),
+        );
         let rho = self.big + self.r * theta.cos();
         (
             self.c + DVec3::new(rho * phi.cos(), rho * phi.sin(), self.r * theta.sin()),
@@ -609,9 +613,15 @@ impl Tally {
         assert_eq!(self.false_hits, 0, "[{label}] false hits");
         assert_eq!(self.wrong_t, 0, "[{label}] wrong t");
         assert_eq!(self.any_mismatch, 0, "[{label}] any-hit mismatches");
-        assert_eq!(self.accel_mismatch, 0, "[{label}] accelerator/clip mismatches");
+        assert_eq!(
+            self.accel_mismatch, 0,
+            "[{label}] accelerator/clip mismatches"
+        );
         assert_eq!(self.nan, 0, "[{label}] non-finite data");
-        assert_eq!(self.ambiguous_far, 0, "[{label}] tangent hits off the surface");
+        assert_eq!(
+            self.ambiguous_far, 0,
+            "[{label}] tangent hits off the surface"
+        );
         assert!(
             self.max_rel_well <= T_REL,
             "[{label}] relative t error {:e} > {T_REL:e} on a well-conditioned ray (sin ≥ 1e-3)",
@@ -658,6 +668,7 @@ impl Engine {
                 method: Method::Clip,
                 tolerance,
                 self_skip: false,
+                ..ExactOptions::default()
             },
         );
         let mag = scene.bounds().max_abs();
@@ -747,8 +758,9 @@ impl Engine {
                 && si.p_error.is_finite();
             if !ok {
                 self.tally.nan += 1;
-                self.tally
-                    .fail(format!("{label}: non-finite/non-unit interaction {si:?} for {ray:?}"));
+                self.tally.fail(format!(
+                    "{label}: non-finite/non-unit interaction {si:?} for {ray:?}"
+                ));
             }
         }
         if want.undecided {
@@ -772,7 +784,8 @@ impl Engine {
                 ] {
                     if let Some(lt) = h {
                         let d = dist(ray.at(lt));
-                        self.tally.max_tangent_dist = self.tally.max_tangent_dist.max(d / self.size);
+                        self.tally.max_tangent_dist =
+                            self.tally.max_tangent_dist.max(d / self.size);
                         if !(d <= band) {
                             self.tally.ambiguous_far += 1;
                             self.tally.fail(format!(
@@ -864,8 +877,10 @@ impl Engine {
             let bound = t_bound(want.t.unwrap_or(a.0), want.sin.max(1e-300), scale, dl);
             if (a.0 - c.0).abs() > 2.0 * bound && !want.brute {
                 self.tally.accel_mismatch += 1;
-                self.tally
-                    .fail(format!("{label}: accel t={} vs clip_patch t={} ray {ray:?}", a.0, c.0));
+                self.tally.fail(format!(
+                    "{label}: accel t={} vs clip_patch t={} ray {ray:?}",
+                    a.0, c.0
+                ));
             }
         } else if accel.is_some() != clip.is_some() && !want.brute {
             self.tally.accel_mismatch += 1;
