@@ -184,9 +184,6 @@ enum Node {
 #[derive(Clone, Debug)]
 pub struct ObstructionGrid {
     subs: Vec<FlatSubPatch>,
-    /// The subs' slab boxes again, contiguous: the grid walk reads only these
-    /// until a box is entered.
-    slabs: Vec<SlabBox>,
     tree: Vec<Node>,
     bounds: Aabb,
     dims: [usize; 3],
@@ -252,7 +249,6 @@ impl ObstructionGrid {
             }
         }
         ObstructionGrid {
-            slabs: subs.iter().map(|s| s.slab).collect(),
             subs,
             tree,
             bounds,
@@ -271,7 +267,6 @@ impl ObstructionGrid {
     /// Bytes held.
     pub fn memory_bytes(&self) -> usize {
         self.subs.len() * std::mem::size_of::<FlatSubPatch>()
-            + self.slabs.len() * std::mem::size_of::<SlabBox>()
             + self.tree.len() * std::mem::size_of::<Node>()
             + (self.cell_start.len() + self.cell_items.len()) * 4
     }
@@ -334,7 +329,7 @@ impl ObstructionGrid {
                 delta[k] = -self.cell[k] * inv_d[k];
             }
         }
-        let own_skip = own.filter(|&s| self.slabs[s].single_crossing(ray.d));
+        let own_skip = own.filter(|&s| self.subs[s].slab.single_crossing(ray.d));
         if own.is_some() {
             if own_skip.is_some() {
                 counters.own_skipped += 1;
@@ -360,7 +355,11 @@ impl ObstructionGrid {
                 }
                 ntested += 1;
                 counters.slab_tests += 1;
-                if self.slabs[s as usize].ray_interval(ray, t0, tmax).is_none() {
+                if self.subs[s as usize]
+                    .slab
+                    .ray_interval(ray, t0, tmax)
+                    .is_none()
+                {
                     continue;
                 }
                 let sub = &self.subs[s as usize];
