@@ -27,10 +27,10 @@ use std::time::Instant;
 /// The reference's Newton/clipping tolerance.
 pub const REFERENCE_TOLERANCE: f64 = 1e-12;
 
-/// The tolerance of the second image reference (pure clipping): at 1e-10
-/// and below, the exact tracer's shadow rays show self-shadowing streaks on
-/// the teapot (measured), which the 1e-12 reference image carries; image
-/// errors are also given against this clean render.
+/// The tolerance of the second image reference (pure clipping): image errors
+/// are also given against this render, a cross-check that the reference image
+/// does not depend on the clipping tolerance (it once did: shadow-ray
+/// self-hits at 1e-10 and below, fixed in the clipper since).
 pub const IMAGE_REFERENCE_TOLERANCE: f64 = 1e-8;
 
 /// The hit-error threshold of the report's [`Target`] check.
@@ -328,8 +328,8 @@ pub fn compare(
         psnr_note: report::PSNR_NOTE.into(),
         image_reference_alt: format!(
             "flip_mean_alt and psnr_db_alt are against a render with pure clipping at \
-             {IMAGE_REFERENCE_TOLERANCE:e}: renders at tolerance 1e-10 and below show \
-             self-shadowing streaks (shadow rays), the 1e-12 reference's image included"
+             {IMAGE_REFERENCE_TOLERANCE:e}, a cross-check that the reference image does not \
+             depend on the clipping tolerance"
         ),
         machine: machine(),
         diagonal,
