@@ -66,17 +66,7 @@ impl RationalBezierPatch {
                 found: homogeneous.len(),
             });
         }
-        for (k, p) in homogeneous.iter().enumerate() {
-            if !p.is_finite() {
-                return Err(SurfaceError::NonFinite { index: k });
-            }
-            if !(p.w > 0.0) {
-                return Err(SurfaceError::Weight {
-                    index: k,
-                    weight: p.w,
-                });
-            }
-        }
+        super::check_net(&homogeneous)?;
         Ok(RationalBezierPatch {
             nu: degree_u,
             nv: degree_v,
@@ -95,19 +85,7 @@ impl RationalBezierPatch {
         degree_v: usize,
         points: &[[f64; 4]],
     ) -> Result<Self, SurfaceError> {
-        let mut h = Vec::with_capacity(points.len().min(MAX_ORDER * MAX_ORDER));
-        for (k, p) in points.iter().enumerate() {
-            if !p.iter().all(|c| c.is_finite()) {
-                return Err(SurfaceError::NonFinite { index: k });
-            }
-            if !(p[3] > 0.0) {
-                return Err(SurfaceError::Weight {
-                    index: k,
-                    weight: p[3],
-                });
-            }
-            h.push(DVec4::new(p[0] * p[3], p[1] * p[3], p[2] * p[3], p[3]));
-        }
+        let h = super::homogenize(points)?;
         Self::new(degree_u, degree_v, h)
     }
 

@@ -8,6 +8,47 @@ pub use bernstein::{split_strided, BernsteinBasis, MAX_DEGREE, MAX_ORDER};
 pub use bezier::{RationalBezierPatch, SurfaceDerivatives};
 pub use nurbs::{BezierPiece, NurbsSurface};
 
+/// Check that every homogeneous point is finite with a positive weight.
+fn check_net(pts: &[glam::DVec4]) -> Result<(), SurfaceError> {
+    for (k, p) in pts.iter().enumerate() {
+        if !p.is_finite() {
+            return Err(SurfaceError::NonFinite { index: k });
+        }
+        if !(p.w > 0.0) {
+            return Err(SurfaceError::Weight {
+                index: k,
+                weight: p.w,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Premultiply Euclidean `[x, y, z, w]` points by their weights, checking
+/// finiteness and the weight before multiplying (so `w = 0` is named, not
+/// hidden in a zero point).
+fn homogenize(points: &[[f64; 4]]) -> Result<Vec<glam::DVec4>, SurfaceError> {
+    let mut h = Vec::with_capacity(points.len());
+    for (k, p) in points.iter().enumerate() {
+        if !p.iter().all(|c| c.is_finite()) {
+            return Err(SurfaceError::NonFinite { index: k });
+        }
+        if !(p[3] > 0.0) {
+            return Err(SurfaceError::Weight {
+                index: k,
+                weight: p[3],
+            });
+        }
+        h.push(glam::DVec4::new(
+            p[0] * p[3],
+            p[1] * p[3],
+            p[2] * p[3],
+            p[3],
+        ));
+    }
+    Ok(h)
+}
+
 /// What is wrong with a surface's numbers.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SurfaceError {

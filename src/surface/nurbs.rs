@@ -64,17 +64,7 @@ impl NurbsSurface {
                 found: homogeneous.len(),
             });
         }
-        for (k, h) in homogeneous.iter().enumerate() {
-            if !h.is_finite() {
-                return Err(SurfaceError::NonFinite { index: k });
-            }
-            if !(h.w > 0.0) {
-                return Err(SurfaceError::Weight {
-                    index: k,
-                    weight: h.w,
-                });
-            }
-        }
+        super::check_net(&homogeneous)?;
         let mut s = NurbsSurface {
             degree,
             count,
@@ -97,19 +87,7 @@ impl NurbsSurface {
         knots_v: Vec<f64>,
         points: &[[f64; 4]],
     ) -> Result<Self, SurfaceError> {
-        let mut h = Vec::with_capacity(points.len());
-        for (k, p) in points.iter().enumerate() {
-            if !p.iter().all(|c| c.is_finite()) {
-                return Err(SurfaceError::NonFinite { index: k });
-            }
-            if !(p[3] > 0.0) {
-                return Err(SurfaceError::Weight {
-                    index: k,
-                    weight: p[3],
-                });
-            }
-            h.push(DVec4::new(p[0] * p[3], p[1] * p[3], p[2] * p[3], p[3]));
-        }
+        let h = super::homogenize(points)?;
         Self::new(degree, count, knots_u, knots_v, h)
     }
 

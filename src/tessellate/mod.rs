@@ -64,6 +64,19 @@ pub fn tessellate_patch(patch: &RationalBezierPatch, nu: usize, nv: usize) -> Te
         }
     }
     let size2 = patch.bounds().extent().length_squared();
+    let triangles = grid_triangles(&positions, nu, nv, size2);
+    (positions, normals, triangles)
+}
+
+/// Two counter-clockwise triangles per cell of a `(nu + 1) × (nv + 1)` vertex
+/// grid (row-major, u fastest), leaving out those of zero area relative to
+/// the patch's squared size `size2` (at collapsed edges): scale-free.
+pub(crate) fn grid_triangles(
+    positions: &[DVec3],
+    nu: usize,
+    nv: usize,
+    size2: f64,
+) -> Vec<[u32; 3]> {
     let row = nu + 1;
     let mut triangles = Vec::with_capacity(2 * nu * nv);
     for j in 0..nv {
@@ -75,14 +88,13 @@ pub fn tessellate_patch(patch: &RationalBezierPatch, nu: usize, nv: usize) -> Te
             for t in [[a, b, c], [a, c, d]] {
                 let [p, q, r] = t.map(|k| positions[k as usize]);
                 let area2 = (q - p).cross(r - p).length_squared();
-                // Zero area relative to the patch's own size (scale-free).
                 if area2 > 1e-28 * size2 * size2 {
                     triangles.push(t);
                 }
             }
         }
     }
-    (positions, normals, triangles)
+    triangles
 }
 
 /// Grid resolution `(nu, nv)` for [`tessellate_patch`] whose triangles stay

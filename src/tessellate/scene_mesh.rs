@@ -342,22 +342,7 @@ pub fn tessellate_scene(scene: &Scene, tol_rel: f64) -> TessellatedScene {
                 }
             }
             let size2 = patch.bounds().extent().length_squared();
-            let mut triangles = Vec::with_capacity(2 * nu * nv);
-            for j in 0..nv {
-                for i in 0..nu {
-                    let a = (j * row + i) as u32;
-                    let b = a + 1;
-                    let c = a + 1 + row as u32;
-                    let d = a + row as u32;
-                    for t in [[a, b, c], [a, c, d]] {
-                        let [x, y, z] = t.map(|k| positions[k as usize]);
-                        let area2 = (y - x).cross(z - x).length_squared();
-                        if area2 > 1e-28 * size2 * size2 {
-                            triangles.push(t);
-                        }
-                    }
-                }
-            }
+            let triangles = super::grid_triangles(&positions, nu, nv, size2);
             let mut deviation = 0.0f64;
             for t in &triangles {
                 let [x, y, z] = t.map(|k| positions[k as usize]);
