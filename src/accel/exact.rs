@@ -156,22 +156,19 @@ impl ExactAccel {
         ctx: &mut TraceContext,
     ) -> Option<PatchHit> {
         let patch = &self.patches[p as usize].patch;
-        let seed = ctx.prev_seeds.iter().find(|s| s.0 == p).map(|s| s.1);
         // A seed extrapolated out of the patch means the ray has left it
         // (Fig. 7): Newton would end by (d) at once, so clipping goes first.
-        let seed = seed.filter(|s| match s.prev {
-            Some((pu, pv)) => {
-                let (x, y) = (2.0 * s.u - pu, 2.0 * s.v - pv);
+        let seed = ctx
+            .prev_seeds
+            .iter()
+            .find(|s| s.0 == p)
+            .map(|s| s.1)
+            .filter(|s| {
+                let (x, y) = s.start();
                 (-0.01..=1.01).contains(&x) && (-0.01..=1.01).contains(&y)
-            }
-            None => true,
-        });
+            });
         if let Some(seed) = seed {
-            // Fig. 7: P_i after clipping, P_i + (P_i − P_{i−1}) after Newton.
-            let start = match seed.prev {
-                Some((pu, pv)) => (2.0 * seed.u - pu, 2.0 * seed.v - pv),
-                None => (seed.u, seed.v),
-            };
+            let start = seed.start();
             let frame = RayFrame::new(ray);
             let opts = NewtonOptions {
                 variant: self.opts.newton,
@@ -189,7 +186,7 @@ impl ExactAccel {
                     let end = (h.t - self.gap[p as usize] / ray.d.length()).min(tmax);
                     let closer = if end > ray.tmin {
                         grid.closest_on_segment(
-                            &self.patches[p as usize].patch,
+                            patch,
                             ray,
                             ray.tmin,
                             end,
@@ -205,27 +202,12 @@ impl ExactAccel {
                     let found = match closer {
                         None => {
                             ctx.stats.hybrid.closest += 1;
-                            let prev = Some((seed.u, seed.v));
-                            ctx.cur_seeds.push((
-                                p,
-                                Seed {
-                                    u: h.u,
-                                    v: h.v,
-                                    prev,
-                                },
-                            ));
+                            push_seed(ctx, p, &h, Some((seed.u, seed.v)));
                             h
                         }
                         Some(c) => {
                             ctx.stats.hybrid.not_closest += 1;
-                            ctx.cur_seeds.push((
-                                p,
-                                Seed {
-                                    u: c.u,
-                                    v: c.v,
-                                    prev: None,
-                                },
-                            ));
+                            push_seed(ctx, p, &c, None);
                             c
                         }
                     };
@@ -237,7 +219,7 @@ impl ExactAccel {
         // whose slab boxes the ray enters (the grid finds them; a ray that
         // enters the patch's box but none of them costs no clipping at all).
         let h = self.grids[p as usize].closest_on_segment(
-            &self.patches[p as usize].patch,
+            patch,
             ray,
             ray.tmin,
             tmax,
@@ -248,14 +230,7 @@ impl ExactAccel {
             &mut ctx.stats.grid,
         )?;
         ctx.stats.hybrid.clip_hits += 1;
-        ctx.cur_seeds.push((
-            p,
-            Seed {
-                u: h.u,
-                v: h.v,
-                prev: None,
-            },
-        ));
+        push_seed(ctx, p, &h, None);
         Some(h)
     }
 
@@ -373,6 +348,18 @@ impl ExactAccel {
             }
         }
     }
+}
+
+/// Record this ray's root on patch `p` as a seed for the next ray.
+fn push_seed(ctx: &mut TraceContext, p: u32, h: &PatchHit, prev: Option<(f64, f64)>) {
+    ctx.cur_seeds.push((
+        p,
+        Seed {
+            u: h.u,
+            v: h.v,
+            prev,
+        },
+    ));
 }
 
 fn triangle_bounds(m: &TriangleMesh, t: &[u32; 3]) -> Option<Aabb> {

@@ -165,6 +165,17 @@ pub(crate) struct Seed {
     pub prev: Option<(f64, f64)>,
 }
 
+impl Seed {
+    /// Where Newton starts for the next ray (Fig. 7): `P_i` after clipping,
+    /// `P_i + (P_i − P_{i−1})` after Newton.
+    pub fn start(&self) -> (f64, f64) {
+        match self.prev {
+            Some((pu, pv)) => (2.0 * self.u - pu, 2.0 * self.v - pv),
+            None => (self.u, self.v),
+        }
+    }
+}
+
 /// The one interface every backend implements.
 pub trait Accelerator: Send + Sync {
     /// The closest hit in `(ray.tmin, ray.tmax)`.
