@@ -112,28 +112,56 @@ pub fn newton(
             if f.length() > reach.max(1e-12 * (fu.length() + fv.length())) {
                 return NewtonOutcome::MaxIterations;
             }
-            // Beyond the paper: one more step with the same Jacobian rule, so
-            // the reported point carries the next order of accuracy (Cv⁴ for
-            // full Newton) at the cost of one evaluation; it is not counted.
-            let (p, pu, pv) = patch.first_derivatives(u, v);
-            let q = p - frame.o;
-            let f = DVec2::new(frame.n1.dot(q), frame.n2.dot(q));
-            let (fu, fv, det) = match opts.variant {
-                NewtonVariant::Simple => (fu, fv, det),
-                NewtonVariant::Full => {
-                    let fu = DVec2::new(frame.n1.dot(pu), frame.n2.dot(pu));
-                    let fv = DVec2::new(frame.n1.dot(pv), frame.n2.dot(pv));
-                    (fu, fv, fu.x * fv.y - fu.y * fv.x)
+            // Beyond the paper: polish the accepted point with full-Jacobian
+            // steps (for both variants: simple Newton converges only
+            // linearly, so its last step of ≤ Cv can leave an error of order
+            // Cv), until the step stops shrinking or reaches the rounding
+            // floor; at most three evaluations, not counted as iterations.
+            // A polished point that rounds just outside the domain (a root on
+            // an edge or a seam) is clamped like the iterates above; one that
+            // leaves it by more is a root of the neighbour, not of this patch.
+            let mut last = f64::INFINITY;
+            for _ in 0..3 {
+                let (p, pu, pv) = patch.first_derivatives(u, v);
+                let q = p - frame.o;
+                let f = DVec2::new(frame.n1.dot(q), frame.n2.dot(q));
+                let fu = DVec2::new(frame.n1.dot(pu), frame.n2.dot(pu));
+                let fv = DVec2::new(frame.n1.dot(pv), frame.n2.dot(pv));
+                let det = fu.x * fv.y - fu.y * fv.x;
+                if !(det.abs() > 0.0) {
+                    break;
                 }
-            };
-            let (ru, rv) = (
-                u - (fv.y * f.x - fv.x * f.y) / det,
-                v - (fu.x * f.y - fu.y * f.x) / det,
-            );
-            if det != 0.0 && (0.0..=1.0).contains(&ru) && (0.0..=1.0).contains(&rv) {
-                let p = patch.eval(ru, rv);
-                let t = frame.dt.dot(p - frame.o);
-                return NewtonOutcome::Converged(PatchHit { t, u: ru, v: rv }, k);
+                let su = -(fv.y * f.x - fv.x * f.y) / det;
+                let sv = -(fu.x * f.y - fu.y * f.x) / det;
+                let s = su.abs() + sv.abs();
+                if !(s < last) {
+                    break; // no progress: keep the current point
+                }
+                let (ru, rv) = (u + su, v + sv);
+                if !(ru >= -slack && ru <= 1.0 + slack && rv >= -slack && rv <= 1.0 + slack) {
+                    // The root itself lies outside the patch (the iterate
+                    // converged towards it from inside, near an edge): (d).
+                    return NewtonOutcome::LeftDomain;
+                }
+                u = ru.clamp(0.0, 1.0);
+                v = rv.clamp(0.0, 1.0);
+                last = s;
+                if s <= 4.0 * f64::EPSILON {
+                    break;
+                }
+            }
+            // The polished point must be a root to the rounding floor of the
+            // evaluation (a few ulps of the coordinates per de Casteljau
+            // level, as in `interaction`'s p_error): a stall near a
+            // near-miss or short of a near-tangent root leaves a residual r
+            // that would move t by r / sin(grazing angle). Such a run is no
+            // solution (b), and clipping decides.
+            let q = patch.eval(u, v) - frame.o;
+            let f = DVec2::new(frame.n1.dot(q), frame.n2.dot(q));
+            let (dn, dm) = patch.degree();
+            let mag = patch.bounds().max_abs() + frame.o.abs().max_element();
+            if !(f.length() <= 4.0 * (dn + dm + 2) as f64 * f64::EPSILON * mag) {
+                return NewtonOutcome::MaxIterations;
             }
             let t = frame.dt.dot(q);
             return NewtonOutcome::Converged(PatchHit { t, u, v }, k);

@@ -17,12 +17,66 @@ use super::brute::{self, Brute};
 use glam::DVec3;
 use patchtrace::accel::{Accelerator, ExactAccel, ExactOptions, Hit, Method, TraceContext};
 use patchtrace::geometry::Ray;
-use patchtrace::intersect::{clip_patch, ClipScratch, ClipStats, PatchHit, Query};
+use patchtrace::intersect::{clip_patch, ClipScratch, ClipStats, NewtonVariant, PatchHit, Query};
+use std::cell::Cell;
 use patchtrace::scene::{Material, Scene, ScenePatch, SurfaceInfo, SurfaceKind};
 use patchtrace::surface::RationalBezierPatch;
 use patchtrace_converters::PatchData;
 
 pub const EPS: f64 = f64::EPSILON;
+
+// ---------------------------------------------------------------------------
+// Methods under test
+// ---------------------------------------------------------------------------
+
+/// The intersection methods every hard case runs through.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Variant {
+    /// `Method::Clip`.
+    Clip,
+    /// `Method::Hybrid` with full Newton.
+    HybridFull,
+    /// `Method::Hybrid` with simple Newton.
+    HybridSimple,
+}
+
+pub const VARIANTS: [Variant; 3] = [Variant::Clip, Variant::HybridFull, Variant::HybridSimple];
+
+impl Variant {
+    pub fn name(self) -> &'static str {
+        match self {
+            Variant::Clip => "clip",
+            Variant::HybridFull => "hybrid+full",
+            Variant::HybridSimple => "hybrid+simple",
+        }
+    }
+    pub fn is_hybrid(self) -> bool {
+        self != Variant::Clip
+    }
+}
+
+thread_local! {
+    /// The method `Engine::new` builds (set by `for_each_method`; each test
+    /// runs on its own thread).
+    static VARIANT: Cell<Variant> = const { Cell::new(Variant::Clip) };
+}
+
+/// The method currently under test on this thread.
+pub fn current_variant() -> Variant {
+    VARIANT.with(|v| v.get())
+}
+
+/// Run `body` once per method (Clip, Hybrid+Full, Hybrid+Simple); every
+/// `Engine::new` inside builds that method, every label names it.
+pub fn for_each_method(mut body: impl FnMut()) {
+    for v in VARIANTS {
+        VARIANT.with(|c| c.set(v));
+        let start = std::time::Instant::now();
+        body();
+        eprintln!("== method {}: {:.2?}", v.name(), start.elapsed());
+    }
+    VARIANT.with(|c| c.set(Variant::Clip));
+}
 
 // ---------------------------------------------------------------------------
 // Deterministic random numbers
@@ -584,6 +638,7 @@ impl Tally {
 
     /// Print the figures and assert that nothing went wrong.
     pub fn assert_clean(&self, label: &str) {
+        let label = &format!("{} {label}", current_variant().name());
         eprintln!(
             "[{label}] rays {} (hits {}, misses {}, ambiguous {}, undecided {}): leaks {} false hits {} wrong t {} any-mismatch {} accel-mismatch {} nan {} tangent-alt {} amb-any {} amb-far {}; max rel Δt {:.3e} (sin≥1e-3) {:.3e} (all), max cond coeff {:.2}, tangent hits ≤ {:.2e}·size off",
             self.rays,
@@ -630,10 +685,15 @@ impl Tally {
     }
 }
 
-/// The engine under test, both ways: `ExactAccel` with `Method::Clip`
-/// (closest_hit / occluded) and `clip_patch` on every patch directly
-/// (Closest / Any).
+/// The engine under test, both ways: `ExactAccel` with the method of
+/// `current_variant()` (closest_hit / occluded; for the hybrid also
+/// `closest_hits` over the rays buffered in `scan`, see `flush_scan`) and
+/// `clip_patch` on every patch directly (Closest / Any).
 pub struct Engine {
+    pub variant: Variant,
+    /// Rays (with their answers and labels) waiting to be traced again as one
+    /// scanline through `closest_hits` (hybrid only).
+    pub scan: Vec<(Ray, Answer, String)>,
     pub accel: ExactAccel,
     pub patches: Vec<RationalBezierPatch>,
     pub tolerance: f64,
@@ -662,10 +722,17 @@ pub struct Outcome {
 
 impl Engine {
     pub fn new(scene: &Scene, tolerance: f64, size: f64) -> Self {
+        let variant = current_variant();
+        let (method, newton) = match variant {
+            Variant::Clip => (Method::Clip, NewtonVariant::Full),
+            Variant::HybridFull => (Method::Hybrid, NewtonVariant::Full),
+            Variant::HybridSimple => (Method::Hybrid, NewtonVariant::Simple),
+        };
         let accel = ExactAccel::new(
             scene,
             ExactOptions {
-                method: Method::Clip,
+                method,
+                newton,
                 tolerance,
                 self_skip: false,
                 ..ExactOptions::default()
@@ -673,6 +740,8 @@ impl Engine {
         );
         let mag = scene.bounds().max_abs();
         Engine {
+            variant,
+            scan: Vec::new(),
             accel,
             patches: scene.patches.iter().map(|p| p.patch.clone()).collect(),
             tolerance,
@@ -689,7 +758,15 @@ impl Engine {
 
     /// Run all four queries on `ray`.
     pub fn run(&mut self, ray: &Ray) -> Outcome {
-        let accel = self.accel.closest_hit(ray, &mut self.ctx);
+        self.run_with(ray, None)
+    }
+
+    /// As `run`, with the accelerator's closest hit given (from a scanline).
+    pub fn run_with(&mut self, ray: &Ray, given: Option<Option<Hit>>) -> Outcome {
+        let accel = match given {
+            Some(h) => h,
+            None => self.accel.closest_hit(ray, &mut self.ctx),
+        };
         let occluded = self.accel.occluded(ray, &mut self.ctx);
         let mut clip: Option<(usize, PatchHit)> = None;
         let mut any = false;
@@ -738,7 +815,43 @@ impl Engine {
     /// Check the engine against the reference `want` on `ray`; returns what
     /// the engine said.
     pub fn check(&mut self, ray: &Ray, want: &Answer, label: &str) -> Outcome {
-        let out = self.run(ray);
+        self.check_with(ray, want, label, None)
+    }
+
+    /// Buffer a ray for the scanline pass (hybrid only; no-op for Clip).
+    pub fn queue(&mut self, ray: &Ray, want: &Answer, label: &str) {
+        if self.variant.is_hybrid() {
+            self.scan.push((*ray, *want, label.to_string()));
+        }
+    }
+
+    /// Trace the buffered rays, in order, as one scanline through
+    /// `closest_hits` (Newton seeded from the previous ray, verified by
+    /// obstruction detection) and check every hit against the same
+    /// expectations; returns the tally of that pass.
+    pub fn flush_scan(&mut self) -> Tally {
+        let scan = std::mem::take(&mut self.scan);
+        let saved = std::mem::take(&mut self.tally);
+        if !scan.is_empty() {
+            let rays: Vec<Ray> = scan.iter().map(|s| s.0).collect();
+            let mut hits = vec![None; rays.len()];
+            self.accel.closest_hits(&rays, &mut hits, &mut self.ctx);
+            for ((r, want, label), h) in scan.iter().zip(hits) {
+                self.check_with(r, want, &format!("scanline {label}"), Some(h));
+            }
+        }
+        std::mem::replace(&mut self.tally, saved)
+    }
+
+    /// `check` with the accelerator's closest hit given (from a scanline).
+    pub fn check_with(
+        &mut self,
+        ray: &Ray,
+        want: &Answer,
+        label: &str,
+        given: Option<Option<Hit>>,
+    ) -> Outcome {
+        let out = self.run_with(ray, given);
         let dl = ray.d.length();
         let scale = ray.o.length() + self.mag;
         self.tally.rays += 1;
