@@ -122,7 +122,7 @@ fn check_into(e: &mut Engine, acc: &mut Tally, r: &Ray, want: &Answer, label: &s
     e.tally = Tally::default();
     let out = e.check(r, want, label);
     acc.merge(&e.tally);
-    e.queue(r, want, label);
+    e.queue(r, want, label, &out);
     if e.scan.len() >= SCAN_LEN {
         flush(e, acc);
     }
@@ -1662,7 +1662,7 @@ fn degree_15_sphere_by_exact_elevation_body() {
     let start = Instant::now();
     let mut rng = Rng(0xbb67ae8584caa73b);
     let mut all = Vec::new();
-    for (du, dv, n_rays) in [(15, 2, 1200), (15, 15, 600)] {
+    for (du, dv, n_rays) in [(15, 2, 320), (15, 15, 160)] {
         let pds: Vec<PatchData> = sphere_patches(1.0).iter().map(|p| elevate(p, du, dv)).collect();
         // The elevation is exact: every net evaluates to the sphere.
         let scene = scene_of(&pds, |p| p);

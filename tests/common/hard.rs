@@ -693,7 +693,7 @@ pub struct Engine {
     pub variant: Variant,
     /// Rays (with their answers and labels) waiting to be traced again as one
     /// scanline through `closest_hits` (hybrid only).
-    pub scan: Vec<(Ray, Answer, String)>,
+    pub scan: Vec<(Ray, Answer, String, Outcome)>,
     pub accel: ExactAccel,
     pub patches: Vec<RationalBezierPatch>,
     pub tolerance: f64,
@@ -819,9 +819,12 @@ impl Engine {
     }
 
     /// Buffer a ray for the scanline pass (hybrid only; no-op for Clip).
-    pub fn queue(&mut self, ray: &Ray, want: &Answer, label: &str) {
+    /// `out` is what the single-ray pass said: the scanline pass replaces
+    /// only the accelerator's closest hit (the per-patch clipping and the
+    /// any-hit answers do not depend on the order of the rays).
+    pub fn queue(&mut self, ray: &Ray, want: &Answer, label: &str, out: &Outcome) {
         if self.variant.is_hybrid() {
-            self.scan.push((*ray, *want, label.to_string()));
+            self.scan.push((*ray, *want, label.to_string(), *out));
         }
     }
 
@@ -836,22 +839,26 @@ impl Engine {
             let rays: Vec<Ray> = scan.iter().map(|s| s.0).collect();
             let mut hits = vec![None; rays.len()];
             self.accel.closest_hits(&rays, &mut hits, &mut self.ctx);
-            for ((r, want, label), h) in scan.iter().zip(hits) {
-                self.check_with(r, want, &format!("scanline {label}"), Some(h));
+            for ((r, want, label, out), h) in scan.iter().zip(hits) {
+                let out = Outcome { accel: h, ..*out };
+                self.check_with(r, want, &format!("scanline {label}"), Some(out));
             }
         }
         std::mem::replace(&mut self.tally, saved)
     }
 
-    /// `check` with the accelerator's closest hit given (from a scanline).
+    /// `check` with the outcome given (from a scanline).
     pub fn check_with(
         &mut self,
         ray: &Ray,
         want: &Answer,
         label: &str,
-        given: Option<Option<Hit>>,
+        given: Option<Outcome>,
     ) -> Outcome {
-        let out = self.run_with(ray, given);
+        let out = match given {
+            Some(o) => o,
+            None => self.run(ray),
+        };
         let dl = ray.d.length();
         let scale = ray.o.length() + self.mag;
         self.tally.rays += 1;
