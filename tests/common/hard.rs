@@ -59,6 +59,9 @@ thread_local! {
     /// The method `Engine::new` builds (set by `for_each_method`; each test
     /// runs on its own thread).
     static VARIANT: Cell<Variant> = const { Cell::new(Variant::Clip) };
+    /// Newton counters of the scanline passes: (calls, converged, proven
+    /// closest, not closest).
+    static NEWTON: Cell<[u64; 4]> = const { Cell::new([0; 4]) };
 }
 
 /// The method currently under test on this thread.
@@ -71,9 +74,15 @@ pub fn current_variant() -> Variant {
 pub fn for_each_method(mut body: impl FnMut()) {
     for v in VARIANTS {
         VARIANT.with(|c| c.set(v));
+        NEWTON.with(|c| c.set([0; 4]));
         let start = std::time::Instant::now();
         body();
-        eprintln!("== method {}: {:.2?}", v.name(), start.elapsed());
+        let [calls, conv, closest, not] = NEWTON.with(|c| c.get());
+        eprintln!(
+            "== method {}: {:.2?}; scanline Newton: {calls} runs, {conv} converged, {closest} proven closest, {not} not closest",
+            v.name(),
+            start.elapsed()
+        );
     }
     VARIANT.with(|c| c.set(Variant::Clip));
 }
@@ -838,7 +847,17 @@ impl Engine {
         if !scan.is_empty() {
             let rays: Vec<Ray> = scan.iter().map(|s| s.0).collect();
             let mut hits = vec![None; rays.len()];
+            let before = self.ctx.stats.hybrid;
             self.accel.closest_hits(&rays, &mut hits, &mut self.ctx);
+            let h = self.ctx.stats.hybrid;
+            NEWTON.with(|c| {
+                let mut n = c.get();
+                n[0] += h.newton_calls - before.newton_calls;
+                n[1] += h.newton_converged - before.newton_converged;
+                n[2] += h.closest - before.closest;
+                n[3] += h.not_closest - before.not_closest;
+                c.set(n);
+            });
             for ((r, want, label, out), h) in scan.iter().zip(hits) {
                 let out = Outcome { accel: h, ..*out };
                 self.check_with(r, want, &format!("scanline {label}"), Some(out));
