@@ -1379,7 +1379,10 @@ fn saddle_answer(r: &Ray) -> Answer {
         let p = r.at(t);
         let g = grad(p);
         let sin = (fp(t) / (dl * g.length())).abs();
-        let edge = p.x.abs().min((1.0 - p.x).abs()).min(p.y.abs().min((1.0 - p.y).abs()));
+        let edge =
+            p.x.abs()
+                .min((1.0 - p.x).abs())
+                .min(p.y.abs().min((1.0 - p.y).abs()));
         if edge * sin.max(1e-300) < a.tangency {
             a.tangency = edge * sin;
             a.contact = Some(t);
@@ -1393,7 +1396,8 @@ fn saddle_answer(r: &Ray) -> Answer {
         let tv = -qb / (2.0 * qa);
         let p = r.at(tv);
         let ex = 1e-6;
-        if tv > r.tmin && tv < r.tmax && p.x > -ex && p.x < 1.0 + ex && p.y > -ex && p.y < 1.0 + ex {
+        if tv > r.tmin && tv < r.tmax && p.x > -ex && p.x < 1.0 + ex && p.y > -ex && p.y < 1.0 + ex
+        {
             let clear = f(tv).abs() / grad(p).length();
             if clear < a.tangency {
                 a.tangency = clear;
@@ -1443,7 +1447,13 @@ fn planar_and_bilinear_patches_body() {
             let a = -0.01 + 1.02 * k as f64 / 999.0;
             let p = p0 + a * eu + b * ev;
             let r = ray(p + 2.0 * w, -w);
-            check_into(&mut e, &mut t, &r, &plane_answer(p0, eu, ev, &r), "plane scanline");
+            check_into(
+                &mut e,
+                &mut t,
+                &r,
+                &plane_answer(p0, eu, ev, &r),
+                "plane scanline",
+            );
         }
         flush(&mut e, &mut t);
     }
@@ -1502,7 +1512,10 @@ fn planar_and_bilinear_patches_body() {
     }
     flush(&mut e, &mut t);
     eprintln!("saddle: {doubles} rays with a second root behind the first");
-    assert!(doubles > 50, "the saddle must be crossed twice often ({doubles})");
+    assert!(
+        doubles > 50,
+        "the saddle must be crossed twice often ({doubles})"
+    );
     all.push(("saddle (1,1)".to_string(), t));
     eprintln!("planar/bilinear: {:.2?}", start.elapsed());
     assert_all(&all);
@@ -1572,8 +1585,16 @@ fn elevate(pd: &PatchData, du: usize, dv: usize) -> PatchData {
 /// (α = 1e-1 … 1e-8 at one point, traced in order), silhouette scanlines
 /// (0.99R … 1.01R), seam and corner rays nudged ±3 ulps, and rays from the
 /// centre (none may escape).
-fn unit_sphere_battery(scene: &patchtrace::scene::Scene, name: &str, rng: &mut Rng, n_rays: usize) -> Vec<(String, Tally)> {
-    let sph = Sphere { c: DVec3::ZERO, r: 1.0 };
+fn unit_sphere_battery(
+    scene: &patchtrace::scene::Scene,
+    name: &str,
+    rng: &mut Rng,
+    n_rays: usize,
+) -> Vec<(String, Tally)> {
+    let sph = Sphere {
+        c: DVec3::ZERO,
+        r: 1.0,
+    };
     let mut e = Engine::new(scene, TOL, 1.0);
     e.dist = Some(Box::new(|p: DVec3| (p.length() - 1.0).abs()));
     let mut all = Vec::new();
@@ -1582,7 +1603,13 @@ fn unit_sphere_battery(scene: &patchtrace::scene::Scene, name: &str, rng: &mut R
         let n = rng.unit();
         let w = rng.hemisphere(n, 1e-3);
         let r = ray(n + rng.range(0.2, 3.0) * w, -rng.log_range(0.25, 4.0) * w);
-        check_into(&mut e, &mut t, &r, &sph.answer(&r), &format!("{name} transversal"));
+        check_into(
+            &mut e,
+            &mut t,
+            &r,
+            &sph.answer(&r),
+            &format!("{name} transversal"),
+        );
     }
     flush(&mut e, &mut t);
     all.push((format!("{name} transversal"), t));
@@ -1592,7 +1619,13 @@ fn unit_sphere_battery(scene: &patchtrace::scene::Scene, name: &str, rng: &mut R
         let tg = rng.tangent(n);
         for k in 1..=8 {
             let r = grazing_ray(n, n, tg, 10f64.powi(-k), 2.0, 1.0);
-            check_into(&mut e, &mut t, &r, &sph.answer(&r), &format!("{name} grazing 1e-{k}"));
+            check_into(
+                &mut e,
+                &mut t,
+                &r,
+                &sph.answer(&r),
+                &format!("{name} grazing 1e-{k}"),
+            );
         }
         flush(&mut e, &mut t);
     }
@@ -1602,7 +1635,13 @@ fn unit_sphere_battery(scene: &patchtrace::scene::Scene, name: &str, rng: &mut R
         for k in 0..n_rays / 2 {
             let s = 0.99 + 0.02 * k as f64 / (n_rays / 2 - 1) as f64;
             let r = ray(s * ee - 3.0 * dn, dn);
-            check_into(&mut e, &mut t, &r, &sph.answer(&r), &format!("{name} silhouette"));
+            check_into(
+                &mut e,
+                &mut t,
+                &r,
+                &sph.answer(&r),
+                &format!("{name} silhouette"),
+            );
         }
         flush(&mut e, &mut t);
     }
@@ -1629,11 +1668,18 @@ fn unit_sphere_battery(scene: &patchtrace::scene::Scene, name: &str, rng: &mut R
                     let ph = s * TAU;
                     (DVec3::new(ph.cos(), ph.sin(), 0.0), DVec3::Z)
                 }
-                _ => ([DVec3::X, DVec3::Y, -DVec3::X, -DVec3::Y][k % 4], rng.unit()),
+                _ => (
+                    [DVec3::X, DVec3::Y, -DVec3::X, -DVec3::Y][k % 4],
+                    rng.unit(),
+                ),
             };
             let p = nudge(p, across, (k % 7) as i32 - 3);
             let n = p.normalize();
-            let w = if w0.dot(n) > 1e-3 { w0 } else { rng.hemisphere(n, 1e-3) };
+            let w = if w0.dot(n) > 1e-3 {
+                w0
+            } else {
+                rng.hemisphere(n, 1e-3)
+            };
             let r = ray(p + rng.range(0.2, 4.0) * w, -w);
             let want = sph.answer(&r);
             assert!(want.t.is_some());
@@ -1644,7 +1690,13 @@ fn unit_sphere_battery(scene: &patchtrace::scene::Scene, name: &str, rng: &mut R
     let mut escapes = 0;
     for _ in 0..n_rays / 4 {
         let r = ray(DVec3::ZERO, rng.unit() * rng.log_range(0.25, 4.0));
-        let out = check_into(&mut e, &mut t, &r, &sph.answer(&r), &format!("{name} from centre"));
+        let out = check_into(
+            &mut e,
+            &mut t,
+            &r,
+            &sph.answer(&r),
+            &format!("{name} from centre"),
+        );
         escapes += out.accel.is_none() as usize + out.clip.is_none() as usize;
     }
     flush(&mut e, &mut t);
@@ -1663,7 +1715,10 @@ fn degree_15_sphere_by_exact_elevation_body() {
     let mut rng = Rng(0xbb67ae8584caa73b);
     let mut all = Vec::new();
     for (du, dv, n_rays) in [(15, 2, 320), (15, 15, 160)] {
-        let pds: Vec<PatchData> = sphere_patches(1.0).iter().map(|p| elevate(p, du, dv)).collect();
+        let pds: Vec<PatchData> = sphere_patches(1.0)
+            .iter()
+            .map(|p| elevate(p, du, dv))
+            .collect();
         // The elevation is exact: every net evaluates to the sphere.
         let scene = scene_of(&pds, |p| p);
         for sp in &scene.patches {
@@ -1671,12 +1726,20 @@ fn degree_15_sphere_by_exact_elevation_body() {
             for k in 0..=10 {
                 for l in 0..=10 {
                     let q = sp.patch.eval(k as f64 / 10.0, l as f64 / 10.0);
-                    assert!((q.length() - 1.0).abs() < 1e-14, "elevated net off the sphere: {q:?}");
+                    assert!(
+                        (q.length() - 1.0).abs() < 1e-14,
+                        "elevated net off the sphere: {q:?}"
+                    );
                 }
             }
         }
         let s = Instant::now();
-        all.extend(unit_sphere_battery(&scene, &format!("sphere ({du},{dv})"), &mut rng, n_rays));
+        all.extend(unit_sphere_battery(
+            &scene,
+            &format!("sphere ({du},{dv})"),
+            &mut rng,
+            n_rays,
+        ));
         eprintln!("sphere ({du},{dv}): {:.2?}", s.elapsed());
     }
     eprintln!("degree 15: {:.2?}", start.elapsed());
@@ -1720,12 +1783,19 @@ fn nurbs_sphere_with_double_interior_knots_body() {
             pts.push([rho * cx + 0.0, rho * cy + 0.0, z, wc * wm]);
         }
     }
-    let ku: Vec<f64> = [0., 0., 0., 1., 1., 2., 2., 3., 3., 4., 4., 4.].iter().map(|k| k / 4.0).collect();
-    let kv: Vec<f64> = [0., 0., 0., 1., 1., 2., 2., 2.].iter().map(|k| k / 2.0).collect();
+    let ku: Vec<f64> = [0., 0., 0., 1., 1., 2., 2., 3., 3., 4., 4., 4.]
+        .iter()
+        .map(|k| k / 4.0)
+        .collect();
+    let kv: Vec<f64> = [0., 0., 0., 1., 1., 2., 2., 2.]
+        .iter()
+        .map(|k| k / 2.0)
+        .collect();
     let nurbs = NurbsSurface::from_euclidean((2, 2), (9, 5), ku, kv, &pts).unwrap();
     let pieces = nurbs.to_bezier();
     assert_eq!(pieces.len(), 8, "one Bézier piece per knot span pair");
-    let scene = patchtrace::scene::Scene::from_patches(pieces.iter().map(|p| p.patch.clone()).collect());
+    let scene =
+        patchtrace::scene::Scene::from_patches(pieces.iter().map(|p| p.patch.clone()).collect());
     // Rays aimed exactly at the interior-knot seams are in the battery (the
     // u knots are the meridians x = 0 / y = 0, the v knot the equator).
     let all = unit_sphere_battery(&scene, "NURBS sphere", &mut rng, 2400);

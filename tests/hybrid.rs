@@ -71,19 +71,8 @@ fn scene_of(surfaces: &[(Vec<PatchData>, DVec3)]) -> Scene {
 
 /// Primary rays of the scene camera, row by row (each row one scanline).
 fn camera_rows(scene: &Scene, w: usize, h: usize) -> Vec<Vec<Ray>> {
-    let cam = scene.camera_or_framing();
-    let aspect = w as f64 / h as f64;
-    (0..h)
-        .map(|j| {
-            (0..w)
-                .map(|i| {
-                    let x = 2.0 * (i as f64 + 0.5) / w as f64 - 1.0;
-                    let y = 1.0 - 2.0 * (j as f64 + 0.5) / h as f64;
-                    Ray::new(cam.position, cam.direction(x, y, aspect))
-                })
-                .collect()
-        })
-        .collect()
+    patchtrace::render::RenderCamera::new(&scene.camera_or_framing(), w as u32, h as u32)
+        .pixel_centre_rows()
 }
 
 /// Trace each row as one scanline through `closest_hits` (rows in parallel,

@@ -55,19 +55,8 @@ pub struct BenchArgs {
 
 /// Primary rays through pixel centres, one scanline per image row.
 pub fn camera_rays(scene: &Scene, width: usize, height: usize) -> Vec<Vec<Ray>> {
-    let cam = scene.camera_or_framing();
-    let aspect = width as f64 / height as f64;
-    (0..height)
-        .map(|y| {
-            (0..width)
-                .map(|x| {
-                    let nx = 2.0 * (x as f64 + 0.5) / width as f64 - 1.0;
-                    let ny = 1.0 - 2.0 * (y as f64 + 0.5) / height as f64;
-                    Ray::new(cam.position, cam.direction(nx, ny, aspect))
-                })
-                .collect()
-        })
-        .collect()
+    patchtrace::render::RenderCamera::new(&scene.camera_or_framing(), width as u32, height as u32)
+        .pixel_centre_rows()
 }
 
 /// One timed pass over all scanlines: seconds, counters, hit count.

@@ -101,4 +101,16 @@ impl RenderCamera {
             self.camera.direction(ndc_x, ndc_y, self.aspect),
         )
     }
+
+    /// One ray through every pixel centre, row by row from the top: each row
+    /// is a scanline of coherent rays (the paper's benchmark set-up).
+    pub fn pixel_centre_rows(&self) -> Vec<Vec<Ray>> {
+        (0..self.height)
+            .map(|y| {
+                (0..self.width)
+                    .map(|x| self.ray(x as f64 + 0.5, y as f64 + 0.5))
+                    .collect()
+            })
+            .collect()
+    }
 }

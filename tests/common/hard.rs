@@ -18,10 +18,10 @@ use glam::DVec3;
 use patchtrace::accel::{Accelerator, ExactAccel, ExactOptions, Hit, Method, TraceContext};
 use patchtrace::geometry::Ray;
 use patchtrace::intersect::{clip_patch, ClipScratch, ClipStats, NewtonVariant, PatchHit, Query};
-use std::cell::Cell;
 use patchtrace::scene::{Material, Scene, ScenePatch, SurfaceInfo, SurfaceKind};
 use patchtrace::surface::RationalBezierPatch;
 use patchtrace_converters::PatchData;
+use std::cell::Cell;
 
 pub const EPS: f64 = f64::EPSILON;
 
