@@ -1,4 +1,5 @@
-//! Property tests tying the methods together: on random rational patches and
+//! Property tests tying the methods together: on random rational patches
+//! (weights spanning 1e-3..1e3 on one patch) and
 //! coherent rays, the hybrid (full and simple Newton) finds the same closest
 //! hits as pure Bézier clipping, and any-hit agrees with closest-hit.
 
@@ -15,7 +16,7 @@ fn patch_strategy() -> impl Strategy<Value = RationalBezierPatch> {
     (1usize..=4, 1usize..=4).prop_flat_map(|(n, m)| {
         let k = (n + 1) * (m + 1);
         (
-            prop::collection::vec((-0.3f64..0.3, -0.3f64..0.3, -0.8f64..0.8, -2.0f64..2.0), k),
+            prop::collection::vec((-0.3f64..0.3, -0.3f64..0.3, -0.8f64..0.8, -3.0f64..3.0), k),
             Just((n, m)),
         )
             .prop_map(|(c, (n, m))| {
