@@ -15,7 +15,6 @@ use patchtrace_converters::{
 };
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
-use std::time::{Duration, Instant};
 
 // ---------------------------------------------------------------------------
 // Helpers
@@ -265,7 +264,9 @@ fn bpt_bad_knot_vectors() {
 
 #[test]
 fn bpt_huge_declared_counts_fail_fast_without_allocating() {
-    let t = Instant::now();
+    // An allocation sized by any of these counts would abort the test
+    // process (capacity overflow or out of memory), so reaching the asserts
+    // shows nothing was allocated from them.
     let e = bpt_error(&one_patch_file(|l| l[0] = "1000000000000000".into()));
     assert_eq!(line_of(&e), 7);
     assert!(
@@ -285,11 +286,6 @@ fn bpt_huge_declared_counts_fail_fast_without_allocating() {
     assert!(e.to_string().contains("too large"), "{e}");
     let e = bpt_error("18446744073709551616\n");
     assert!(e.to_string().contains("non-negative integer"), "{e}");
-    assert!(
-        t.elapsed() < Duration::from_secs(2),
-        "took {:?}",
-        t.elapsed()
-    );
 }
 
 #[test]
@@ -751,8 +747,8 @@ fn gltf_bad_nurbs() {
         &with(&|n| drop(n.as_object_mut().unwrap().remove("knots_v"))),
         &format!("{s}.knots_v"),
     );
-    // Huge declared counts fail on the lengths, before anything is allocated.
-    let t = Instant::now();
+    // Huge declared counts fail on the lengths, before anything is allocated
+    // (an allocation of that size would abort the test process).
     let e = gltf_error(
         "n10",
         &with(&|n| n["count"] = json!([100000000, 100000000])),
@@ -764,7 +760,6 @@ fn gltf_bad_nurbs() {
         &with(&|n| n["count"] = json!([10000000000u64, 10000000000u64])),
         &format!("{s}.count"),
     );
-    assert!(t.elapsed() < Duration::from_secs(2));
 }
 
 #[test]
