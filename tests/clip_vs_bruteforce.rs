@@ -8,30 +8,7 @@ use patchtrace::geometry::Ray;
 use patchtrace::intersect::{clip_patch, ClipScratch, ClipStats, Query};
 use patchtrace::surface::RationalBezierPatch;
 
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, a: f64, b: f64) -> f64 {
-        a + (b - a) * self.next()
-    }
-    fn unit(&mut self) -> DVec3 {
-        loop {
-            let v = DVec3::new(
-                self.range(-1.0, 1.0),
-                self.range(-1.0, 1.0),
-                self.range(-1.0, 1.0),
-            );
-            if v.length_squared() > 0.01 && v.length_squared() <= 1.0 {
-                return v.normalize();
-            }
-        }
-    }
-}
+use common::rng::Rng;
 
 /// A random patch: a wavy height field (so it has a clear shape) plus noise,
 /// with log-uniform weights in [1e-3, 1e3].

@@ -2,22 +2,12 @@
 //! Expected values come from independent evaluators written here (direct
 //! Bernstein sums, Cox–de Boor), never from the code under test.
 
+mod common;
+
 use glam::{DVec3, DVec4};
 use patchtrace::surface::{NurbsSurface, RationalBezierPatch, SurfaceError};
 
-/// Small deterministic generator (xorshift), so failures reproduce.
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, a: f64, b: f64) -> f64 {
-        a + (b - a) * self.next()
-    }
-}
+use common::rng::Rng;
 
 fn binom(n: usize, k: usize) -> f64 {
     (0..k).fold(1.0, |acc, i| acc * (n - i) as f64 / (i + 1) as f64)

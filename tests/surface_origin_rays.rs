@@ -2,6 +2,8 @@
 //! on convex (sphere) and concave (torus hole side) parts, for every method
 //! and with the §5 self-skip on and off. Expected answers are analytic.
 
+mod common;
+
 use glam::DVec3;
 use patchtrace::accel::{Accelerator, ExactAccel, ExactOptions, Method, TraceContext};
 use patchtrace::geometry::Ray;
@@ -11,27 +13,7 @@ use patchtrace::scene::Scene;
 use patchtrace::surface::RationalBezierPatch;
 use patchtrace_converters::generate::{sphere_patches, torus_patches};
 
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn unit(&mut self) -> DVec3 {
-        loop {
-            let v = DVec3::new(
-                2.0 * self.next() - 1.0,
-                2.0 * self.next() - 1.0,
-                2.0 * self.next() - 1.0,
-            );
-            if v.length_squared() > 0.01 && v.length_squared() <= 1.0 {
-                return v.normalize();
-            }
-        }
-    }
-}
+use common::rng::Rng;
 
 fn scene_of(patches: Vec<patchtrace_converters::PatchData>) -> Scene {
     Scene::from_patches(

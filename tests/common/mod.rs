@@ -1,2 +1,3 @@
 pub mod brute;
 pub mod hard;
+pub mod rng;
