@@ -18,7 +18,7 @@ use glam::DVec3;
 use patchtrace::accel::{Accelerator, ExactAccel, ExactOptions, Hit, Method, TraceContext};
 use patchtrace::geometry::Ray;
 use patchtrace::intersect::{clip_patch, ClipScratch, ClipStats, NewtonVariant, PatchHit, Query};
-use patchtrace::scene::{Material, Scene, ScenePatch, SurfaceInfo, SurfaceKind};
+use patchtrace::scene::Scene;
 use patchtrace::surface::RationalBezierPatch;
 use patchtrace_converters::PatchData;
 use std::cell::Cell;
@@ -102,37 +102,22 @@ pub use super::rng::Rng;
 /// `map` (weights unchanged: an affine map of the Euclidean points is exact
 /// for rational patches).
 pub fn scene_of(patches: &[PatchData], map: impl Fn(DVec3) -> DVec3) -> Scene {
-    let mut scene = Scene {
-        materials: vec![Material::default()],
-        ..Default::default()
-    };
-    for (k, pd) in patches.iter().enumerate() {
-        let pts: Vec<[f64; 4]> = pd
-            .points
+    Scene::from_patches(
+        patches
             .iter()
-            .map(|p| {
-                let q = map(DVec3::new(p[0], p[1], p[2]));
-                [q.x, q.y, q.z, p[3]]
+            .map(|pd| {
+                let pts: Vec<[f64; 4]> = pd
+                    .points
+                    .iter()
+                    .map(|p| {
+                        let q = map(DVec3::new(p[0], p[1], p[2]));
+                        [q.x, q.y, q.z, p[3]]
+                    })
+                    .collect();
+                RationalBezierPatch::from_euclidean(pd.degree.0, pd.degree.1, &pts).unwrap()
             })
-            .collect();
-        let patch = RationalBezierPatch::from_euclidean(pd.degree.0, pd.degree.1, &pts).unwrap();
-        scene.surfaces.push(SurfaceInfo {
-            kind: SurfaceKind::Bezier,
-            degree: pd.degree,
-            domain: ((0.0, 1.0), (0.0, 1.0)),
-            material: 0,
-            name: format!("patch{k}"),
-            first_patch: k,
-            patch_count: 1,
-        });
-        scene.patches.push(ScenePatch {
-            patch,
-            surface: k,
-            u_range: (0.0, 1.0),
-            v_range: (0.0, 1.0),
-        });
-    }
-    scene
+            .collect(),
+    )
 }
 
 /// The Euclidean `[x, y, z, w]` control points of every patch of a scene (for
