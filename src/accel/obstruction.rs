@@ -264,6 +264,11 @@ impl ObstructionGrid {
         &self.subs
     }
 
+    /// Voxels of the grid.
+    pub fn voxel_count(&self) -> usize {
+        self.dims[0] * self.dims[1] * self.dims[2]
+    }
+
     /// Bytes held.
     pub fn memory_bytes(&self) -> usize {
         self.subs.len() * std::mem::size_of::<FlatSubPatch>()
@@ -465,8 +470,14 @@ fn build_tree(
         });
         return me;
     }
-    // Split the longer direction (a collapsed edge makes its direction short).
-    let split_u = can_u && (len_u >= len_v || !can_v);
+    // Split the less flat direction: the one whose rows of control points
+    // bend further from their chords. Splitting the longer one instead would
+    // keep halving a straight direction while a curved one stays thick (a
+    // torus tube). Twist alone (a saddle) bends no row: split the longer.
+    let (dev_u, dev_v) = row_deviations(&sub);
+    let bent = dev_u.max(dev_v) > 0.25 * slab.thickness();
+    let prefer_u = if bent { dev_u >= dev_v } else { len_u >= len_v };
+    let split_u = can_u && (prefer_u || !can_v);
     let node = if split_u {
         let mid = 0.5 * (bx.0 + bx.1);
         let a = build_tree(p, (bx.0, mid, bx.2, bx.3), du + 1, dv, subs, tree);
@@ -480,4 +491,35 @@ fn build_tree(
     };
     tree[me as usize] = node;
     me
+}
+
+/// How far the rows of a net bend from their chords: the largest distance of
+/// a control point from the line through its row's end points, for rows along
+/// `u` and along `v`.
+fn row_deviations(p: &RationalBezierPatch) -> (f64, f64) {
+    let (n, m) = p.degree();
+    let c = |i, j| p.euclidean_point(i, j);
+    let off_chord = |a: DVec3, b: DVec3, x: DVec3| {
+        let ab = b - a;
+        let l2 = ab.length_squared();
+        let ax = x - a;
+        if l2 > 0.0 {
+            (ax - ab * (ax.dot(ab) / l2)).length()
+        } else {
+            ax.length()
+        }
+    };
+    let mut du: f64 = 0.0;
+    for j in 0..=m {
+        for i in 1..n {
+            du = du.max(off_chord(c(0, j), c(n, j), c(i, j)));
+        }
+    }
+    let mut dv: f64 = 0.0;
+    for i in 0..=n {
+        for j in 1..m {
+            dv = dv.max(off_chord(c(i, 0), c(i, m), c(i, j)));
+        }
+    }
+    (du, dv)
 }

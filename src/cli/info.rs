@@ -1,6 +1,7 @@
 //! `patchtrace info SCENE`: what a scene holds, surface by surface.
 
 use anyhow::Result;
+use patchtrace::accel::obstruction::ObstructionGrid;
 use patchtrace::scene::{load_scene, LightKind, LoadOptions, Scene, SurfaceKind};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -69,6 +70,19 @@ fn summary(name: &str, s: &Scene) -> String {
         } else {
             hist.join(", ")
         }
+    );
+    // What the hybrid builds in preprocessing (§3): flat sub-patches in grids.
+    let grids: Vec<ObstructionGrid> = s
+        .patches
+        .iter()
+        .map(|p| ObstructionGrid::build(&p.patch))
+        .collect();
+    let _ = writeln!(
+        o,
+        "obstruction grids: {} flat sub-patches, {} voxels, {} bytes",
+        grids.iter().map(|g| g.sub_patches().len()).sum::<usize>(),
+        grids.iter().map(|g| g.voxel_count()).sum::<usize>(),
+        grids.iter().map(|g| g.memory_bytes()).sum::<usize>()
     );
     let b = s.bounds();
     if b.is_empty() {
