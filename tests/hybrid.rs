@@ -693,3 +693,91 @@ fn single_closest_hit_equals_clip() {
         }
     }
 }
+
+// ---------------------------------------------------------------------------
+// Coherent secondary rays.
+// ---------------------------------------------------------------------------
+
+/// Mirror rays of a row of camera hits (from the clipping reference, so both
+/// methods trace the very same rays), each with the hit it leaves from;
+/// `None` where the camera ray missed.
+fn reflection_rows(scene: &Scene, clip: &ExactAccel, w: usize) -> Vec<Vec<Option<(Ray, Hit)>>> {
+    let rows = camera_rows(scene, w, w);
+    let mut ctx = TraceContext::default();
+    rows.iter()
+        .map(|row| {
+            row.iter()
+                .map(|r| {
+                    let h = clip.closest_hit(r, &mut ctx)?;
+                    let si = clip.interaction(r, &h);
+                    let d = r.d.normalize();
+                    let n = if si.ns.dot(d) > 0.0 { -si.ns } else { si.ns };
+                    let refl = d - 2.0 * d.dot(n) * n;
+                    Some((patchtrace::render::spawn::spawn_ray(&si, refl), h))
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// Reflected rays traced in scanline order through one context per row reuse
+/// the previous ray's roots as Newton seeds, and still find exactly what
+/// clipping finds; with the option off, no Newton run starts at all.
+#[test]
+fn coherent_reflection_rays_equal_clip() {
+    for name in ["mirrors.gltf", "gallery.gltf"] {
+        let scene = load(name);
+        let diag = scene.bounds().diagonal();
+        let clip = ExactAccel::new(&scene, opts(Method::Clip, 1e-4, NewtonVariant::Full));
+        let rows = reflection_rows(&scene, &clip, 48);
+        let mut one_by_one_clip_hits = 0;
+        for coherent in [false, true] {
+            let hyb = ExactAccel::new(
+                &scene,
+                ExactOptions {
+                    secondary_coherence: coherent,
+                    ..opts(Method::Hybrid, 1e-4, NewtonVariant::Full)
+                },
+            );
+            let (mut hctx, mut cctx) = (TraceContext::default(), TraceContext::default());
+            let (mut traced, mut bad) = (0usize, Vec::new());
+            for (j, row) in rows.iter().enumerate() {
+                hctx.start_scanline();
+                for (i, item) in row.iter().enumerate() {
+                    let Some((ray, origin)) = item else { continue };
+                    traced += 1;
+                    let h = hyb.closest_hit_from(ray, origin, &mut hctx);
+                    let c = clip.closest_hit_from(ray, origin, &mut cctx);
+                    if let Err(e) = compare(&scene, ray, h, c, 1e-6, 1e-6 * diag) {
+                        bad.push(format!("{name} reflection ({i},{j}): {e}"));
+                    }
+                }
+            }
+            for b in bad.iter().take(10) {
+                eprintln!("{b}");
+            }
+            assert!(
+                bad.is_empty(),
+                "{name}: {} of {traced} reflected rays differ",
+                bad.len()
+            );
+            let s = &hctx.stats.hybrid;
+            eprintln!(
+                "{name} coherent={coherent}: {traced} rays, Newton calls {}, converged {}, clip hits {}",
+                s.newton_calls, s.newton_converged, s.clip_hits
+            );
+            if coherent {
+                // Seeds were used, mostly converged, and spared clipping runs.
+                assert!(
+                    s.newton_calls > traced as u64 / 10,
+                    "coherence unused: {s:?}"
+                );
+                assert!(s.newton_converged * 10 >= s.newton_calls * 7, "{s:?}");
+                assert!(s.clip_hits < one_by_one_clip_hits, "{s:?}");
+            } else {
+                assert_eq!(s.newton_calls, 0);
+                one_by_one_clip_hits = s.clip_hits;
+            }
+        }
+    }
+}

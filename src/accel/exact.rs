@@ -9,6 +9,7 @@ use crate::intersect::{
     PatchHit, Query, RayFrame,
 };
 use crate::scene::{Scene, ScenePatch, TriangleMesh};
+use crate::tessellate::{shared_edges, EdgeMatch};
 use glam::DVec3;
 use rayon::prelude::*;
 
@@ -35,6 +36,12 @@ pub struct ExactOptions {
     pub newton: NewtonVariant,
     /// Mn: Newton's iteration cap.
     pub max_iterations: u32,
+    /// Coherence for secondary rays (hybrid only): a reflected or refracted
+    /// ray starts Newton from the roots of the previous ray traced on the
+    /// same [`TraceContext`] (the renderer keeps one per ray kind and depth,
+    /// so that is the same kind of ray from the neighbouring sample of the
+    /// scanline).
+    pub secondary_coherence: bool,
 }
 
 impl Default for ExactOptions {
@@ -45,6 +52,7 @@ impl Default for ExactOptions {
             self_skip: true,
             newton: NewtonVariant::Full,
             max_iterations: 8,
+            secondary_coherence: true,
         }
     }
 }
@@ -64,6 +72,9 @@ pub struct ExactAccel {
     /// obstruction detection leaves out, 1e-9 of the patch size, so the root
     /// itself is not found again.
     gap: Vec<f64>,
+    /// Per patch and edge (`0: v=0, 1: u=1, 2: v=1, 3: u=0`), the patch that
+    /// shares it, for carrying Newton seeds across (hybrid only).
+    neighbours: Vec<[Option<EdgeMatch>; 4]>,
 }
 
 /// Patch tests cost about this many box tests (for the SAH).
@@ -101,6 +112,11 @@ impl ExactAccel {
         } else {
             Vec::new()
         };
+        let neighbours = if opts.method == Method::Hybrid {
+            shared_edges(scene, 1e-12 * bounds.diagonal())
+        } else {
+            Vec::new()
+        };
         let gap = scene
             .patches
             .iter()
@@ -108,6 +124,7 @@ impl ExactAccel {
             .collect();
         ExactAccel {
             grids,
+            neighbours,
             gap,
             patches: scene.patches.clone(),
             surface_material: scene.surfaces.iter().map(|s| s.material).collect(),
@@ -156,17 +173,7 @@ impl ExactAccel {
         ctx: &mut TraceContext,
     ) -> Option<PatchHit> {
         let patch = &self.patches[p as usize].patch;
-        // A seed extrapolated out of the patch means the ray has left it
-        // (Fig. 7): Newton would end by (d) at once, so clipping goes first.
-        let seed = ctx
-            .prev_seeds
-            .iter()
-            .find(|s| s.0 == p)
-            .map(|s| s.1)
-            .filter(|s| {
-                let (x, y) = s.start();
-                (-0.01..=1.01).contains(&x) && (-0.01..=1.01).contains(&y)
-            });
+        let seed = self.seed_for(p, ctx);
         if let Some(seed) = seed {
             let start = seed.start();
             let frame = RayFrame::new(ray);
@@ -176,7 +183,14 @@ impl ExactAccel {
                 tolerance: self.opts.tolerance,
             };
             ctx.stats.hybrid.newton_calls += 1;
-            if let NewtonOutcome::Converged(h, iters) = newton(patch, &frame, start, &opts) {
+            let outcome = newton(patch, &frame, start, &opts);
+            match outcome {
+                NewtonOutcome::Converged(..) => {}
+                NewtonOutcome::LeftDomain => ctx.stats.hybrid.newton_left_domain += 1,
+                NewtonOutcome::IllConditioned => ctx.stats.hybrid.newton_ill_conditioned += 1,
+                NewtonOutcome::MaxIterations => ctx.stats.hybrid.newton_no_convergence += 1,
+            }
+            if let NewtonOutcome::Converged(h, iters) = outcome {
                 if h.t > ray.tmin {
                     ctx.stats.hybrid.newton_converged += 1;
                     ctx.stats.hybrid.newton_iterations += iters as u64;
@@ -232,6 +246,39 @@ impl ExactAccel {
         ctx.stats.hybrid.clip_hits += 1;
         push_seed(ctx, p, &h, None);
         Some(h)
+    }
+
+    /// Where Newton starts on patch `p` for this ray (Fig. 7), if anywhere.
+    ///
+    /// A seed extrapolated out of its patch means the ray has left it: Newton
+    /// would end by (d) at once, so that patch goes to clipping. Beyond the
+    /// paper, a seed that left a neighbour across an edge it shares with `p`
+    /// continues on `p`, mapped through the shared edge, so the chain of
+    /// coherent rays survives the crossing instead of restarting by clipping.
+    fn seed_for(&self, p: u32, ctx: &TraceContext) -> Option<Seed> {
+        let inside = |(x, y): (f64, f64)| (0.0..=1.0).contains(&x) && (0.0..=1.0).contains(&y);
+        if let Some(s) = ctx.prev_seeds.iter().find(|s| s.0 == p) {
+            if inside(s.1.start()) {
+                return Some(s.1);
+            }
+        }
+        let edges = self.neighbours.get(p as usize)?;
+        for (e, m) in edges.iter().enumerate() {
+            let Some(m) = m else { continue };
+            let Some(q) = ctx.prev_seeds.iter().find(|s| s.0 == m.patch) else {
+                continue;
+            };
+            let map = |uv: (f64, f64)| across_edge(uv, m.edge, m.reversed, e as u8);
+            let start = map(q.1.start());
+            if inside(start) {
+                return Some(Seed {
+                    u: map((q.1.u, q.1.v)).0,
+                    v: map((q.1.u, q.1.v)).1,
+                    prev: q.1.prev.map(map),
+                });
+            }
+        }
+        None
     }
 
     /// A secondary ray against the patch it leaves from (§5): walk the
@@ -350,6 +397,31 @@ impl ExactAccel {
     }
 }
 
+/// Parameters `(u, v)` of a patch, carried through its edge `from` (`0: v=0,
+/// 1: u=1, 2: v=1, 3: u=0`) onto the patch sharing it as edge `to`
+/// (`reversed` when the edge runs the other way there): the affine map that
+/// keeps the position along the edge and turns the distance inside the first
+/// patch into the distance beyond the second's edge. Points past `from` land
+/// inside the second patch.
+fn across_edge(uv: (f64, f64), from: u8, reversed: bool, to: u8) -> (f64, f64) {
+    let (u, v) = uv;
+    // Distance inside the first patch from its edge, and position along it.
+    let (inward, along) = match from {
+        0 => (v, u),
+        2 => (1.0 - v, u),
+        1 => (1.0 - u, v),
+        _ => (u, v),
+    };
+    let s = if reversed { 1.0 - along } else { along };
+    let b = -inward;
+    match to {
+        0 => (s, b),
+        2 => (s, 1.0 - b),
+        1 => (1.0 - b, s),
+        _ => (b, s),
+    }
+}
+
 /// Record this ray's root on patch `p` as a seed for the next ray.
 fn push_seed(ctx: &mut TraceContext, p: u32, h: &PatchHit, prev: Option<(f64, f64)>) {
     ctx.cur_seeds.push((
@@ -372,16 +444,48 @@ fn triangle_bounds(m: &TriangleMesh, t: &[u32; 3]) -> Option<Aabb> {
     ))
 }
 
-impl Accelerator for ExactAccel {
-    fn closest_hit(&self, ray: &Ray, ctx: &mut TraceContext) -> Option<Hit> {
+impl ExactAccel {
+    /// The closest hit of one ray, with Newton seeded from `ctx.prev_seeds`
+    /// and this ray's roots gathered in `ctx.cur_seeds` (the caller manages
+    /// both). `origin`, for a secondary ray, is the hit it leaves from.
+    fn trace_closest(
+        &self,
+        ray: &Ray,
+        origin: Option<&Hit>,
+        ctx: &mut TraceContext,
+    ) -> Option<Hit> {
         ctx.stats.rays += 1;
+        let own = match origin {
+            Some(
+                h @ Hit {
+                    prim: Prim::Patch(p),
+                    ..
+                },
+            ) => Some((*p, h)),
+            _ => None,
+        };
         let mut best = None;
         self.bvh.traverse(ray, ray.tmax, |i, tmax| {
-            let h = self.test_prim(i, ray, tmax, Query::Closest, ctx)?;
+            let h = match (self.prims[i], own) {
+                (Prim::Patch(p), Some((o, origin))) if p == o => {
+                    self.own_patch(p, origin, ray, tmax, Query::Closest, ctx)?
+                }
+                _ => self.test_prim(i, ray, tmax, Query::Closest, ctx)?,
+            };
             best = Some(h);
             Some(h.t)
         });
         best
+    }
+}
+
+impl Accelerator for ExactAccel {
+    fn closest_hit(&self, ray: &Ray, ctx: &mut TraceContext) -> Option<Hit> {
+        // A lone ray: no seeds in, none kept.
+        ctx.start_scanline();
+        let h = self.trace_closest(ray, None, ctx);
+        ctx.cur_seeds.clear();
+        h
     }
 
     fn occluded(&self, ray: &Ray, ctx: &mut TraceContext) -> bool {
@@ -393,32 +497,26 @@ impl Accelerator for ExactAccel {
 
     fn closest_hits(&self, rays: &[Ray], hits: &mut [Option<Hit>], ctx: &mut TraceContext) {
         // A scanline: seeds flow from each ray to the next (§4, Fig. 6).
-        ctx.prev_seeds.clear();
+        ctx.start_scanline();
         for (r, h) in rays.iter().zip(hits.iter_mut()) {
-            ctx.cur_seeds.clear();
-            *h = self.closest_hit(r, ctx);
+            *h = self.trace_closest(r, None, ctx);
             std::mem::swap(&mut ctx.prev_seeds, &mut ctx.cur_seeds);
+            ctx.cur_seeds.clear();
         }
-        ctx.prev_seeds.clear();
+        ctx.start_scanline();
     }
 
     fn closest_hit_from(&self, ray: &Ray, origin: &Hit, ctx: &mut TraceContext) -> Option<Hit> {
-        let Prim::Patch(own) = origin.prim else {
-            return self.closest_hit(ray, ctx);
-        };
-        ctx.stats.rays += 1;
-        let mut best = None;
-        self.bvh.traverse(ray, ray.tmax, |i, tmax| {
-            let h = match self.prims[i] {
-                Prim::Patch(p) if p == own => {
-                    self.own_patch(p, origin, ray, tmax, Query::Closest, ctx)?
-                }
-                _ => self.test_prim(i, ray, tmax, Query::Closest, ctx)?,
-            };
-            best = Some(h);
-            Some(h.t)
-        });
-        best
+        // Coherent secondary rays: the previous ray on this context seeds
+        // this one (the caller starts each scanline afresh); otherwise no
+        // seeds at all.
+        if self.opts.secondary_coherence && self.opts.method == Method::Hybrid {
+            std::mem::swap(&mut ctx.prev_seeds, &mut ctx.cur_seeds);
+            ctx.cur_seeds.clear();
+        } else {
+            ctx.start_scanline();
+        }
+        self.trace_closest(ray, Some(origin), ctx)
     }
 
     fn occluded_from(&self, ray: &Ray, origin: &Hit, ctx: &mut TraceContext) -> bool {

@@ -114,6 +114,12 @@ pub struct HybridStats {
     pub not_closest: u64,
     /// Patch hits found by Bézier clipping (first rays and fallbacks).
     pub clip_hits: u64,
+    /// Failed runs that ended by (d): the iterate left the patch.
+    pub newton_left_domain: u64,
+    /// Failed runs that ended by (c): an ill-conditioned Jacobian.
+    pub newton_ill_conditioned: u64,
+    /// Failed runs that ended by (b), or stalled short of a root.
+    pub newton_no_convergence: u64,
 }
 
 impl HybridStats {
@@ -125,6 +131,9 @@ impl HybridStats {
         self.closest += o.closest;
         self.not_closest += o.not_closest;
         self.clip_hits += o.clip_hits;
+        self.newton_left_domain += o.newton_left_domain;
+        self.newton_ill_conditioned += o.newton_ill_conditioned;
+        self.newton_no_convergence += o.newton_no_convergence;
     }
 }
 
@@ -153,6 +162,18 @@ pub struct TraceContext {
     pub(crate) prev_seeds: Vec<(u32, Seed)>,
     /// Seeds gathered for the next ray.
     pub(crate) cur_seeds: Vec<(u32, Seed)>,
+}
+
+impl TraceContext {
+    /// Forget the Newton seeds of earlier rays: what follows starts a new
+    /// scanline. Callers that trace secondary rays coherently (see
+    /// [`ExactOptions::secondary_coherence`]) call this at the start of each
+    /// image row, so a row's result never depends on the rows a thread
+    /// traced before it.
+    pub fn start_scanline(&mut self) {
+        self.prev_seeds.clear();
+        self.cur_seeds.clear();
+    }
 }
 
 /// A patch root of the previous ray, to start Newton from (§4, Fig. 7).

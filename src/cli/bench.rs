@@ -138,21 +138,24 @@ fn tables34(
         threads: Some(pool.current_num_threads()),
         ..RenderOptions::default()
     };
-    let accel = |self_skip| {
+    let accel = |self_skip, secondary_coherence| {
         ExactAccel::new(
             scene,
             ExactOptions {
                 method: Method::Hybrid,
                 tolerance: a.tolerance,
                 self_skip,
+                secondary_coherence,
                 ..ExactOptions::default()
             },
         )
     };
-    let (before, after) = (accel(false), accel(true));
-    let mut runs: [Vec<patchtrace::render::RenderStats>; 2] = [Vec::new(), Vec::new()];
+    // Before and after the §5 improvement, and after it without coherent
+    // Newton for reflected and refracted rays.
+    let (before, after, incoherent) = (accel(false, true), accel(true, true), accel(true, false));
+    let mut runs: [Vec<patchtrace::render::RenderStats>; 3] = [Vec::new(), Vec::new(), Vec::new()];
     for _ in 0..a.reps {
-        for (k, acc) in [&before, &after].into_iter().enumerate() {
+        for (k, acc) in [&before, &after, &incoherent].into_iter().enumerate() {
             runs[k].push(render(scene, acc, &camera, &opts, None)?.stats);
         }
     }
@@ -246,7 +249,50 @@ fn tables34(
         b.rays.by_depth().get(2).copied().unwrap_or(0),
         b.rays.shadow_total()
     );
+    // Coherence for secondary rays: the paper's §4 seeds, applied along the
+    // scanline to reflected and refracted rays of the same depth.
+    let (i2, i3, _) = row(2);
+    let nb = &runs[2][0];
+    println!();
+    if b.rays.by_depth().iter().skip(1).all(|&n| n == 0) {
+        println!("Secondary-ray coherence: no reflected or refracted rays in this scene");
+    }
+    println!("Secondary-ray coherence (reflected and refracted rays, after the improvement)");
+    println!("  ray depth            2nd        3rd");
+    println!("  rays one by one     {i2:>8.4}   {i3:>8.4}");
+    println!("  coherent Newton     {a2:>8.4}   {a3:>8.4}");
+    println!(
+        "  speed-up            {:>7.2}x   {:>7.2}x",
+        ratio(i2, a2),
+        ratio(i3, a3)
+    );
+    let conv = |t: &TraceStats| {
+        let h = &t.hybrid;
+        (
+            h.newton_calls,
+            h.newton_converged as f64 / h.newton_calls.max(1) as f64,
+            h.closest,
+            h.not_closest,
+            h.newton_iterations as f64 / h.newton_converged.max(1) as f64,
+            h.clip_hits,
+        )
+    };
+    for d in [1, 2] {
+        let (calls, c, closest, not, it, clip) = conv(&sec(f, d));
+        println!(
+            "  Table 1, depth {}: Newton calls {calls}, Conv./Call {:.1}%, closest {closest}, not closest {not}, iterations {it:.2}, clipping pts {clip} (one by one: {})",
+            d + 1,
+            100.0 * c,
+            sec(nb, d).hybrid.clip_hits
+        );
+    }
     Ok(serde_json::json!({
+        "coherence": {
+            "one_by_one_seconds": {"depth2": i2, "depth3": i3},
+            "coherent_seconds": {"depth2": a2, "depth3": a3},
+            "speedup": {"depth2": ratio(i2, a2), "depth3": ratio(i3, a3)},
+            "table1_depth2": {"newton_calls": conv(&sec(f, 1)).0, "conv_per_call": conv(&sec(f, 1)).1, "closest": conv(&sec(f, 1)).2, "not_closest": conv(&sec(f, 1)).3, "avg_iterations": conv(&sec(f, 1)).4, "clip_hits": conv(&sec(f, 1)).5},
+        },
         "table3": {
             "self_tests_clipped_before": [needed(&sec(b, 1)), needed(&sec(b, 2))],
             "self_tests_clipped_after": [needed(&sec(f, 1)), needed(&sec(f, 2))],
@@ -413,6 +459,10 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
     println!("  Not closest           {:>10}", h.not_closest);
     println!("  Av. iterations/pt     {:>10.2}", iters);
     println!("  Bezier clipping pts   {:>10}", h.clip_hits);
+    println!(
+        "  failed: left patch {}, ill-conditioned {}, no convergence {}",
+        h.newton_left_domain, h.newton_ill_conditioned, h.newton_no_convergence
+    );
     println!();
     println!("Table 2 (primary rays)");
     println!("  method        Newton pts   clipping pts   time (s)   Mrays/s");
@@ -432,7 +482,27 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
     );
     println!("  speed-up      {:>10.2}x", mc / mh);
     println!("  setup (s)     clip {clip_setup:.4}, hybrid {hybrid_setup:.4} (obstruction grids)");
-    if hc != hh {
+    println!();
+    println!("Work per ray");
+    println!("  method        patch tests  triangle tests  clip calls  voxels  slab tests  sub clips  own clipped  clip boxes");
+    let per = |x: u64| x as f64 / rays as f64;
+    for (name, s) in [("hybrid", &sh), ("pure clipping", &sc)] {
+        if s.rays == 0 {
+            continue;
+        }
+        println!(
+            "  {name:<13} {:>11.3}  {:>14.3}  {:>10.3}  {:>6.3}  {:>10.3}  {:>9.3}  {:>11.3}  {:>10.3}",
+            per(s.patch_tests),
+            per(s.triangle_tests),
+            per(s.clip.calls),
+            per(s.grid.voxels),
+            per(s.grid.slab_tests),
+            per(s.grid.sub_clips),
+            per(s.grid.own_clipped),
+            per(s.clip.boxes)
+        );
+    }
+    if hc != hh && !a.hybrid_only {
         eprintln!(
             "warning: the methods disagree on {} hits",
             (hc as i64 - hh as i64).abs()

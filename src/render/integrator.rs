@@ -75,9 +75,13 @@ impl Background {
 pub struct ThreadState {
     /// Scratch buffers and trace counters of the accelerator (camera rays).
     pub ctx: TraceContext,
-    /// Contexts of reflection and refraction rays, by depth (index 0 unused),
-    /// so their counters stay apart (Table 3).
+    /// Contexts of reflection rays, by depth (index 0 unused), so their
+    /// counters stay apart (Table 3) and each carries the Newton seeds of its
+    /// own kind of ray along the scanline.
     pub secondary_ctx: Vec<TraceContext>,
+    /// Contexts of refraction rays, by depth, likewise; their counters are
+    /// reported with the reflection rays of the same depth.
+    pub refraction_ctx: Vec<TraceContext>,
     /// Context of shadow rays.
     pub shadow_ctx: TraceContext,
     /// Rays traced by kind and depth.
@@ -89,9 +93,30 @@ pub struct ThreadState {
 impl ThreadState {
     /// Fresh state for paths up to `max_depth` rays long.
     pub fn new(max_depth: u32) -> Self {
+        Self::fresh(max_depth)
+    }
+
+    /// Start an image row: no context keeps Newton seeds from rays of
+    /// another row, so a row renders the same on any thread.
+    pub fn start_scanline(&mut self) {
+        self.ctx.start_scanline();
+        self.shadow_ctx.start_scanline();
+        for c in self
+            .secondary_ctx
+            .iter_mut()
+            .chain(self.refraction_ctx.iter_mut())
+        {
+            c.start_scanline();
+        }
+    }
+
+    fn fresh(max_depth: u32) -> Self {
         ThreadState {
             ctx: TraceContext::default(),
             secondary_ctx: (0..max_depth.max(1))
+                .map(|_| TraceContext::default())
+                .collect(),
+            refraction_ctx: (0..max_depth.max(1))
                 .map(|_| TraceContext::default())
                 .collect(),
             shadow_ctx: TraceContext::default(),
@@ -189,8 +214,12 @@ impl<'a> Whitted<'a> {
     ) -> DVec3 {
         st.rays.count(kind, depth);
         let d = (depth.max(1) - 1) as usize;
-        if st.secondary_ctx.len() <= d {
-            st.secondary_ctx.resize_with(d + 1, TraceContext::default);
+        let contexts = match kind {
+            RayKind::Refraction => &mut st.refraction_ctx,
+            _ => &mut st.secondary_ctx,
+        };
+        if contexts.len() <= d {
+            contexts.resize_with(d + 1, TraceContext::default);
         }
         if st.time.secondary_by_depth.len() <= d {
             st.time
@@ -198,9 +227,7 @@ impl<'a> Whitted<'a> {
                 .resize(d + 1, std::time::Duration::ZERO);
         }
         let t0 = Instant::now();
-        let hit = self
-            .accel
-            .closest_hit_from(ray, origin, &mut st.secondary_ctx[d]);
+        let hit = self.accel.closest_hit_from(ray, origin, &mut contexts[d]);
         let dt = t0.elapsed();
         st.time.secondary += dt;
         st.time.secondary_by_depth[d] += dt;

@@ -232,6 +232,7 @@ fn render_row(
     y: u32,
     st: &mut ThreadState,
 ) -> Row {
+    st.start_scanline();
     let spp = opts.spp as usize;
     let n = cam.width() as usize * spp;
     let mut rays: Vec<Ray> = Vec::with_capacity(n);
@@ -277,11 +278,20 @@ fn render_row(
         rays: std::mem::replace(&mut st.rays, RayCounts::new(opts.max_depth)),
         trace: TraceByKind {
             camera: std::mem::take(&mut st.ctx.stats),
-            secondary: st
-                .secondary_ctx
-                .iter_mut()
-                .map(|c| std::mem::take(&mut c.stats))
-                .collect(),
+            secondary: {
+                let mut by_depth: Vec<_> = st
+                    .secondary_ctx
+                    .iter_mut()
+                    .map(|c| std::mem::take(&mut c.stats))
+                    .collect();
+                for (d, c) in st.refraction_ctx.iter_mut().enumerate() {
+                    if by_depth.len() <= d {
+                        by_depth.resize_with(d + 1, Default::default);
+                    }
+                    by_depth[d].add(&std::mem::take(&mut c.stats));
+                }
+                by_depth
+            },
             shadow: std::mem::take(&mut st.shadow_ctx.stats),
         },
         time: std::mem::take(&mut st.time),
