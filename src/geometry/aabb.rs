@@ -119,8 +119,8 @@ impl Aabb {
         let tf = ta.max(tb);
         // NaN (0 * inf when the origin lies on a slab plane) must not shrink the
         // interval: f64::max/min ignore a NaN operand.
-        let t0 = tn.x.max(tn.y).max(tn.z).max(ray.tmin);
-        let t1 = tf.x.min(tf.y).min(tf.z).min(ray.tmax);
+        let t0 = max_num(max_num(max_num(ray.tmin, tn.x), tn.y), tn.z);
+        let t1 = min_num(min_num(min_num(ray.tmax, tf.x), tf.y), tf.z);
         // Conservative by a few ulps of the interval's magnitude (pbrt's gamma(3)).
         let t1 = t1 + 4.0 * f64::EPSILON * t1.abs();
         if t0 <= t1 {
@@ -128,5 +128,27 @@ impl Aabb {
         } else {
             None
         }
+    }
+}
+
+/// `max(acc, x)` that keeps `acc` when `x` is NaN: one `maxsd`, where
+/// `f64::max` needs a NaN fix-up around it (this is the hot path of every
+/// box test).
+#[inline(always)]
+pub(crate) fn max_num(acc: f64, x: f64) -> f64 {
+    if x > acc {
+        x
+    } else {
+        acc
+    }
+}
+
+/// `min(acc, x)` that keeps `acc` when `x` is NaN; see [`max_num`].
+#[inline(always)]
+pub(crate) fn min_num(acc: f64, x: f64) -> f64 {
+    if x < acc {
+        x
+    } else {
+        acc
     }
 }

@@ -27,7 +27,9 @@
 use super::frame::RayFrame;
 use super::PatchHit;
 use crate::geometry::Ray;
-use crate::surface::{split_strided, BernsteinBasis, RationalBezierPatch, MAX_ORDER};
+use crate::surface::{
+    restrict_strided, split_strided, BernsteinBasis, RationalBezierPatch, MAX_ORDER,
+};
 use glam::{DVec2, DVec4};
 
 /// Which root a query wants.
@@ -524,23 +526,12 @@ fn restrict(net: &mut [DVec4], n: usize, m: usize, dir: Dir, a: f64, b: f64) {
     if a <= 0.0 && b >= 1.0 {
         return;
     }
-    let mut tmp = [DVec4::ZERO; MAX_ORDER];
     let (cnt, lines, stride, step) = match dir {
         Dir::U => (n, m, 1, n + 1),
         Dir::V => (m, n, n + 1, 1),
     };
     for l in 0..=lines {
-        let start = l * step;
-        if b < 1.0 {
-            split_strided(net, start, stride, cnt, b, &mut tmp);
-        }
-        if a > 0.0 {
-            let t = if b > 0.0 { a / b } else { 0.0 };
-            split_strided(net, start, stride, cnt, t, &mut tmp);
-            for c in 0..=cnt {
-                net[start + c * stride] = tmp[c];
-            }
-        }
+        restrict_strided(net, l * step, stride, cnt, a, b);
     }
 }
 

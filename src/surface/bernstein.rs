@@ -85,12 +85,179 @@ impl BernsteinBasis {
         BernsteinBasis { b, d1, d2 }
     }
 
+    /// The values `B_i^n(t)` and first derivatives only, from one pass of
+    /// the recurrence to degree `n − 1` (what Newton's method needs; much
+    /// cheaper than [`BernsteinBasis::new`]).
+    ///
+    /// ```
+    /// use patchtrace::surface::BernsteinBasis;
+    /// let (b, d) = BernsteinBasis::values_and_derivatives(3, 0.25);
+    /// let full = BernsteinBasis::new(3, 0.25);
+    /// for i in 0..4 {
+    ///     assert!((b[i] - full.b[i]).abs() < 1e-15 && (d[i] - full.d1[i]).abs() < 1e-14);
+    /// }
+    /// ```
+    #[inline]
+    pub fn values_and_derivatives(n: usize, t: f64) -> ([f64; MAX_ORDER], [f64; MAX_ORDER]) {
+        debug_assert!(n <= MAX_DEGREE);
+        let mut b = [0.0; MAX_ORDER];
+        let mut d = [0.0; MAX_ORDER];
+        if n == 0 {
+            b[0] = 1.0;
+            return (b, d);
+        }
+        // `b` holds degree n − 1 first.
+        basis_of_degree(n - 1, t, &mut b);
+        let (s, nf) = (1.0 - t, n as f64);
+        let mut prev = 0.0; // B_{i-1}^{n-1}
+        for i in 0..n {
+            let cur = b[i];
+            d[i] = nf * (prev - cur);
+            b[i] = s * cur + t * prev;
+            prev = cur;
+        }
+        d[n] = nf * prev;
+        b[n] = t * prev;
+        (b, d)
+    }
+
+    /// [`BernsteinBasis::values_and_derivatives`] for degree `ORDER − 1`
+    /// known at compile time (the same arithmetic, unrolled).
+    #[inline(always)]
+    pub fn values_and_derivatives_fixed<const ORDER: usize>(
+        t: f64,
+    ) -> ([f64; ORDER], [f64; ORDER]) {
+        let n = ORDER - 1;
+        let mut b = [0.0; ORDER];
+        let mut d = [0.0; ORDER];
+        if n == 0 {
+            b[0] = 1.0;
+            return (b, d);
+        }
+        let s = 1.0 - t;
+        b[0] = 1.0;
+        for deg in 1..n {
+            let mut prev = 0.0;
+            for i in 0..deg {
+                let cur = b[i];
+                b[i] = s * cur + prev;
+                prev = t * cur;
+            }
+            b[deg] = prev;
+        }
+        let nf = n as f64;
+        let mut prev = 0.0;
+        for i in 0..n {
+            let cur = b[i];
+            d[i] = nf * (prev - cur);
+            b[i] = s * cur + t * prev;
+            prev = cur;
+        }
+        d[n] = nf * prev;
+        b[n] = t * prev;
+        (b, d)
+    }
+
     /// Only the values `B_i^n(t)` (cheaper than [`BernsteinBasis::new`]).
     #[inline]
     pub fn values(n: usize, t: f64) -> [f64; MAX_ORDER] {
         let mut b = [0.0; MAX_ORDER];
         basis_of_degree(n, t, &mut b);
         b
+    }
+}
+
+/// Restrict a curve of `n + 1` points read with a stride to `[a, b]`, in
+/// place: the left piece of a split at `b`, then the right piece of that at
+/// `a / b`. The arithmetic is that of two [`split_strided`] calls (the same
+/// lerps in the same order, so the same bits), done in one working copy.
+///
+/// ```
+/// use glam::DVec4;
+/// use patchtrace::surface::restrict_strided;
+/// // A line from 0 to 4: its piece over [0.25, 0.75] runs from 1 to 3.
+/// let mut p = [DVec4::new(0.0, 0.0, 0.0, 1.0), DVec4::new(4.0, 0.0, 0.0, 1.0)];
+/// restrict_strided(&mut p, 0, 1, 1, 0.25, 0.75);
+/// assert_eq!((p[0].x, p[1].x), (1.0, 3.0));
+/// ```
+///
+/// # Panics
+/// If `n > MAX_DEGREE` or a point lies beyond `pts`.
+#[inline]
+pub fn restrict_strided(pts: &mut [DVec4], start: usize, stride: usize, n: usize, a: f64, b: f64) {
+    // Low degrees (the common bilinear, biquadratic and bicubic pieces) get
+    // code unrolled for their size.
+    match n {
+        1 => restrict_fixed::<2>(pts, start, stride, a, b),
+        2 => restrict_fixed::<3>(pts, start, stride, a, b),
+        3 => restrict_fixed::<4>(pts, start, stride, a, b),
+        _ => restrict_any(pts, start, stride, n, a, b),
+    }
+}
+
+/// [`restrict_strided`] for `ORDER = n + 1` known at compile time.
+#[inline(always)]
+fn restrict_fixed<const ORDER: usize>(
+    pts: &mut [DVec4],
+    start: usize,
+    stride: usize,
+    a: f64,
+    b: f64,
+) {
+    let n = ORDER - 1;
+    let line = &mut pts[start..=start + n * stride];
+    let mut w = [DVec4::ZERO; ORDER];
+    for (k, x) in w.iter_mut().enumerate() {
+        *x = line[k * stride];
+    }
+    if b < 1.0 {
+        let s = 1.0 - b;
+        for r in 1..ORDER {
+            for k in (r..ORDER).rev() {
+                w[k] = s * w[k - 1] + b * w[k];
+            }
+        }
+    }
+    if a > 0.0 {
+        let t = if b > 0.0 { a / b } else { 0.0 };
+        let s = 1.0 - t;
+        for r in 1..ORDER {
+            for k in 0..ORDER - r {
+                w[k] = s * w[k] + t * w[k + 1];
+            }
+        }
+    }
+    for (k, x) in w.iter().enumerate() {
+        line[k * stride] = *x;
+    }
+}
+
+fn restrict_any(pts: &mut [DVec4], start: usize, stride: usize, n: usize, a: f64, b: f64) {
+    let mut w = [DVec4::ZERO; MAX_ORDER];
+    let w = &mut w[..=n];
+    for (k, x) in w.iter_mut().enumerate() {
+        *x = pts[start + k * stride];
+    }
+    if b < 1.0 {
+        // Left piece at b, in place: level r leaves the r-th left point at w[r].
+        let s = 1.0 - b;
+        for r in 1..=n {
+            for k in (r..=n).rev() {
+                w[k] = s * w[k - 1] + b * w[k];
+            }
+        }
+    }
+    if a > 0.0 {
+        let t = if b > 0.0 { a / b } else { 0.0 };
+        let s = 1.0 - t;
+        for r in 1..=n {
+            for k in 0..=n - r {
+                w[k] = s * w[k] + t * w[k + 1];
+            }
+        }
+    }
+    for (k, x) in w.iter().enumerate() {
+        pts[start + k * stride] = *x;
     }
 }
 

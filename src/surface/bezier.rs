@@ -1,6 +1,6 @@
 //! Rational tensor-product Bézier patches.
 
-use super::bernstein::{split_strided, BernsteinBasis, MAX_DEGREE, MAX_ORDER};
+use super::bernstein::{restrict_strided, split_strided, BernsteinBasis, MAX_DEGREE, MAX_ORDER};
 use super::SurfaceError;
 use crate::geometry::Aabb;
 use glam::{DVec3, DVec4};
@@ -233,24 +233,62 @@ impl RationalBezierPatch {
     /// Position and first derivatives only (what Newton's method needs).
     #[inline]
     pub fn first_derivatives(&self, u: f64, v: f64) -> (DVec3, DVec3, DVec3) {
-        let bu = BernsteinBasis::new(self.nu, u);
-        let bv = BernsteinBasis::new(self.nv, v);
+        // The common degrees get loops unrolled for their size.
+        match (self.nu, self.nv) {
+            (1, 1) => return self.first_derivatives_fixed::<2, 2>(u, v),
+            (2, 2) => return self.first_derivatives_fixed::<3, 3>(u, v),
+            (3, 3) => return self.first_derivatives_fixed::<4, 4>(u, v),
+            _ => {}
+        }
+        let (bu, du) = BernsteinBasis::values_and_derivatives(self.nu, u);
+        let (bv, dv) = BernsteinBasis::values_and_derivatives(self.nv, v);
         let (mut h, mut hu, mut hv) = (DVec4::ZERO, DVec4::ZERO, DVec4::ZERO);
-        for j in 0..=self.nv {
-            let row = &self.pts[j * (self.nu + 1)..(j + 1) * (self.nu + 1)];
+        for (j, row) in self.pts.chunks_exact(self.nu + 1).enumerate() {
             let (mut r0, mut r1) = (DVec4::ZERO, DVec4::ZERO);
-            for i in 0..=self.nu {
-                r0 += bu.b[i] * row[i];
-                r1 += bu.d1[i] * row[i];
+            for (i, q) in row.iter().enumerate() {
+                r0 += bu[i] * *q;
+                r1 += du[i] * *q;
             }
-            h += bv.b[j] * r0;
-            hu += bv.b[j] * r1;
-            hv += bv.d1[j] * r0;
+            h += bv[j] * r0;
+            hu += bv[j] * r1;
+            hv += dv[j] * r0;
         }
         let w = h.w;
         let p = h.truncate() / w;
         (
             (p),
+            (hu.truncate() - hu.w * p) / w,
+            (hv.truncate() - hv.w * p) / w,
+        )
+    }
+
+    /// [`RationalBezierPatch::first_derivatives`] for orders known at
+    /// compile time: the same sums in the same order.
+    #[inline(always)]
+    fn first_derivatives_fixed<const OU: usize, const OV: usize>(
+        &self,
+        u: f64,
+        v: f64,
+    ) -> (DVec3, DVec3, DVec3) {
+        let (bu, du) = BernsteinBasis::values_and_derivatives_fixed::<OU>(u);
+        let (bv, dv) = BernsteinBasis::values_and_derivatives_fixed::<OV>(v);
+        let pts = &self.pts[..OU * OV];
+        let (mut h, mut hu, mut hv) = (DVec4::ZERO, DVec4::ZERO, DVec4::ZERO);
+        for j in 0..OV {
+            let row = &pts[j * OU..(j + 1) * OU];
+            let (mut r0, mut r1) = (DVec4::ZERO, DVec4::ZERO);
+            for i in 0..OU {
+                r0 += bu[i] * row[i];
+                r1 += du[i] * row[i];
+            }
+            h += bv[j] * r0;
+            hu += bv[j] * r1;
+            hv += dv[j] * r0;
+        }
+        let w = h.w;
+        let p = h.truncate() / w;
+        (
+            p,
             (hu.truncate() - hu.w * p) / w,
             (hv.truncate() - hv.w * p) / w,
         )
@@ -356,35 +394,23 @@ impl RationalBezierPatch {
 
     /// Restrict in place to `[u0, u1]` in u.
     fn restrict_u(&mut self, u0: f64, u1: f64) {
-        let mut tmp = [DVec4::ZERO; MAX_ORDER];
+        if u0 <= 0.0 && u1 >= 1.0 {
+            return;
+        }
         let w = self.nu + 1;
         for j in 0..=self.nv {
-            if u1 < 1.0 {
-                split_strided(&mut self.pts, j * w, 1, self.nu, u1, &mut tmp);
-            }
-            if u0 > 0.0 {
-                let t = if u1 > 0.0 { u0 / u1 } else { 0.0 };
-                split_strided(&mut self.pts, j * w, 1, self.nu, t, &mut tmp);
-                self.pts[j * w..(j + 1) * w].copy_from_slice(&tmp[..w]);
-            }
+            restrict_strided(&mut self.pts, j * w, 1, self.nu, u0, u1);
         }
     }
 
     /// Restrict in place to `[v0, v1]` in v.
     fn restrict_v(&mut self, v0: f64, v1: f64) {
-        let mut tmp = [DVec4::ZERO; MAX_ORDER];
+        if v0 <= 0.0 && v1 >= 1.0 {
+            return;
+        }
         let w = self.nu + 1;
         for i in 0..=self.nu {
-            if v1 < 1.0 {
-                split_strided(&mut self.pts, i, w, self.nv, v1, &mut tmp);
-            }
-            if v0 > 0.0 {
-                let t = if v1 > 0.0 { v0 / v1 } else { 0.0 };
-                split_strided(&mut self.pts, i, w, self.nv, t, &mut tmp);
-                for j in 0..=self.nv {
-                    self.pts[j * w + i] = tmp[j];
-                }
-            }
+            restrict_strided(&mut self.pts, i, w, self.nv, v0, v1);
         }
     }
 

@@ -4,7 +4,7 @@ mod bernstein;
 mod bezier;
 mod nurbs;
 
-pub use bernstein::{split_strided, BernsteinBasis, MAX_DEGREE, MAX_ORDER};
+pub use bernstein::{restrict_strided, split_strided, BernsteinBasis, MAX_DEGREE, MAX_ORDER};
 pub use bezier::{RationalBezierPatch, SurfaceDerivatives};
 pub use nurbs::{BezierPiece, NurbsSurface};
 
