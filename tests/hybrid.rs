@@ -781,3 +781,76 @@ fn coherent_reflection_rays_equal_clip() {
         }
     }
 }
+
+// ---------------------------------------------------------------------------
+// Eq. 13 as published is a heuristic; the crossing cone is not.
+// ---------------------------------------------------------------------------
+
+/// A camera ray of the teapot scene meets the bottom patch twice, 0.02 apart
+/// near its rim, although that patch is flat by the paper's measure. Eq. 13
+/// (`tan α ≥ k·h/w`) says one crossing; the grid's crossing cone must not
+/// skip the nearer root's piece when verifying the farther one, and the
+/// hybrid must return the nearer.
+#[test]
+fn eq13_counterexample_on_the_teapot_bottom() {
+    use patchtrace::accel::obstruction::{ObstructionGrid, SlabBox};
+    use patchtrace::intersect::{clip_patch, ClipScratch, ClipStats, Query};
+    let scene = load("teapot.gltf");
+    let patch = &scene.patches[31].patch;
+    let ray = Ray {
+        o: DVec3::new(-1.4548602928331875, 1.4175784655365875, 1.8951155087876261),
+        d: DVec3::new(0.5606854735920402, -0.5575853991217095, -0.6121522052473168),
+        tmin: 0.0,
+        tmax: f64::INFINITY,
+    };
+    // Both roots, by clipping: the closest, then the closest beyond it.
+    let (mut sc, mut st) = (ClipScratch::default(), ClipStats::default());
+    let near = clip_patch(patch, &ray, 1e-10, Query::Closest, &mut sc, &mut st).expect("a hit");
+    let beyond = Ray {
+        tmin: near.t * (1.0 + 1e-9),
+        ..ray
+    };
+    let far =
+        clip_patch(patch, &beyond, 1e-10, Query::Closest, &mut sc, &mut st).expect("a second root");
+    assert!(far.t - near.t > 1e-3 * near.t, "{near:?} {far:?}");
+    // The paper's test on the whole (flat) patch claims a single crossing.
+    let whole = SlabBox::of_patch(patch);
+    assert!(whole.thickness() <= 0.1 * whole.width());
+    assert!(
+        whole.single_crossing(ray.d),
+        "Eq. 13 should (wrongly) pass here"
+    );
+    // The cone never covers the near root's piece from the far root.
+    let grid = ObstructionGrid::build(patch);
+    let near_piece = grid.locate(near.u, near.v);
+    if let Some((lo, hi)) = grid.single_crossing_range(far.u, far.v, ray.d) {
+        assert!(!(lo..hi).contains(&near_piece), "cone skips the near root");
+    }
+    // Obstruction detection from the far root (what the hybrid runs after
+    // Newton converges there) finds the near one.
+    let frame = RayFrame::new(&ray);
+    let NewtonOutcome::Converged(h, _) =
+        newton(patch, &frame, (far.u, far.v), &NewtonOptions::default())
+    else {
+        panic!("Newton from the far root should converge to it");
+    };
+    assert!((h.t - far.t).abs() < 1e-9 * far.t);
+    let mut counters = Default::default();
+    let found = grid
+        .closest_on_segment(
+            patch,
+            &ray,
+            0.0,
+            h.t * (1.0 - 1e-9),
+            Some((h.u, h.v)),
+            1e-4,
+            &mut sc,
+            &mut st,
+            &mut counters,
+        )
+        .expect("the near root");
+    assert!(
+        (found.t - near.t).abs() < 1e-9 * near.t,
+        "{found:?} vs {near:?}"
+    );
+}

@@ -196,7 +196,7 @@ impl ExactAccel {
                     ctx.stats.hybrid.newton_iterations += iters as u64;
                     // Obstruction detection: any root of this patch before h?
                     let grid = &self.grids[p as usize];
-                    let own = grid.locate(h.u, h.v);
+                    let own = (h.u, h.v);
                     let end = (h.t - self.gap[p as usize] / ray.d.length()).min(tmax);
                     let closer = if end > ray.tmin {
                         grid.closest_on_segment(
@@ -294,7 +294,7 @@ impl ExactAccel {
         ctx: &mut TraceContext,
     ) -> Option<PatchHit> {
         let grid = &self.grids[p as usize];
-        let own = grid.locate(origin.u, origin.v);
+        let own = (origin.u, origin.v);
         ctx.stats.self_calls += 1;
         let before = ctx.stats.grid.sub_clips;
         let h = grid.closest_on_segment(

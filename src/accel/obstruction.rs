@@ -3,17 +3,27 @@
 //!
 //! Built once per patch: adaptive subdivision into flat sub-patches (in the
 //! spirit of Barth and Stürzlinger: split the less flat direction until the
-//! slab thickness is a small fraction of the width), an oriented-slab box per
-//! sub-patch (Fig. 3, Eq. 10), and a regular grid over the patch with voxel
-//! width ∛(Xlen·Ylen·Zlen / Pnum) (§3.2).
+//! slab thickness is a small fraction of the width and the piece's normals
+//! stay within a cone), an oriented-slab box per sub-patch (Fig. 3, Eq. 10),
+//! and a regular grid over the patch with voxel width ∛(Xlen·Ylen·Zlen / Pnum)
+//! (§3.2).
 //!
-//! At render time a ray segment walks the grid nearest voxel first. The
-//! sub-patch the segment starts on (the origin of a secondary ray) or ends on
-//! (a Newton hit) is skipped when Eq. 13 says the ray can cross it only once;
-//! every other sub-patch whose slab box the segment enters is clipped. So a
-//! Newton hit is either proven the closest on its patch, or clipping returns
-//! the true closest (§3.2); and a secondary ray either provably leaves its
-//! own patch or the genuine self-hit is found (§5).
+//! At render time a ray segment walks the grid nearest voxel first. Every
+//! sub-patch whose slab box the segment enters is clipped, except those the
+//! segment is known to cross only at its start (the origin of a secondary
+//! ray) or its end (a Newton hit). The paper decides that by Eq. 13, which is
+//! a heuristic and fails on real data (see [`CrossingCone`]); here a cone of
+//! the net's derivative cross products proves it, for the sub-patch holding
+//! the point or, better, for the largest node of the subdivision tree around
+//! it, so neighbours of the point are skipped too (and a whole patch when it
+//! qualifies). So a Newton hit is either proven the closest on its patch, or
+//! clipping returns the true closest (§3.2); and a secondary ray either
+//! provably leaves its own patch or the genuine self-hit is found (§5).
+//!
+//! Storage is compact (the §3 structure is the exact tracer's main memory):
+//! slab normals and ends in `f32` rounded outwards, ends relative to the
+//! grid's corner so they keep the patch's own precision, dyadic parameter
+//! boxes as bytes, tree nodes of 24 bytes, voxel lists of `u16`.
 
 use crate::geometry::{Aabb, Ray};
 use crate::intersect::{clip_patch_region, ClipScratch, ClipStats, PatchHit, Query};
@@ -25,7 +35,8 @@ use glam::DVec3;
 /// sub-patch's normal so the box is thin along it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SlabBox {
-    /// Unit slab normals; `n[0]` is close to the surface normal.
+    /// Slab normals (unit to f32 precision, and exactly representable in
+    /// f32); `n[0]` is close to the surface normal.
     pub n: [DVec3; 3],
     /// Lower ends of the slabs.
     pub lo: [f64; 3],
@@ -57,15 +68,30 @@ impl SlabBox {
         }
         let n2 = n1.cross(u.normalize()).normalize();
         let n3 = n2.cross(n1);
-        let ns = [n1, n2, n3];
+        // Normals rounded to f32 before the ends are measured along them, so
+        // the compact copy the grid stores is the same box.
+        let ns = [n1, n2, n3].map(|v| v.as_vec3().as_dvec3());
         let mut lo = [f64::INFINITY; 3];
         let mut hi = [f64::NEG_INFINITY; 3];
-        for h in p.homogeneous_points() {
-            let x = h.truncate() / h.w;
-            for k in 0..3 {
-                let d = ns[k].dot(x);
-                lo[k] = lo[k].min(d);
-                hi[k] = hi[k].max(d);
+        // The slabs' ends from the nets of a 4 × 4 split: the surface lies in
+        // the union of their hulls, and refined nets hug it about 16 times
+        // closer than the piece's own net, so neighbouring boxes overlap
+        // less and the box is thinner for Eq. 13.
+        let mut grow = |q: &RationalBezierPatch| {
+            for h in q.homogeneous_points() {
+                let x = h.truncate() / h.w;
+                for k in 0..3 {
+                    let d = ns[k].dot(x);
+                    lo[k] = lo[k].min(d);
+                    hi[k] = hi[k].max(d);
+                }
+            }
+        };
+        for a in 0..REFINE {
+            for b in 0..REFINE {
+                let (u0, u1) = (a as f64 / REFINE as f64, (a + 1) as f64 / REFINE as f64);
+                let (v0, v1) = (b as f64 / REFINE as f64, (b + 1) as f64 / REFINE as f64);
+                grow(&p.sub_patch(u0, u1, v0, v1));
             }
         }
         // Widen by rounding of the dot products so the box contains the net.
@@ -128,78 +154,347 @@ impl SlabBox {
         // tan α ≥ k h / w  ⇔  s·w ≥ k·h·cos α.
         s * self.width() >= SLOPE_SAFETY * self.thickness() * c2.sqrt()
     }
+}
 
-    fn corners_aabb(&self) -> Aabb {
-        let mut b = Aabb::EMPTY;
-        for i in 0..8 {
-            let pick = |k: usize| {
-                if i >> k & 1 == 0 {
-                    self.lo[k]
-                } else {
-                    self.hi[k]
+/// A cone holding every direction of `∂P/∂u × ∂P/∂v` over a piece of a
+/// patch, bounded from its control net: the rigorous form of Eq. 13.
+///
+/// The paper's Eq. 13 (`tan α ≥ h/w`) assumes the slopes of a flat piece stay
+/// near `h/w`; they need not (the teapot's bottom is flat by that measure, yet
+/// its rim rises at 45°, and a camera ray crosses it twice). What Eq. 13 is
+/// after is this: the ray's frame map `G = (n₁·P, n₂·P)` (the two planes
+/// through the ray) is injective on the piece, so the ray meets it at most
+/// once. For parameters `a ≠ b`, `G(b) − G(a) = Δu·Ā + Δv·B̄`, with `Ā` a
+/// positive combination of values of `∂P/∂u` and `B̄` of `∂P/∂v` along the
+/// segment, projected. The hodograph of a Bézier net lies in the cone of the
+/// differences of consecutive control points (all pairs `P_kl − P_ij`,
+/// `i < k`, for a rational net: Floater's form of the rational derivative
+/// has non-negative coefficients); when every generator pair has
+/// `(A × B)·d` of one strict sign, `det(ΠĀ, ΠB̄) ≠ 0` and `G(a) = G(b)`
+/// forces `a = b`. The cone bounds all those cross products, so one dot
+/// product per ray decides.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CrossingCone {
+    /// Unit axis.
+    pub axis: DVec3,
+    /// Sine of the half-angle (above 1: no direction qualifies).
+    pub sin_half: f64,
+}
+
+impl CrossingCone {
+    /// The cone of a net's derivative cross products.
+    pub fn of_patch(p: &RationalBezierPatch) -> Self {
+        let (n, m) = p.degree();
+        let c = |i: usize, j: usize| p.euclidean_point(i, j);
+        let w0 = p.control_point(0, 0).w;
+        let polynomial = p
+            .homogeneous_points()
+            .iter()
+            .all(|h| (h.w - w0).abs() <= 1e-12 * w0.abs());
+        let mut gu = Vec::new();
+        let mut gv = Vec::new();
+        if polynomial {
+            for j in 0..=m {
+                for i in 0..n {
+                    gu.push(c(i + 1, j) - c(i, j));
                 }
-            };
-            b = b.including(self.n[0] * pick(0) + self.n[1] * pick(1) + self.n[2] * pick(2));
+            }
+            for i in 0..=n {
+                for j in 0..m {
+                    gv.push(c(i, j + 1) - c(i, j));
+                }
+            }
+        } else {
+            // Rational: every pair i < k along u. With separable weights
+            // (w_ij = a_i b_j: surfaces of revolution, tori, spheres) the
+            // u-curve at any v has control points that mix each column with
+            // the same coefficients, so pairs stay in one row j; otherwise
+            // any two rows mix.
+            let w = |i: usize, j: usize| p.control_point(i, j).w;
+            let separable = (0..=n).all(|i| {
+                (0..=m).all(|j| {
+                    let x = w(i, 0) * w(0, j) / w0;
+                    (w(i, j) - x).abs() <= 1e-12 * w(i, j).abs()
+                })
+            });
+            for i in 0..n {
+                for k in i + 1..=n {
+                    for j in 0..=m {
+                        if separable {
+                            gu.push(c(k, j) - c(i, j));
+                        } else {
+                            for l in 0..=m {
+                                gu.push(c(k, l) - c(i, j));
+                            }
+                        }
+                    }
+                }
+            }
+            for j in 0..m {
+                for l in j + 1..=m {
+                    for i in 0..=n {
+                        if separable {
+                            gv.push(c(i, l) - c(i, j));
+                        } else {
+                            for k in 0..=n {
+                                gv.push(c(k, l) - c(i, j));
+                            }
+                        }
+                    }
+                }
+            }
         }
-        b
+        // A zero generator adds nothing to a positive combination.
+        gu.retain(|a| *a != DVec3::ZERO);
+        gv.retain(|b| *b != DVec3::ZERO);
+        let mut crosses = Vec::with_capacity(gu.len() * gv.len());
+        let mut sum = DVec3::ZERO;
+        for a in &gu {
+            for b in &gv {
+                let x = a.cross(*b);
+                let len = x.length();
+                if !(len > 0.0) {
+                    // Parallel generators: no strict sign for any direction.
+                    return CrossingCone::NONE;
+                }
+                let u = x / len;
+                sum += u;
+                crosses.push(u);
+            }
+        }
+        let Some(axis) = sum.try_normalize() else {
+            return CrossingCone::NONE;
+        };
+        if crosses.is_empty() {
+            return CrossingCone::NONE;
+        }
+        // Half-angle from the widest generator; its sine, or beyond 1 when
+        // the cone opens past a hemisphere.
+        let cos_min = crosses
+            .iter()
+            .map(|u| u.dot(axis))
+            .fold(f64::INFINITY, f64::min);
+        let sin_half = if cos_min <= 0.0 {
+            2.0
+        } else {
+            (1.0 - cos_min * cos_min).max(0.0).sqrt()
+        };
+        // Rounding of the generators and products: a few ulps of slack.
+        CrossingCone {
+            axis,
+            sin_half: sin_half + 1e-12,
+        }
+    }
+
+    /// The cone that admits no direction.
+    pub const NONE: CrossingCone = CrossingCone {
+        axis: DVec3::Z,
+        sin_half: 2.0,
+    };
+
+    /// Whether a ray along `d` meets the piece at most once: `(A × B)·d` of
+    /// one strict sign over the whole cone.
+    #[inline]
+    pub fn single_crossing(&self, d: DVec3) -> bool {
+        self.axis.dot(d).abs() > self.sin_half * d.length()
     }
 }
 
-/// Safety factor on Eq. 13: a flat Bézier piece whose net fits a slab of
-/// thickness h over width w can still have slopes of a few h/w (a cubic bump
-/// peaks at about 2.6 h/w); 4 keeps the single-crossing claim true.
+/// Safety factor of [`SlabBox::single_crossing`], Eq. 13 as published: a flat
+/// Bézier piece whose net fits a slab of thickness h over width w usually has
+/// slopes of a few h/w (a cubic bump peaks at about 2.6 h/w). Not used by the
+/// grid, which relies on [`CrossingCone`].
 const SLOPE_SAFETY: f64 = 4.0;
 
-/// A sub-patch is flat when its slab is this thin relative to its width.
-const FLATNESS: f64 = 0.1;
+/// A sub-patch is flat when its slab is this thin relative to its width...
+const FLATNESS: f64 = 0.2;
 
-/// Never split a patch into more than this many sub-patches per direction.
+/// ... and the sine of its crossing cone's half-angle (about 27°) is at most
+/// this, so rays steeper than that to the surface pass the single-crossing
+/// test. Together they trade memory against clipping work (measured on the
+/// teapot and rings: looser settings clip more, stricter ones store more).
+const MAX_CONE_SINE: f64 = 0.45;
+
+/// Slab ends are measured on the nets of a `REFINE × REFINE` split.
+const REFINE: usize = 4;
+
+/// Never split a patch into more than `2^MAX_SPLIT_DEPTH` sub-patches per
+/// direction (parameter boxes are then multiples of 1/64, stored as bytes).
 const MAX_SPLIT_DEPTH: u32 = 6;
 
-/// A flat piece of a patch over `[u0, u1] × [v0, v1]`.
-#[derive(Clone, Debug)]
-pub struct FlatSubPatch {
-    /// Parameter box in the patch.
-    pub u0: f64,
-    /// See `u0`.
-    pub u1: f64,
-    /// See `u0`.
-    pub v0: f64,
-    /// See `u0`.
-    pub v1: f64,
-    /// Its oriented-slab box.
-    pub slab: SlabBox,
+/// Parameter boxes are stored as multiples of `1 / DYADIC`.
+const DYADIC: f64 = (1u32 << MAX_SPLIT_DEPTH) as f64;
+
+/// The largest `f32` not above `x`.
+fn f32_down(x: f64) -> f32 {
+    let y = x as f32;
+    if y as f64 > x {
+        y.next_down()
+    } else {
+        y
+    }
 }
 
-/// Node of the parameter-space tree locating the sub-patch of a `(u, v)`.
+/// The smallest `f32` not below `x`.
+fn f32_up(x: f64) -> f32 {
+    let y = x as f32;
+    if (y as f64) < x {
+        y.next_up()
+    } else {
+        y
+    }
+}
+
+/// A slab box as stored: normals exactly as built (f32-representable), ends
+/// relative to the grid's corner rounded outwards to f32.
 #[derive(Clone, Copy, Debug)]
-enum Node {
-    Leaf(u32),
-    SplitU(f64, u32, u32),
-    SplitV(f64, u32, u32),
+struct StoredSlab {
+    n: [[f32; 3]; 3],
+    lo: [f32; 3],
+    hi: [f32; 3],
+}
+
+impl StoredSlab {
+    fn new(b: &SlabBox, origin: DVec3) -> Self {
+        let mut lo = [0.0f32; 3];
+        let mut hi = [0.0f32; 3];
+        for k in 0..3 {
+            let shift = b.n[k].dot(origin);
+            // Rounding of the shift and of the subtraction.
+            let pad = 4.0 * f64::EPSILON * (b.lo[k].abs().max(b.hi[k].abs()) + shift.abs());
+            lo[k] = f32_down(b.lo[k] - shift - pad);
+            hi[k] = f32_up(b.hi[k] - shift + pad);
+        }
+        StoredSlab {
+            n: b.n.map(|v| v.as_vec3().to_array()),
+            lo,
+            hi,
+        }
+    }
+
+    /// Eq. 11–12 for a ray whose origin relative to the grid's corner is
+    /// `o_rel`: the interval of `t` inside the box, within `(t0, t1)`.
+    #[inline]
+    fn ray_interval(&self, o_rel: DVec3, d: DVec3, t0: f64, t1: f64) -> Option<(f64, f64)> {
+        let (mut a, mut b) = (t0, t1);
+        for k in 0..3 {
+            let n = DVec3::new(
+                self.n[k][0] as f64,
+                self.n[k][1] as f64,
+                self.n[k][2] as f64,
+            );
+            let num = n.dot(o_rel);
+            let den = n.dot(d);
+            let (lo, hi) = (self.lo[k] as f64, self.hi[k] as f64);
+            if den == 0.0 {
+                if num < lo || num > hi {
+                    return None;
+                }
+                continue;
+            }
+            let inv = 1.0 / den;
+            let (x, y) = ((lo - num) * inv, (hi - num) * inv);
+            let (x, y) = if x <= y { (x, y) } else { (y, x) };
+            // A few ulps wider, so rounding never loses a grazed box.
+            let pad = 4.0 * f64::EPSILON * (x.abs().max(y.abs()));
+            a = a.max(x - pad);
+            b = b.min(y + pad);
+            if a > b {
+                return None;
+            }
+        }
+        Some((a, b))
+    }
+}
+
+/// A crossing cone as stored: the axis rounded to f32, the sine rounded up
+/// with room for that rounding (the axis moves by about 1e-7 rad).
+#[derive(Clone, Copy, Debug)]
+struct StoredCone {
+    axis: [f32; 3],
+    sin_half: f32,
+}
+
+impl StoredCone {
+    fn new(c: &CrossingCone) -> Self {
+        StoredCone {
+            axis: c.axis.as_vec3().to_array(),
+            sin_half: f32_up((c.sin_half + 1e-6).min(2.0)),
+        }
+    }
+
+    #[inline]
+    fn single_crossing(&self, d: DVec3) -> bool {
+        let a = DVec3::new(
+            self.axis[0] as f64,
+            self.axis[1] as f64,
+            self.axis[2] as f64,
+        );
+        a.dot(d).abs() > self.sin_half as f64 * d.length()
+    }
+}
+
+/// A flat piece of a patch: its slab box and parameter box
+/// `[u0, u1] × [v0, v1]` in multiples of `1 / DYADIC`.
+#[derive(Clone, Copy, Debug)]
+struct StoredSub {
+    slab: StoredSlab,
+    region: [u8; 4],
+}
+
+impl StoredSub {
+    fn region(&self) -> (f64, f64, f64, f64) {
+        let r = self.region.map(|x| x as f64 / DYADIC);
+        (r[0], r[1], r[2], r[3])
+    }
+}
+
+/// What a tree node does with its parameter box.
+const LEAF: u8 = 0;
+const SPLIT_U: u8 = 1;
+const SPLIT_V: u8 = 2;
+
+/// Node of the subdivision tree (preorder: the left child follows its
+/// parent). Its leaves are the sub-patches `first..end`; its cone bounds the
+/// cross products of its whole region, so a ray the cone admits crosses the
+/// region at most once.
+#[derive(Clone, Copy, Debug)]
+struct TreeNode {
+    cone: StoredCone,
+    right: u16,
+    first: u16,
+    end: u16,
+    split: u8,
 }
 
 /// The per-patch structure of §3: flat sub-patches with slab boxes in a
-/// regular grid.
+/// regular grid, and the tree they came from.
 #[derive(Clone, Debug)]
 pub struct ObstructionGrid {
-    subs: Vec<FlatSubPatch>,
-    tree: Vec<Node>,
+    subs: Vec<StoredSub>,
+    tree: Vec<TreeNode>,
     bounds: Aabb,
     dims: [usize; 3],
     cell: DVec3,
     cell_start: Vec<u32>,
-    cell_items: Vec<u32>,
+    cell_items: Vec<u16>,
 }
 
 impl ObstructionGrid {
     /// Subdivide `patch` into flat pieces and grid them.
     pub fn build(patch: &RationalBezierPatch) -> Self {
-        let mut subs = Vec::new();
+        let mut pieces = Vec::new();
         let mut tree = Vec::new();
-        build_tree(patch, (0.0, 1.0, 0.0, 1.0), 0, 0, &mut subs, &mut tree);
-        let boxes: Vec<Aabb> = subs.iter().map(|s| s.slab.corners_aabb()).collect();
-        let bounds = boxes.iter().fold(Aabb::EMPTY, |a, b| a.union(*b));
+        let full = DYADIC as u8;
+        build_tree(patch, (0, full, 0, full), 0, 0, &mut pieces, &mut tree);
+        let bounds = pieces.iter().fold(Aabb::EMPTY, |a, p| a.union(p.aabb));
+        let subs: Vec<StoredSub> = pieces
+            .iter()
+            .map(|p| StoredSub {
+                slab: StoredSlab::new(&p.slab, bounds.min),
+                region: p.region,
+            })
+            .collect();
         // §3.2: at least as many voxels as patches, cubic voxels of width
         // ∛(X·Y·Z / Pnum); flat extents get one layer.
         let ext = bounds.extent();
@@ -217,10 +512,12 @@ impl ObstructionGrid {
             let x = ((p[k] - bounds.min[k]) / cell[k]).floor();
             (x.max(0.0) as usize).min(dims[k] - 1)
         };
-        // Counting sort into cells (CSR).
+        // Counting sort into cells (CSR). A piece goes in every voxel its
+        // surface's box touches: a root of the piece lies in one of them.
         let mut counts = vec![0u32; ncells + 1];
-        let mut ranges = Vec::with_capacity(boxes.len());
-        for b in &boxes {
+        let mut ranges = Vec::with_capacity(pieces.len());
+        for p in &pieces {
+            let b = p.aabb;
             let lo = [index(b.min, 0), index(b.min, 1), index(b.min, 2)];
             let hi = [index(b.max, 0), index(b.max, 1), index(b.max, 2)];
             ranges.push((lo, hi));
@@ -236,13 +533,13 @@ impl ObstructionGrid {
             counts[i + 1] += counts[i];
         }
         let mut fill = counts.clone();
-        let mut items = vec![0u32; counts[ncells] as usize];
+        let mut items = vec![0u16; counts[ncells] as usize];
         for (s, (lo, hi)) in ranges.iter().enumerate() {
             for z in lo[2]..=hi[2] {
                 for y in lo[1]..=hi[1] {
                     for x in lo[0]..=hi[0] {
                         let c = (z * dims[1] + y) * dims[0] + x;
-                        items[fill[c] as usize] = s as u32;
+                        items[fill[c] as usize] = s as u16;
                         fill[c] += 1;
                     }
                 }
@@ -259,9 +556,17 @@ impl ObstructionGrid {
         }
     }
 
-    /// The flat sub-patches.
-    pub fn sub_patches(&self) -> &[FlatSubPatch] {
-        &self.subs
+    /// Number of flat sub-patches.
+    pub fn sub_patch_count(&self) -> usize {
+        self.subs.len()
+    }
+
+    /// Parameter box `(u0, u1, v0, v1)` of sub-patch `i`.
+    ///
+    /// # Panics
+    /// If `i >= self.sub_patch_count()`.
+    pub fn sub_patch_region(&self, i: usize) -> (f64, f64, f64, f64) {
+        self.subs[i].region()
     }
 
     /// Voxels of the grid.
@@ -271,28 +576,74 @@ impl ObstructionGrid {
 
     /// Bytes held.
     pub fn memory_bytes(&self) -> usize {
-        self.subs.len() * std::mem::size_of::<FlatSubPatch>()
-            + self.tree.len() * std::mem::size_of::<Node>()
-            + (self.cell_start.len() + self.cell_items.len()) * 4
+        std::mem::size_of::<Self>()
+            + self.subs.len() * std::mem::size_of::<StoredSub>()
+            + self.tree.len() * std::mem::size_of::<TreeNode>()
+            + self.cell_start.len() * 4
+            + self.cell_items.len() * 2
     }
 
     /// The sub-patch holding patch parameters `(u, v)`.
     pub fn locate(&self, u: f64, v: f64) -> usize {
-        let mut n = 0usize;
+        let (mut n, mut bx) = (0usize, (0.0, 1.0, 0.0, 1.0));
         loop {
-            match self.tree[n] {
-                Node::Leaf(s) => return s as usize,
-                Node::SplitU(x, a, b) => n = if u < x { a } else { b } as usize,
-                Node::SplitV(x, a, b) => n = if v < x { a } else { b } as usize,
+            let nd = self.tree[n];
+            match nd.split {
+                LEAF => return nd.first as usize,
+                _ => n = self.child(n, &mut bx, u, v),
             }
+        }
+    }
+
+    /// The child of node `n` (box `bx`, updated) holding `(u, v)`.
+    #[inline]
+    fn child(&self, n: usize, bx: &mut (f64, f64, f64, f64), u: f64, v: f64) -> usize {
+        let nd = self.tree[n];
+        if nd.split == SPLIT_U {
+            let mid = 0.5 * (bx.0 + bx.1);
+            if u < mid {
+                bx.1 = mid;
+                n + 1
+            } else {
+                bx.0 = mid;
+                nd.right as usize
+            }
+        } else {
+            let mid = 0.5 * (bx.2 + bx.3);
+            if v < mid {
+                bx.3 = mid;
+                n + 1
+            } else {
+                bx.2 = mid;
+                nd.right as usize
+            }
+        }
+    }
+
+    /// The sub-patches `first..end` of the largest tree node around `(u, v)`
+    /// that a ray along `d` provably crosses at most once, if any: a ray
+    /// through the patch point at `(u, v)` meets none of them anywhere else.
+    pub fn single_crossing_range(&self, u: f64, v: f64, d: DVec3) -> Option<(usize, usize)> {
+        let (mut n, mut bx) = (0usize, (0.0, 1.0, 0.0, 1.0));
+        loop {
+            let nd = self.tree[n];
+            if nd.cone.single_crossing(d) {
+                return Some((nd.first as usize, nd.end as usize));
+            }
+            if nd.split == LEAF {
+                return None;
+            }
+            n = self.child(n, &mut bx, u, v);
         }
     }
 
     /// The closest root of the patch on `ray` within `(t0, t1)`, found by
     /// walking the grid and clipping only sub-patches whose slab boxes the
-    /// segment enters. `own`, when given, is a sub-patch the segment starts or
-    /// ends on; it is skipped when Eq. 13 proves a single crossing (the one
-    /// already known). Returns the root in patch parameters.
+    /// segment enters. `own`, when given, is the parameter point of a root
+    /// the segment starts or ends on; the sub-patches around it that the ray
+    /// provably crosses only there are skipped (see
+    /// [`ObstructionGrid::single_crossing_range`]). Returns the root in patch
+    /// parameters.
     #[allow(clippy::too_many_arguments)]
     pub fn closest_on_segment(
         &self,
@@ -300,12 +651,26 @@ impl ObstructionGrid {
         ray: &Ray,
         t0: f64,
         t1: f64,
-        own: Option<usize>,
+        own: Option<(f64, f64)>,
         tolerance: f64,
         scratch: &mut ClipScratch,
         stats: &mut ClipStats,
         counters: &mut GridCounters,
     ) -> Option<PatchHit> {
+        // What the known root rules out (the rigorous Eq. 13).
+        let skip = own.and_then(|(u, v)| self.single_crossing_range(u, v, ray.d));
+        if own.is_some() {
+            if skip.is_some() {
+                counters.own_skipped += 1;
+            } else {
+                counters.own_clipped += 1;
+            }
+        }
+        let (skip_lo, skip_hi) = skip.unwrap_or((0, 0));
+        if skip_lo == 0 && skip_hi == self.subs.len() {
+            // The ray crosses the whole patch once: at the known root.
+            return None;
+        }
         let inv_d = DVec3::ONE / ray.d;
         let r = Ray {
             tmin: t0,
@@ -313,6 +678,7 @@ impl ObstructionGrid {
             ..*ray
         };
         let (ta, tb) = self.bounds.ray_interval(&r, inv_d)?;
+        let o_rel = ray.o - self.bounds.min;
         // Voxel walk (Amanatides–Woo) from the entry point.
         let p = ray.at(ta);
         let mut idx = [0usize; 3];
@@ -334,25 +700,19 @@ impl ObstructionGrid {
                 delta[k] = -self.cell[k] * inv_d[k];
             }
         }
-        let own_skip = own.filter(|&s| self.subs[s].slab.single_crossing(ray.d));
-        if own.is_some() {
-            if own_skip.is_some() {
-                counters.own_skipped += 1;
-            } else {
-                counters.own_clipped += 1;
-            }
-        }
         let mut best: Option<PatchHit> = None;
         let mut tmax = t1;
-        let mut tested: [u32; 48] = [u32::MAX; 48];
+        let mut tested: [u16; 48] = [u16::MAX; 48];
         let mut ntested = 0usize;
         loop {
             counters.voxels += 1;
             let c = (idx[2] * self.dims[1] + idx[1]) * self.dims[0] + idx[0];
             let cell_exit = next[0].min(next[1]).min(next[2]);
-            for &s in &self.cell_items[self.cell_start[c] as usize..self.cell_start[c + 1] as usize]
-            {
-                if Some(s as usize) == own_skip || tested[..ntested.min(48)].contains(&s) {
+            let items =
+                &self.cell_items[self.cell_start[c] as usize..self.cell_start[c + 1] as usize];
+            for &s in items {
+                let si = s as usize;
+                if (skip_lo..skip_hi).contains(&si) || tested[..ntested.min(48)].contains(&s) {
                     continue;
                 }
                 if ntested < 48 {
@@ -360,21 +720,17 @@ impl ObstructionGrid {
                 }
                 ntested += 1;
                 counters.slab_tests += 1;
-                if self.subs[s as usize]
-                    .slab
-                    .ray_interval(ray, t0, tmax)
-                    .is_none()
-                {
+                let sub = &self.subs[si];
+                if sub.slab.ray_interval(o_rel, ray.d, t0, tmax).is_none() {
                     continue;
                 }
-                let sub = &self.subs[s as usize];
                 counters.sub_clips += 1;
                 let rr = Ray {
                     tmin: t0,
                     tmax,
                     ..*ray
                 };
-                let region = (sub.u0, sub.u1, sub.v0, sub.v1);
+                let region = sub.region();
                 if let Some(h) = clip_patch_region(
                     patch,
                     region,
@@ -387,8 +743,8 @@ impl ObstructionGrid {
                     tmax = h.t;
                     best = Some(PatchHit {
                         t: h.t,
-                        u: sub.u0 + h.u * (sub.u1 - sub.u0),
-                        v: sub.v0 + h.v * (sub.v1 - sub.v0),
+                        u: region.0 + h.u * (region.1 - region.0),
+                        v: region.2 + h.v * (region.3 - region.2),
                     });
                 }
             }
@@ -440,19 +796,37 @@ impl GridCounters {
     }
 }
 
+/// A flat piece while the grid is built.
+struct Piece {
+    slab: SlabBox,
+    /// Box of its surface (of the refined nets' points), for the voxels.
+    aabb: Aabb,
+    region: [u8; 4],
+}
+
+/// Build the subtree over parameter box `bx` (multiples of `1 / DYADIC`),
+/// `du` and `dv` splits deep; returns its node index.
 fn build_tree(
     p: &RationalBezierPatch,
-    bx: (f64, f64, f64, f64),
+    bx: (u8, u8, u8, u8),
     du: u32,
     dv: u32,
-    subs: &mut Vec<FlatSubPatch>,
-    tree: &mut Vec<Node>,
-) -> u32 {
-    let me = tree.len() as u32;
-    tree.push(Node::Leaf(0));
-    let sub = p.sub_patch(bx.0, bx.1, bx.2, bx.3);
+    pieces: &mut Vec<Piece>,
+    tree: &mut Vec<TreeNode>,
+) -> u16 {
+    let me = tree.len();
+    let f = |x: u8| x as f64 / DYADIC;
+    let sub = p.sub_patch(f(bx.0), f(bx.1), f(bx.2), f(bx.3));
     let slab = SlabBox::of_patch(&sub);
-    let flat = slab.thickness() <= FLATNESS * slab.width();
+    let cone = CrossingCone::of_patch(&sub);
+    tree.push(TreeNode {
+        cone: StoredCone::new(&cone),
+        right: 0,
+        first: pieces.len() as u16,
+        end: 0,
+        split: LEAF,
+    });
+    let flat = slab.thickness() <= FLATNESS * slab.width() && cone.sin_half <= MAX_CONE_SINE;
     let (n, m) = sub.degree();
     let c = |i, j| sub.euclidean_point(i, j);
     let len_u = (c(n, 0) - c(0, 0)).length() + (c(n, m) - c(0, m)).length();
@@ -460,15 +834,13 @@ fn build_tree(
     let can_u = du < MAX_SPLIT_DEPTH;
     let can_v = dv < MAX_SPLIT_DEPTH;
     if flat || !(can_u || can_v) {
-        tree[me as usize] = Node::Leaf(subs.len() as u32);
-        subs.push(FlatSubPatch {
-            u0: bx.0,
-            u1: bx.1,
-            v0: bx.2,
-            v1: bx.3,
+        pieces.push(Piece {
             slab,
+            aabb: refined_aabb(&sub),
+            region: [bx.0, bx.1, bx.2, bx.3],
         });
-        return me;
+        tree[me].end = pieces.len() as u16;
+        return me as u16;
     }
     // Split the less flat direction: the one whose rows of control points
     // bend further from their chords. Splitting the longer one instead would
@@ -478,19 +850,40 @@ fn build_tree(
     let bent = dev_u.max(dev_v) > 0.25 * slab.thickness();
     let prefer_u = if bent { dev_u >= dev_v } else { len_u >= len_v };
     let split_u = can_u && (prefer_u || !can_v);
-    let node = if split_u {
-        let mid = 0.5 * (bx.0 + bx.1);
-        let a = build_tree(p, (bx.0, mid, bx.2, bx.3), du + 1, dv, subs, tree);
-        let b = build_tree(p, (mid, bx.1, bx.2, bx.3), du + 1, dv, subs, tree);
-        Node::SplitU(mid, a, b)
+    let right = if split_u {
+        let mid = (bx.0 + bx.1) / 2;
+        build_tree(p, (bx.0, mid, bx.2, bx.3), du + 1, dv, pieces, tree);
+        build_tree(p, (mid, bx.1, bx.2, bx.3), du + 1, dv, pieces, tree)
     } else {
-        let mid = 0.5 * (bx.2 + bx.3);
-        let a = build_tree(p, (bx.0, bx.1, bx.2, mid), du, dv + 1, subs, tree);
-        let b = build_tree(p, (bx.0, bx.1, mid, bx.3), du, dv + 1, subs, tree);
-        Node::SplitV(mid, a, b)
+        let mid = (bx.2 + bx.3) / 2;
+        build_tree(p, (bx.0, bx.1, bx.2, mid), du, dv + 1, pieces, tree);
+        build_tree(p, (bx.0, bx.1, mid, bx.3), du, dv + 1, pieces, tree)
     };
-    tree[me as usize] = node;
-    me
+    let node = &mut tree[me];
+    node.right = right;
+    node.split = if split_u { SPLIT_U } else { SPLIT_V };
+    node.end = pieces.len() as u16;
+    me as u16
+}
+
+/// The box of a piece's surface: its refined nets' points (as in
+/// [`SlabBox::of_patch`]), widened by the rounding of the division.
+fn refined_aabb(p: &RationalBezierPatch) -> Aabb {
+    let mut b = Aabb::EMPTY;
+    for a in 0..REFINE {
+        for c in 0..REFINE {
+            let (u0, u1) = (a as f64 / REFINE as f64, (a + 1) as f64 / REFINE as f64);
+            let (v0, v1) = (c as f64 / REFINE as f64, (c + 1) as f64 / REFINE as f64);
+            for h in p.sub_patch(u0, u1, v0, v1).homogeneous_points() {
+                b = b.including(h.truncate() / h.w);
+            }
+        }
+    }
+    let pad = DVec3::splat(8.0 * f64::EPSILON * b.max_abs());
+    Aabb {
+        min: b.min - pad,
+        max: b.max + pad,
+    }
 }
 
 /// How far the rows of a net bend from their chords: the largest distance of

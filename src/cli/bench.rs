@@ -484,14 +484,14 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
     println!("  setup (s)     clip {clip_setup:.4}, hybrid {hybrid_setup:.4} (obstruction grids)");
     println!();
     println!("Work per ray");
-    println!("  method        patch tests  triangle tests  clip calls  voxels  slab tests  sub clips  own clipped  clip boxes");
+    println!("  method        patch tests  triangle tests  clip calls  voxels  slab tests  sub clips  own clipped  clip boxes  clip passes");
     let per = |x: u64| x as f64 / rays as f64;
     for (name, s) in [("hybrid", &sh), ("pure clipping", &sc)] {
         if s.rays == 0 {
             continue;
         }
         println!(
-            "  {name:<13} {:>11.3}  {:>14.3}  {:>10.3}  {:>6.3}  {:>10.3}  {:>9.3}  {:>11.3}  {:>10.3}",
+            "  {name:<13} {:>11.3}  {:>14.3}  {:>10.3}  {:>6.3}  {:>10.3}  {:>9.3}  {:>11.3}  {:>10.3}  {:>11.3}",
             per(s.patch_tests),
             per(s.triangle_tests),
             per(s.clip.calls),
@@ -499,7 +499,8 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
             per(s.grid.slab_tests),
             per(s.grid.sub_clips),
             per(s.grid.own_clipped),
-            per(s.clip.boxes)
+            per(s.clip.boxes),
+            per(s.clip.clips / 2)
         );
     }
     if hc != hh && !a.hybrid_only {

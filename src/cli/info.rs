@@ -80,7 +80,7 @@ fn summary(name: &str, s: &Scene) -> String {
     let _ = writeln!(
         o,
         "obstruction grids: {} flat sub-patches, {} voxels, {} bytes",
-        grids.iter().map(|g| g.sub_patches().len()).sum::<usize>(),
+        grids.iter().map(|g| g.sub_patch_count()).sum::<usize>(),
         grids.iter().map(|g| g.voxel_count()).sum::<usize>(),
         grids.iter().map(|g| g.memory_bytes()).sum::<usize>()
     );
