@@ -569,6 +569,11 @@ impl ObstructionGrid {
         self.subs[i].region()
     }
 
+    /// Box of the patch's surface (of its refined nets).
+    pub fn bounds(&self) -> Aabb {
+        self.bounds
+    }
+
     /// Voxels of the grid.
     pub fn voxel_count(&self) -> usize {
         self.dims[0] * self.dims[1] * self.dims[2]
@@ -725,6 +730,9 @@ impl ObstructionGrid {
                     continue;
                 }
                 counters.sub_clips += 1;
+                if own.is_some() {
+                    counters.clips_from_root += 1;
+                }
                 let rr = Ray {
                     tmin: t0,
                     tmax,
@@ -783,6 +791,9 @@ pub struct GridCounters {
     pub own_skipped: u64,
     /// Own sub-patch clipped (Eq. 13 could not prove a single crossing).
     pub own_clipped: u64,
+    /// Of `sub_clips`, those of walks from a known root (verifying a Newton
+    /// hit, or a secondary ray leaving its own patch).
+    pub clips_from_root: u64,
 }
 
 impl GridCounters {
@@ -793,6 +804,7 @@ impl GridCounters {
         self.sub_clips += o.sub_clips;
         self.own_skipped += o.own_skipped;
         self.own_clipped += o.own_clipped;
+        self.clips_from_root += o.clips_from_root;
     }
 }
 

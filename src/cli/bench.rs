@@ -42,6 +42,10 @@ pub struct BenchArgs {
     /// Time only the hybrid (for profiling); tables then omit clipping.
     #[arg(long)]
     pub hybrid_only: bool,
+    /// Also time both methods with tight patch boxes (the renderer's
+    /// default) besides the paper's min-max boxes
+    #[arg(long, default_value_t = true, action = clap::ArgAction::Set)]
+    pub tight: bool,
     /// Also print the paper's Tables 3 and 4: secondary and shadow rays of a
     /// render (depth 3, one sample per pixel) with and without the §5
     /// self-test skipping, alternating, median time.
@@ -405,21 +409,28 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
         .build()
         .context("cannot start the thread pool")?;
     let lines = camera_rays(&scene, a.width, a.height);
-    let opts = |method| ExactOptions {
+    // The paper's setup: both methods bound patches by their nets' min-max
+    // boxes. The renderer's default (tight boxes of refined nets) is timed
+    // too, for both methods.
+    let opts = |method, tight_bounds| ExactOptions {
         method,
         tolerance: a.tolerance,
         newton: NewtonVariant::Full,
+        tight_bounds,
         ..ExactOptions::default()
     };
     let t = Instant::now();
-    let clip = ExactAccel::new(&scene, opts(Method::Clip));
+    let clip = ExactAccel::new(&scene, opts(Method::Clip, false));
     let clip_setup = t.elapsed().as_secs_f64();
     let t = Instant::now();
-    let hybrid = ExactAccel::new(&scene, opts(Method::Hybrid));
+    let hybrid = ExactAccel::new(&scene, opts(Method::Hybrid, false));
     let hybrid_setup = t.elapsed().as_secs_f64();
+    let clip_tight = ExactAccel::new(&scene, opts(Method::Clip, true));
+    let hybrid_tight = ExactAccel::new(&scene, opts(Method::Hybrid, true));
 
-    // Alternate the two methods so drift on a shared machine hits both alike.
+    // Alternate the methods so drift on a shared machine hits all alike.
     let (mut tc, mut th) = (Vec::new(), Vec::new());
+    let (mut tct, mut tht) = (Vec::new(), Vec::new());
     let (mut sc, mut sh) = (TraceStats::default(), TraceStats::default());
     let (mut hc, mut hh) = (0, 0);
     pool.install(|| {
@@ -433,9 +444,18 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
             tc.push(t1);
             th.push(t2);
             (sc, sh, hc, hh) = (s1, s2, n1, n2);
+            if !a.hybrid_only && a.tight {
+                tct.push(pass(&clip_tight, &lines).0);
+                tht.push(pass(&hybrid_tight, &lines).0);
+            }
         }
     });
     let (mc, mh) = (median(&mut tc), median(&mut th));
+    let (mct, mht) = if a.hybrid_only || !a.tight {
+        (f64::NAN, f64::NAN)
+    } else {
+        (median(&mut tct), median(&mut tht))
+    };
     let rays = a.width * a.height;
     let h = &sh.hybrid;
     let conv = h.newton_converged as f64 / h.newton_calls.max(1) as f64;
@@ -464,7 +484,9 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
         h.newton_left_domain, h.newton_ill_conditioned, h.newton_no_convergence
     );
     println!();
-    println!("Table 2 (primary rays)");
+    println!(
+        "Table 2 (primary rays; patches bounded by their nets' min-max boxes, as in the paper)"
+    );
     println!("  method        Newton pts   clipping pts   time (s)   Mrays/s");
     println!(
         "  hybrid        {:>10}   {:>12}   {:>8.4}   {:>7.2}",
@@ -481,17 +503,26 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
         rays as f64 / mc / 1e6
     );
     println!("  speed-up      {:>10.2}x", mc / mh);
+    if a.tight && !a.hybrid_only {
+        println!(
+        "  with tight patch boxes (the renderer's default) for both: hybrid {:.4} s ({:.2} Mrays/s), clipping {:.4} s, speed-up {:.2}x",
+        mht,
+        rays as f64 / mht / 1e6,
+        mct,
+        mct / mht
+    );
+    }
     println!("  setup (s)     clip {clip_setup:.4}, hybrid {hybrid_setup:.4} (obstruction grids)");
     println!();
     println!("Work per ray");
-    println!("  method        patch tests  triangle tests  clip calls  voxels  slab tests  sub clips  own clipped  clip boxes  clip passes");
+    println!("  method        patch tests  triangle tests  clip calls  voxels  slab tests  sub clips  own clipped  verify clips  clip boxes  clip passes");
     let per = |x: u64| x as f64 / rays as f64;
     for (name, s) in [("hybrid", &sh), ("pure clipping", &sc)] {
         if s.rays == 0 {
             continue;
         }
         println!(
-            "  {name:<13} {:>11.3}  {:>14.3}  {:>10.3}  {:>6.3}  {:>10.3}  {:>9.3}  {:>11.3}  {:>10.3}  {:>11.3}",
+            "  {name:<13} {:>11.3}  {:>14.3}  {:>10.3}  {:>6.3}  {:>10.3}  {:>9.3}  {:>11.3}  {:>12.3}  {:>10.3}  {:>11.3}",
             per(s.patch_tests),
             per(s.triangle_tests),
             per(s.clip.calls),
@@ -499,6 +530,7 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
             per(s.grid.slab_tests),
             per(s.grid.sub_clips),
             per(s.grid.own_clipped),
+            per(s.grid.clips_from_root),
             per(s.clip.boxes),
             per(s.clip.clips / 2)
         );
@@ -536,7 +568,9 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
                 "hybrid": {"newton_points": h.newton_converged, "clip_points": sh.clip.hits, "seconds": mh, "setup_seconds": hybrid_setup, "hits": hh},
                 "clip": {"clip_points": sc.clip.hits, "seconds": mc, "setup_seconds": clip_setup, "hits": hc},
                 "speedup": mc / mh,
+                "bounds": "net min-max boxes (the paper's)",
             },
+            "table2_tight_bounds": {"hybrid_seconds": mht, "clip_seconds": mct, "speedup": mct / mht},
             "times": {"clip": tc, "hybrid": th},
         });
         write_atomically(path, serde_json::to_string_pretty(&v)?.as_bytes())?;
