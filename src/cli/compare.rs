@@ -44,6 +44,9 @@ pub struct CompareArgs {
     /// Worker threads [default: one per core].
     #[arg(long)]
     pub threads: Option<usize>,
+    /// Time every setup and trace this many times and report the median.
+    #[arg(long, default_value_t = 3)]
+    pub reps: u32,
     /// Let the scene reference files outside its folder or by absolute path.
     #[arg(long)]
     pub allow_external_files: bool,
@@ -80,6 +83,7 @@ pub fn run(a: CompareArgs) -> Result<()> {
         spp: a.spp,
         depth: a.depth,
         threads: a.threads,
+        reps: a.reps,
         ..CompareOptions::default()
     };
     let name = a.scene.display().to_string();

@@ -56,6 +56,9 @@ pub struct CompareOptions {
     pub threads: Option<usize>,
     /// FLIP's pixels per degree.
     pub ppd: f64,
+    /// Every setup and trace is timed this many times; the median counts
+    /// (this machine is shared and noisy).
+    pub reps: u32,
 }
 
 impl Default for CompareOptions {
@@ -68,6 +71,7 @@ impl Default for CompareOptions {
             spp: 1,
             depth: 3,
             threads: None,
+            reps: 3,
             ppd: DEFAULT_PPD,
         }
     }
@@ -162,7 +166,14 @@ fn measure(
     rays: &[Ray],
     opts: &CompareOptions,
 ) -> Result<Measured, CompareError> {
-    let (trace_seconds, samples) = trace_primary(pool, accel, rays, opts.width as usize);
+    let mut times = Vec::new();
+    let mut samples = Vec::new();
+    for _ in 0..opts.reps.max(1) {
+        let (t, s) = trace_primary(pool, accel, rays, opts.width as usize);
+        times.push(t);
+        samples = s;
+    }
+    let trace_seconds = median(&mut times);
     let ropts = RenderOptions {
         width: opts.width,
         height: opts.height,
@@ -258,16 +269,23 @@ pub fn compare(
     let diagonal = scene.bounds().diagonal().max(f64::MIN_POSITIVE);
 
     let exact = |method, tolerance| {
-        let t0 = Instant::now();
-        let acc = ExactAccel::new(
-            scene,
-            ExactOptions {
-                method,
-                tolerance,
-                ..ExactOptions::default()
-            },
-        );
-        (acc, t0.elapsed().as_secs_f64())
+        let mut times = Vec::new();
+        let mut built = None;
+        for _ in 0..opts.reps.max(1) {
+            let t0 = Instant::now();
+            let acc = ExactAccel::new(
+                scene,
+                ExactOptions {
+                    method,
+                    tolerance,
+                    ..ExactOptions::default()
+                },
+            );
+            times.push(t0.elapsed().as_secs_f64());
+            built = Some(acc);
+        }
+        let acc = built.expect("at least one build");
+        (acc, median(&mut times))
     };
 
     let (acc, setup) = exact(Method::Clip, REFERENCE_TOLERANCE);
@@ -342,6 +360,7 @@ pub fn compare(
 }
 
 #[cfg(feature = "embree")]
+#[allow(clippy::too_many_arguments)]
 fn embree_entries(
     scene: &Scene,
     pool: &rayon::ThreadPool,
@@ -354,7 +373,17 @@ fn embree_entries(
 ) -> Result<(Vec<Entry>, Option<String>), CompareError> {
     let mut out = Vec::new();
     for &tt in &opts.tess_tolerances {
-        let acc = crate::accel::EmbreeAccel::new(scene, tt)?;
+        // Build `reps` times; the build with the median setup (tessellation
+        // + BVH build) is the one measured.
+        let mut builds = Vec::new();
+        for _ in 0..opts.reps.max(1) {
+            let acc = crate::accel::EmbreeAccel::new(scene, tt)?;
+            builds.push((acc.tessellation_seconds() + acc.build_seconds(), acc));
+        }
+        builds.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mid = builds.len() / 2;
+        let acc = builds.swap_remove(mid).1;
+        drop(builds);
         let (ts, bs) = (acc.tessellation_seconds(), acc.build_seconds());
         let tris = acc.tessellation().triangle_count();
         let m = measure(scene, &acc, ts + bs, pool, rays, opts)?;
@@ -393,4 +422,13 @@ fn embree_entries(
             crate::accel::EMBREE_MISSING
         )),
     ))
+}
+
+/// The median of `v` (sorted in place).
+///
+/// # Panics
+/// If `v` is empty.
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(|a, b| a.total_cmp(b));
+    v[v.len() / 2]
 }

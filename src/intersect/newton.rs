@@ -121,6 +121,9 @@ pub fn newton(
             // an edge or a seam) is clamped like the iterates above; one that
             // leaves it by more is a root of the neighbour, not of this patch.
             let mut last = f64::INFINITY;
+            // The evaluation at the final point, when the last polish step
+            // was too small to move it (saves evaluating it again).
+            let mut settled = None;
             for _ in 0..3 {
                 let (p, pu, pv) = patch.first_derivatives(u, v);
                 let q = p - frame.o;
@@ -137,6 +140,12 @@ pub fn newton(
                 if !(s < last) {
                     break; // no progress: keep the current point
                 }
+                if s <= 4.0 * f64::EPSILON {
+                    // Converged to the rounding of the parameters: this
+                    // evaluation is the final one.
+                    settled = Some((q, f));
+                    break;
+                }
                 let (ru, rv) = (u + su, v + sv);
                 if !(ru >= -slack && ru <= 1.0 + slack && rv >= -slack && rv <= 1.0 + slack) {
                     // The root itself lies outside the patch (the iterate
@@ -146,9 +155,6 @@ pub fn newton(
                 u = ru.clamp(0.0, 1.0);
                 v = rv.clamp(0.0, 1.0);
                 last = s;
-                if s <= 4.0 * f64::EPSILON {
-                    break;
-                }
             }
             // The polished point must be a root to the rounding floor of the
             // evaluation (a few ulps of the coordinates per de Casteljau
@@ -156,10 +162,12 @@ pub fn newton(
             // near-miss or short of a near-tangent root leaves a residual r
             // that would move t by r / sin(grazing angle). Such a run is no
             // solution (b), and clipping decides.
-            let q = patch.eval(u, v) - frame.o;
-            let f = DVec2::new(frame.n1.dot(q), frame.n2.dot(q));
+            let (q, f) = settled.unwrap_or_else(|| {
+                let q = patch.eval(u, v) - frame.o;
+                (q, DVec2::new(frame.n1.dot(q), frame.n2.dot(q)))
+            });
             let (dn, dm) = patch.degree();
-            let mag = patch.bounds().max_abs() + frame.o.abs().max_element();
+            let mag = patch.magnitude_bound() + frame.o.abs().max_element();
             if !(f.length() <= 4.0 * (dn + dm + 2) as f64 * f64::EPSILON * mag) {
                 return NewtonOutcome::MaxIterations;
             }

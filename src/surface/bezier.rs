@@ -341,6 +341,27 @@ impl RationalBezierPatch {
         e.length_squared().max(f64::MIN_POSITIVE)
     }
 
+    /// An upper bound on every coordinate's magnitude over the patch: the
+    /// largest homogeneous coordinate over the smallest weight (cheaper than
+    /// [`RationalBezierPatch::bounds`], no division per point).
+    ///
+    /// ```
+    /// use patchtrace::surface::RationalBezierPatch;
+    /// let p = RationalBezierPatch::from_euclidean(1, 1, &[
+    ///     [0.0, 0.0, 0.0, 1.0], [2.0, 0.0, 0.0, 1.0],
+    ///     [0.0, -3.0, 0.0, 1.0], [2.0, 1.0, 0.0, 1.0],
+    /// ]).unwrap();
+    /// assert!(p.magnitude_bound() >= p.bounds().max_abs());
+    /// ```
+    pub fn magnitude_bound(&self) -> f64 {
+        let (mut x, mut w) = (0.0f64, f64::INFINITY);
+        for h in &self.pts {
+            x = x.max(h.truncate().abs().max_element());
+            w = w.min(h.w);
+        }
+        x / w
+    }
+
     /// Axis-aligned bounds of the Euclidean control points; they contain the
     /// patch because all weights are positive.
     pub fn bounds(&self) -> Aabb {
