@@ -480,6 +480,9 @@ fn torus_hole_and_silhouettes() {
         "the scanlines should cross depth jumps (got {jumps})"
     );
     assert!(st.hybrid.newton_converged > 0);
+    // The scanlines cross the seams between the torus's 16 patches: Newton
+    // carried on across them, and every answer above was still right.
+    assert!(st.hybrid.newton_handovers > 0, "{:?}", st.hybrid);
 }
 
 #[test]

@@ -204,9 +204,14 @@ impl ExactAccel {
         {
             return None;
         }
-        let seed = self.seed_for(p, ctx);
-        if let Some(seed) = seed {
-            let start = seed.start();
+        // A root Newton reached on this patch in this ray after crossing in
+        // from a neighbour, else Newton from this patch's seed.
+        let mut walk_end = tmax;
+        let mut root: Option<(PatchHit, Option<(f64, f64)>)> = None;
+        if let Some(i) = ctx.handovers.iter().position(|x| x.0 == p) {
+            let (_, h, prev) = ctx.handovers.swap_remove(i);
+            root = Some((h, prev));
+        } else if let Some(seed) = self.seed_for(p, ctx) {
             let frame = RayFrame::new(ray);
             let opts = NewtonOptions {
                 variant: self.opts.newton,
@@ -214,52 +219,69 @@ impl ExactAccel {
                 tolerance: self.opts.tolerance,
             };
             ctx.stats.hybrid.newton_calls += 1;
-            let outcome = newton(patch, &frame, start, &opts);
-            match outcome {
-                NewtonOutcome::Converged(..) => {}
-                NewtonOutcome::LeftDomain => ctx.stats.hybrid.newton_left_domain += 1,
-                NewtonOutcome::IllConditioned => ctx.stats.hybrid.newton_ill_conditioned += 1,
-                NewtonOutcome::MaxIterations => ctx.stats.hybrid.newton_no_convergence += 1,
-            }
-            if let NewtonOutcome::Converged(h, iters) = outcome {
-                if h.t > ray.tmin {
-                    ctx.stats.hybrid.newton_converged += 1;
-                    ctx.stats.hybrid.newton_iterations += iters as u64;
-                    // Obstruction detection: any root of this patch before h?
-                    let grid = &self.grids[p as usize];
-                    let own = (h.u, h.v);
-                    let end = (h.t - self.gap[p as usize] / ray.d.length()).min(tmax);
-                    let closer = if end > ray.tmin {
-                        grid.closest_on_segment(
-                            patch,
-                            ray,
-                            ray.tmin,
-                            end,
-                            Some(own),
-                            self.opts.tolerance,
-                            &mut ctx.clip,
-                            &mut ctx.stats.clip,
-                            &mut ctx.stats.grid,
-                        )
-                    } else {
-                        None
-                    };
-                    let found = match closer {
-                        None => {
-                            ctx.stats.hybrid.closest += 1;
-                            push_seed(ctx, p, &h, Some((seed.u, seed.v)));
-                            h
-                        }
-                        Some(c) => {
-                            ctx.stats.hybrid.not_closest += 1;
-                            push_seed(ctx, p, &c, None);
-                            c
-                        }
-                    };
-                    return (found.t < tmax).then_some(found);
+            let stats = &mut ctx.stats.hybrid;
+            match newton(patch, &frame, seed.start(), &opts) {
+                NewtonOutcome::Converged(h, iters) if h.t > ray.tmin => {
+                    stats.newton_converged += 1;
+                    stats.newton_iterations += iters as u64;
+                    root = Some((h, Some((seed.u, seed.v))));
                 }
+                NewtonOutcome::Converged(..) => stats.newton_no_convergence += 1,
+                NewtonOutcome::LeftDomain { u, v } => {
+                    // Beyond the paper: the iterate left through an edge
+                    // shared with another patch, where the surface goes on;
+                    // Newton goes on there (same call). That root is the
+                    // neighbour's to verify when its turn comes; this patch
+                    // still needs clipping, but only before it.
+                    match self.continue_across(p, (u, v), seed, &frame, &opts, ray) {
+                        Some((q, h, iters, prev)) => {
+                            stats.newton_converged += 1;
+                            stats.newton_handovers += 1;
+                            stats.newton_iterations += iters as u64;
+                            walk_end = walk_end.min(h.t);
+                            ctx.handovers.push((q, h, prev));
+                        }
+                        None => stats.newton_left_domain += 1,
+                    }
+                }
+                NewtonOutcome::IllConditioned => stats.newton_ill_conditioned += 1,
+                NewtonOutcome::MaxIterations => stats.newton_no_convergence += 1,
             }
         }
+        if let Some((h, prev)) = root {
+            // Obstruction detection: any root of this patch before h?
+            let grid = &self.grids[p as usize];
+            let end = (h.t - self.gap[p as usize] / ray.d.length()).min(tmax);
+            let closer = if end > ray.tmin {
+                grid.closest_on_segment(
+                    patch,
+                    ray,
+                    ray.tmin,
+                    end,
+                    Some((h.u, h.v)),
+                    self.opts.tolerance,
+                    &mut ctx.clip,
+                    &mut ctx.stats.clip,
+                    &mut ctx.stats.grid,
+                )
+            } else {
+                None
+            };
+            let found = match closer {
+                None => {
+                    ctx.stats.hybrid.closest += 1;
+                    push_seed(ctx, p, &h, prev);
+                    h
+                }
+                Some(c) => {
+                    ctx.stats.hybrid.not_closest += 1;
+                    push_seed(ctx, p, &c, None);
+                    c
+                }
+            };
+            return (found.t < tmax).then_some(found);
+        }
+        let tmax = walk_end;
         // No seed, or Newton failed: Bézier clipping, on the flat sub-patches
         // whose slab boxes the ray enters (the grid finds them; a ray that
         // enters the patch's box but none of them costs no clipping at all).
@@ -277,6 +299,46 @@ impl ExactAccel {
         ctx.stats.hybrid.clip_hits += 1;
         push_seed(ctx, p, &h, None);
         Some(h)
+    }
+
+    /// Newton carried on from patch `p`, whose iterate left it at `(u, v)`,
+    /// into the patch across the edge it crossed: the neighbour, its root,
+    /// the iterations and the previous ray's root in its parameters (for the
+    /// next seed), when Newton converges there.
+    fn continue_across(
+        &self,
+        p: u32,
+        (u, v): (f64, f64),
+        seed: Seed,
+        frame: &RayFrame,
+        opts: &NewtonOptions,
+        ray: &Ray,
+    ) -> Option<(u32, PatchHit, u32, Option<(f64, f64)>)> {
+        if !(u.is_finite() && v.is_finite()) {
+            return None;
+        }
+        let edges = self.neighbours.get(p as usize)?;
+        // The edge crossed: the one the iterate lies furthest beyond.
+        let beyond = [-v, u - 1.0, v - 1.0, -u];
+        let (e, _) = beyond
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1.total_cmp(b.1))?;
+        let m = edges[e]?;
+        if m.patch == p {
+            // A patch closed onto itself: its own root would go unverified.
+            return None;
+        }
+        let map = |uv: (f64, f64)| across_edge(uv, e as u8, m.reversed, m.edge);
+        let (su, sv) = map((u, v));
+        let start = (su.clamp(0.0, 1.0), sv.clamp(0.0, 1.0));
+        let q = &self.patches[m.patch as usize].patch;
+        match newton(q, frame, start, opts) {
+            NewtonOutcome::Converged(h, iters) if h.t > ray.tmin => {
+                Some((m.patch, h, iters, Some(map((seed.u, seed.v)))))
+            }
+            _ => None,
+        }
     }
 
     /// Where Newton starts on patch `p` for this ray (Fig. 7), if anywhere.
@@ -508,6 +570,7 @@ impl ExactAccel {
         ctx: &mut TraceContext,
     ) -> Option<Hit> {
         ctx.stats.rays += 1;
+        ctx.handovers.clear();
         let own = match origin {
             Some(
                 h @ Hit {

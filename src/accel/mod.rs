@@ -120,6 +120,9 @@ pub struct HybridStats {
     pub newton_ill_conditioned: u64,
     /// Failed runs that ended by (b), or stalled short of a root.
     pub newton_no_convergence: u64,
+    /// Converged runs that left their patch through a shared edge and
+    /// converged on the neighbour (counted in `newton_converged` too).
+    pub newton_handovers: u64,
 }
 
 impl HybridStats {
@@ -134,6 +137,7 @@ impl HybridStats {
         self.newton_left_domain += o.newton_left_domain;
         self.newton_ill_conditioned += o.newton_ill_conditioned;
         self.newton_no_convergence += o.newton_no_convergence;
+        self.newton_handovers += o.newton_handovers;
     }
 }
 
@@ -162,6 +166,10 @@ pub struct TraceContext {
     pub(crate) prev_seeds: Vec<(u32, Seed)>,
     /// Seeds gathered for the next ray.
     pub(crate) cur_seeds: Vec<(u32, Seed)>,
+    /// Roots Newton reached on a patch after crossing into it from a
+    /// neighbour during the current ray, with the previous ray's root in
+    /// that patch's parameters.
+    pub(crate) handovers: Vec<(u32, crate::intersect::PatchHit, Option<(f64, f64)>)>,
 }
 
 impl TraceContext {

@@ -480,8 +480,8 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
     println!("  Av. iterations/pt     {:>10.2}", iters);
     println!("  Bezier clipping pts   {:>10}", h.clip_hits);
     println!(
-        "  failed: left patch {}, ill-conditioned {}, no convergence {}",
-        h.newton_left_domain, h.newton_ill_conditioned, h.newton_no_convergence
+        "  failed: left patch {}, ill-conditioned {}, no convergence {}; converged across a shared edge {}",
+        h.newton_left_domain, h.newton_ill_conditioned, h.newton_no_convergence, h.newton_handovers
     );
     println!();
     println!(

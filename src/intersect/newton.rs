@@ -52,8 +52,14 @@ pub enum NewtonOutcome {
     MaxIterations,
     /// (c) ill-conditioned Jacobian.
     IllConditioned,
-    /// (d) the iterate left `[0, 1]²`.
-    LeftDomain,
+    /// (d) the iterate left `[0, 1]²`; `(u, v)` is where it went (outside),
+    /// from which a neighbouring patch may carry on.
+    LeftDomain {
+        /// The iterate's `u`.
+        u: f64,
+        /// The iterate's `v`.
+        v: f64,
+    },
 }
 
 /// Run Newton from `start = (u, v)` on `patch` for the ray whose frame is `frame`.
@@ -70,7 +76,7 @@ pub fn newton(
 ) -> NewtonOutcome {
     let (mut u, mut v) = start;
     if !(u.is_finite() && v.is_finite()) {
-        return NewtonOutcome::LeftDomain;
+        return NewtonOutcome::LeftDomain { u, v };
     }
     u = u.clamp(0.0, 1.0);
     v = v.clamp(0.0, 1.0);
@@ -101,7 +107,7 @@ pub fn newton(
         // (d) outside the parametric interval (rounding onto the edge is fine).
         let slack = 1e-12;
         if !(nu >= -slack && nu <= 1.0 + slack && nv >= -slack && nv <= 1.0 + slack) {
-            return NewtonOutcome::LeftDomain;
+            return NewtonOutcome::LeftDomain { u: nu, v: nv };
         }
         u = nu.clamp(0.0, 1.0);
         v = nv.clamp(0.0, 1.0);
@@ -150,7 +156,7 @@ pub fn newton(
                 if !(ru >= -slack && ru <= 1.0 + slack && rv >= -slack && rv <= 1.0 + slack) {
                     // The root itself lies outside the patch (the iterate
                     // converged towards it from inside, near an edge): (d).
-                    return NewtonOutcome::LeftDomain;
+                    return NewtonOutcome::LeftDomain { u: ru, v: rv };
                 }
                 u = ru.clamp(0.0, 1.0);
                 v = rv.clamp(0.0, 1.0);
