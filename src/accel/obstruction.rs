@@ -309,11 +309,13 @@ const SLOPE_SAFETY: f64 = 4.0;
 /// A sub-patch is flat when its slab is this thin relative to its width...
 const FLATNESS: f64 = 0.2;
 
-/// ... and the sine of its crossing cone's half-angle (about 27°) is at most
-/// this, so rays steeper than that to the surface pass the single-crossing
-/// test. Together they trade memory against clipping work (measured on the
-/// teapot and rings: looser settings clip more, stricter ones store more).
-const MAX_CONE_SINE: f64 = 0.45;
+/// ... and the sine of its crossing cone's half-angle (about 17.5°) is at
+/// most this, so rays steeper than that to the surface pass the
+/// single-crossing test. Together they trade memory against clipping work.
+/// Measured by instructions per primary ray at 0.45 / 0.3 / 0.2: teapot 269M
+/// / 229M / 214M for grids of 0.16 / 0.33 / 0.58 MB; rings 234M / 226M /
+/// 226M for 0.63 / 1.31 / 3.55 MB.
+const MAX_CONE_SINE: f64 = 0.3;
 
 /// Slab ends are measured on the nets of a `REFINE × REFINE` split.
 const REFINE: usize = 4;
