@@ -226,7 +226,9 @@ impl ExactAccel {
                     stats.newton_iterations += iters as u64;
                     root = Some((h, Some((seed.u, seed.v))));
                 }
-                NewtonOutcome::Converged(..) => stats.newton_no_convergence += 1,
+                // A root behind the ray's start: no answer for this ray, and
+                // not a failure of Newton's (clipping decides).
+                NewtonOutcome::Converged(..) => {}
                 NewtonOutcome::LeftDomain { u, v } => {
                     // Beyond the paper: the iterate left through an edge
                     // shared with another patch, where the surface goes on;

@@ -27,7 +27,7 @@
 
 use crate::geometry::{Aabb, Ray};
 use crate::intersect::{clip_patch_region, ClipScratch, ClipStats, PatchHit, Query};
-use crate::surface::RationalBezierPatch;
+use crate::surface::{restrict_strided, RationalBezierPatch};
 use glam::DVec3;
 
 /// An oriented-slab box (Yen et al.; the paper's Eq. 10): the intersection of
@@ -47,6 +47,13 @@ pub struct SlabBox {
 impl SlabBox {
     /// The slab box of a patch's control net.
     pub fn of_patch(p: &RationalBezierPatch) -> Self {
+        let mut pts = Vec::new();
+        refined_points(p, &mut pts);
+        Self::of_patch_with(p, &pts)
+    }
+
+    /// [`SlabBox::of_patch`] given the points of `p`'s refined nets.
+    fn of_patch_with(p: &RationalBezierPatch, refined: &[DVec3]) -> Self {
         let (n, m) = p.degree();
         let c = |i, j| p.euclidean_point(i, j);
         // Fig. 3: n1 from the net's mean normal, u from the u-edges, then
@@ -77,21 +84,11 @@ impl SlabBox {
         // the union of their hulls, and refined nets hug it about 16 times
         // closer than the piece's own net, so neighbouring boxes overlap
         // less and the box is thinner for Eq. 13.
-        let mut grow = |q: &RationalBezierPatch| {
-            for h in q.homogeneous_points() {
-                let x = h.truncate() / h.w;
-                for k in 0..3 {
-                    let d = ns[k].dot(x);
-                    lo[k] = lo[k].min(d);
-                    hi[k] = hi[k].max(d);
-                }
-            }
-        };
-        for a in 0..REFINE {
-            for b in 0..REFINE {
-                let (u0, u1) = (a as f64 / REFINE as f64, (a + 1) as f64 / REFINE as f64);
-                let (v0, v1) = (b as f64 / REFINE as f64, (b + 1) as f64 / REFINE as f64);
-                grow(&p.sub_patch(u0, u1, v0, v1));
+        for x in refined {
+            for k in 0..3 {
+                let d = ns[k].dot(*x);
+                lo[k] = lo[k].min(d);
+                hi[k] = hi[k].max(d);
             }
         }
         // Widen by rounding of the dot products so the box contains the net.
@@ -831,7 +828,9 @@ fn build_tree(
     let me = tree.len();
     let f = |x: u8| x as f64 / DYADIC;
     let sub = p.sub_patch(f(bx.0), f(bx.1), f(bx.2), f(bx.3));
-    let slab = SlabBox::of_patch(&sub);
+    let mut refined = Vec::new();
+    refined_points(&sub, &mut refined);
+    let slab = SlabBox::of_patch_with(&sub, &refined);
     let cone = CrossingCone::of_patch(&sub);
     tree.push(TreeNode {
         cone: StoredCone::new(&cone),
@@ -850,7 +849,7 @@ fn build_tree(
     if flat || !(can_u || can_v) {
         pieces.push(Piece {
             slab,
-            aabb: refined_aabb(&sub),
+            aabb: refined_aabb(&refined),
             region: [bx.0, bx.1, bx.2, bx.3],
         });
         tree[me].end = pieces.len() as u16;
@@ -880,19 +879,39 @@ fn build_tree(
     me as u16
 }
 
-/// The box of a piece's surface: its refined nets' points (as in
-/// [`SlabBox::of_patch`]), widened by the rounding of the division.
-fn refined_aabb(p: &RationalBezierPatch) -> Aabb {
-    let mut b = Aabb::EMPTY;
+/// Euclidean control points of the `REFINE × REFINE` sub-nets of `p`, the
+/// same numbers `p.sub_patch` gives (restricted in u, then in v), appended
+/// to `out`; the surface lies in the union of their hulls.
+fn refined_points(p: &RationalBezierPatch, out: &mut Vec<DVec3>) {
+    let (n, m) = p.degree();
+    let w = n + 1;
+    let k = REFINE as f64;
+    let src = p.homogeneous_points();
+    let mut strip = Vec::with_capacity(src.len());
+    let mut piece = Vec::with_capacity(src.len());
     for a in 0..REFINE {
-        for c in 0..REFINE {
-            let (u0, u1) = (a as f64 / REFINE as f64, (a + 1) as f64 / REFINE as f64);
-            let (v0, v1) = (c as f64 / REFINE as f64, (c + 1) as f64 / REFINE as f64);
-            for h in p.sub_patch(u0, u1, v0, v1).homogeneous_points() {
-                b = b.including(h.truncate() / h.w);
+        let (u0, u1) = (a as f64 / k, (a + 1) as f64 / k);
+        strip.clear();
+        strip.extend_from_slice(src);
+        for j in 0..=m {
+            restrict_strided(&mut strip, j * w, 1, n, u0, u1);
+        }
+        for b in 0..REFINE {
+            let (v0, v1) = (b as f64 / k, (b + 1) as f64 / k);
+            piece.clear();
+            piece.extend_from_slice(&strip);
+            for i in 0..=n {
+                restrict_strided(&mut piece, i, w, m, v0, v1);
             }
+            out.extend(piece.iter().map(|h| h.truncate() / h.w));
         }
     }
+}
+
+/// The box of a piece's surface from its refined nets' points, widened by
+/// the rounding of the division.
+fn refined_aabb(refined: &[DVec3]) -> Aabb {
+    let b = Aabb::from_points(refined.iter().copied());
     let pad = DVec3::splat(8.0 * f64::EPSILON * b.max_abs());
     Aabb {
         min: b.min - pad,
