@@ -116,28 +116,7 @@ impl SlabBox {
     /// pair when between them, an empty one otherwise.
     #[inline]
     pub fn ray_interval(&self, ray: &Ray, t0: f64, t1: f64) -> Option<(f64, f64)> {
-        let (mut a, mut b) = (t0, t1);
-        for k in 0..3 {
-            let num = self.n[k].dot(ray.o);
-            let den = self.n[k].dot(ray.d);
-            if den == 0.0 {
-                if num < self.lo[k] || num > self.hi[k] {
-                    return None;
-                }
-                continue;
-            }
-            let inv = 1.0 / den;
-            let (x, y) = ((self.lo[k] - num) * inv, (self.hi[k] - num) * inv);
-            let (x, y) = if x <= y { (x, y) } else { (y, x) };
-            // A few ulps wider, so rounding never loses a grazed box.
-            let pad = 4.0 * f64::EPSILON * (x.abs().max(y.abs()));
-            a = a.max(x - pad);
-            b = b.min(y + pad);
-            if a > b {
-                return None;
-            }
-        }
-        Some((a, b))
+        slab_interval(&self.n, &self.lo, &self.hi, ray.o, ray.d, t0, t1)
     }
 
     /// Eq. 13, read the way the geometry demands: with α the angle between
@@ -375,35 +354,50 @@ impl StoredSlab {
     /// `o_rel`: the interval of `t` inside the box, within `(t0, t1)`.
     #[inline]
     fn ray_interval(&self, o_rel: DVec3, d: DVec3, t0: f64, t1: f64) -> Option<(f64, f64)> {
-        let (mut a, mut b) = (t0, t1);
-        for k in 0..3 {
-            let n = DVec3::new(
-                self.n[k][0] as f64,
-                self.n[k][1] as f64,
-                self.n[k][2] as f64,
-            );
-            let num = n.dot(o_rel);
-            let den = n.dot(d);
-            let (lo, hi) = (self.lo[k] as f64, self.hi[k] as f64);
-            if den == 0.0 {
-                if num < lo || num > hi {
-                    return None;
-                }
-                continue;
-            }
-            let inv = 1.0 / den;
-            let (x, y) = ((lo - num) * inv, (hi - num) * inv);
-            let (x, y) = if x <= y { (x, y) } else { (y, x) };
-            // A few ulps wider, so rounding never loses a grazed box.
-            let pad = 4.0 * f64::EPSILON * (x.abs().max(y.abs()));
-            a = a.max(x - pad);
-            b = b.min(y + pad);
-            if a > b {
+        let n = self
+            .n
+            .map(|v| DVec3::new(v[0] as f64, v[1] as f64, v[2] as f64));
+        let (lo, hi) = (self.lo.map(f64::from), self.hi.map(f64::from));
+        slab_interval(&n, &lo, &hi, o_rel, d, t0, t1)
+    }
+}
+
+/// Eq. 11–12 for the slabs `lo_k ≤ n_k·x ≤ hi_k` and the ray `o + t·d`: the
+/// interval of `t` inside all three, within `(t0, t1)`. A ray parallel to a
+/// pair of faces gets an unbounded interval from that pair when between
+/// them, an empty one otherwise.
+#[inline(always)]
+fn slab_interval(
+    n: &[DVec3; 3],
+    lo: &[f64; 3],
+    hi: &[f64; 3],
+    o: DVec3,
+    d: DVec3,
+    t0: f64,
+    t1: f64,
+) -> Option<(f64, f64)> {
+    let (mut a, mut b) = (t0, t1);
+    for k in 0..3 {
+        let num = n[k].dot(o);
+        let den = n[k].dot(d);
+        if den == 0.0 {
+            if num < lo[k] || num > hi[k] {
                 return None;
             }
+            continue;
         }
-        Some((a, b))
+        let inv = 1.0 / den;
+        let (x, y) = ((lo[k] - num) * inv, (hi[k] - num) * inv);
+        let (x, y) = if x <= y { (x, y) } else { (y, x) };
+        // A few ulps wider, so rounding never loses a grazed box.
+        let pad = 4.0 * f64::EPSILON * (x.abs().max(y.abs()));
+        a = a.max(x - pad);
+        b = b.min(y + pad);
+        if a > b {
+            return None;
+        }
     }
+    Some((a, b))
 }
 
 /// A crossing cone as stored: the axis rounded to f32, the sine rounded up

@@ -23,10 +23,33 @@ pub struct BernsteinBasis {
     pub d2: [f64; MAX_ORDER],
 }
 
+/// Values `B_i^n(t)` into `b` and their derivatives into `d` (`i = 0..=n`,
+/// both at least `n + 1` long): the recurrence to degree `n − 1`, then one
+/// step that yields both. Inlined, a constant `n` unrolls it.
+#[inline(always)]
+fn values_and_derivatives_into(n: usize, t: f64, b: &mut [f64], d: &mut [f64]) {
+    if n == 0 {
+        b[0] = 1.0;
+        return;
+    }
+    // `b` holds degree n − 1 first.
+    basis_of_degree(n - 1, t, b);
+    let (s, nf) = (1.0 - t, n as f64);
+    let mut prev = 0.0; // B_{i-1}^{n-1}
+    for i in 0..n {
+        let cur = b[i];
+        d[i] = nf * (prev - cur);
+        b[i] = s * cur + t * prev;
+        prev = cur;
+    }
+    d[n] = nf * prev;
+    b[n] = t * prev;
+}
+
 /// Values `B_i^k(t)` for `i = 0..=k`, computed by the triangular recurrence
 /// (stable for `t` in and slightly outside `[0, 1]`).
-#[inline]
-fn basis_of_degree(k: usize, t: f64, out: &mut [f64; MAX_ORDER]) {
+#[inline(always)]
+fn basis_of_degree(k: usize, t: f64, out: &mut [f64]) {
     let s = 1.0 - t;
     out[0] = 1.0;
     for d in 1..=k {
@@ -102,22 +125,7 @@ impl BernsteinBasis {
         debug_assert!(n <= MAX_DEGREE);
         let mut b = [0.0; MAX_ORDER];
         let mut d = [0.0; MAX_ORDER];
-        if n == 0 {
-            b[0] = 1.0;
-            return (b, d);
-        }
-        // `b` holds degree n − 1 first.
-        basis_of_degree(n - 1, t, &mut b);
-        let (s, nf) = (1.0 - t, n as f64);
-        let mut prev = 0.0; // B_{i-1}^{n-1}
-        for i in 0..n {
-            let cur = b[i];
-            d[i] = nf * (prev - cur);
-            b[i] = s * cur + t * prev;
-            prev = cur;
-        }
-        d[n] = nf * prev;
-        b[n] = t * prev;
+        values_and_derivatives_into(n, t, &mut b, &mut d);
         (b, d)
     }
 
@@ -127,34 +135,9 @@ impl BernsteinBasis {
     pub fn values_and_derivatives_fixed<const ORDER: usize>(
         t: f64,
     ) -> ([f64; ORDER], [f64; ORDER]) {
-        let n = ORDER - 1;
         let mut b = [0.0; ORDER];
         let mut d = [0.0; ORDER];
-        if n == 0 {
-            b[0] = 1.0;
-            return (b, d);
-        }
-        let s = 1.0 - t;
-        b[0] = 1.0;
-        for deg in 1..n {
-            let mut prev = 0.0;
-            for i in 0..deg {
-                let cur = b[i];
-                b[i] = s * cur + prev;
-                prev = t * cur;
-            }
-            b[deg] = prev;
-        }
-        let nf = n as f64;
-        let mut prev = 0.0;
-        for i in 0..n {
-            let cur = b[i];
-            d[i] = nf * (prev - cur);
-            b[i] = s * cur + t * prev;
-            prev = cur;
-        }
-        d[n] = nf * prev;
-        b[n] = t * prev;
+        values_and_derivatives_into(ORDER - 1, t, &mut b, &mut d);
         (b, d)
     }
 
@@ -195,7 +178,9 @@ pub fn restrict_strided(pts: &mut [DVec4], start: usize, stride: usize, n: usize
     }
 }
 
-/// [`restrict_strided`] for `ORDER = n + 1` known at compile time.
+/// [`restrict_strided`] for `ORDER = n + 1` known at compile time. (A copy
+/// of `restrict_any` on a fixed-size array on purpose: one body on slices for
+/// both measured 3.5% more instructions per teapot frame.)
 #[inline(always)]
 fn restrict_fixed<const ORDER: usize>(
     pts: &mut [DVec4],
