@@ -377,9 +377,9 @@ impl ExactAccel {
     }
 
     /// A secondary ray against the patch it leaves from (§5): walk the
-    /// patch's grid; the origin's sub-patch is skipped when Eq. 13 proves the
-    /// ray crosses it only at the origin, other sub-patches are clipped only
-    /// when the ray enters their slab boxes.
+    /// patch's grid; the sub-patches around the origin that the ray provably
+    /// crosses only there (their crossing cones, the rigorous Eq. 13) are
+    /// skipped, others are clipped only when the ray enters their slab boxes.
     fn self_patch(
         &self,
         p: u32,

@@ -83,7 +83,7 @@ impl SlabBox {
         // The slabs' ends from the nets of a 4 × 4 split: the surface lies in
         // the union of their hulls, and refined nets hug it about 16 times
         // closer than the piece's own net, so neighbouring boxes overlap
-        // less and the box is thinner for Eq. 13.
+        // less and the box is thinner.
         for x in refined {
             for k in 0..3 {
                 let d = ns[k].dot(*x);
@@ -780,9 +780,11 @@ pub struct GridCounters {
     pub slab_tests: u64,
     /// Sub-patches clipped.
     pub sub_clips: u64,
-    /// Own sub-patch skipped by Eq. 13.
+    /// Walks from a known root whose own sub-patch was skipped: its crossing
+    /// cone (the rigorous Eq. 13) proved the ray crosses it only there.
     pub own_skipped: u64,
-    /// Own sub-patch clipped (Eq. 13 could not prove a single crossing).
+    /// Walks from a known root whose own sub-patch had to be clipped (no
+    /// cone around it proved a single crossing).
     pub own_clipped: u64,
     /// Of `sub_clips`, those of walks from a known root (verifying a Newton
     /// hit, or a secondary ray leaving its own patch).
