@@ -1,7 +1,7 @@
 //! The exact backend: a BVH over Bézier pieces and mesh triangles, with
 //! patches intersected by Bézier clipping (or the paper's hybrid).
 
-use super::obstruction::ObstructionGrid;
+use super::obstruction::{refined_bounds, ObstructionGrid};
 use super::{Accelerator, Bvh, Hit, Prim, Seed, SurfaceInteraction, TraceContext};
 use crate::geometry::{Aabb, Ray};
 use crate::intersect::{
@@ -9,7 +9,6 @@ use crate::intersect::{
     PatchHit, Query, RayFrame,
 };
 use crate::scene::{Scene, ScenePatch, TriangleMesh};
-use crate::surface::RationalBezierPatch;
 use crate::tessellate::{shared_edges, EdgeMatch};
 use glam::DVec3;
 use rayon::prelude::*;
@@ -366,9 +365,10 @@ impl ExactAccel {
             let map = |uv: (f64, f64)| across_edge(uv, m.edge, m.reversed, e as u8);
             let start = map(q.1.start());
             if inside(start) {
+                let (u, v) = map((q.1.u, q.1.v));
                 return Some(Seed {
-                    u: map((q.1.u, q.1.v)).0,
-                    v: map((q.1.u, q.1.v)).1,
+                    u,
+                    v,
                     prev: q.1.prev.map(map),
                 });
             }
@@ -527,28 +527,6 @@ fn push_seed(ctx: &mut TraceContext, p: u32, h: &PatchHit, prev: Option<(f64, f6
             prev,
         },
     ));
-}
-
-/// The box of the nets of a 4 × 4 split of `p` (which hold the surface),
-/// widened by the rounding of the split and the division.
-fn refined_bounds(p: &RationalBezierPatch) -> Aabb {
-    const K: usize = 4;
-    let mut b = Aabb::EMPTY;
-    for a in 0..K {
-        for c in 0..K {
-            let (u0, u1) = (a as f64 / K as f64, (a + 1) as f64 / K as f64);
-            let (v0, v1) = (c as f64 / K as f64, (c + 1) as f64 / K as f64);
-            for h in p.sub_patch(u0, u1, v0, v1).homogeneous_points() {
-                b = b.including(h.truncate() / h.w);
-            }
-        }
-    }
-    let (n, m) = p.degree();
-    let pad = DVec3::splat(4.0 * (n + m + 2) as f64 * f64::EPSILON * b.max_abs());
-    Aabb {
-        min: b.min - pad,
-        max: b.max + pad,
-    }
 }
 
 fn triangle_bounds(m: &TriangleMesh, t: &[u32; 3]) -> Option<Aabb> {

@@ -167,59 +167,26 @@ impl CrossingCone {
             .homogeneous_points()
             .iter()
             .all(|h| (h.w - w0).abs() <= 1e-12 * w0.abs());
-        let mut gu = Vec::new();
-        let mut gv = Vec::new();
-        if polynomial {
-            for j in 0..=m {
-                for i in 0..n {
-                    gu.push(c(i + 1, j) - c(i, j));
-                }
-            }
-            for i in 0..=n {
-                for j in 0..m {
-                    gv.push(c(i, j + 1) - c(i, j));
-                }
-            }
-        } else {
-            // Rational: every pair i < k along u. With separable weights
-            // (w_ij = a_i b_j: surfaces of revolution, tori, spheres) the
-            // u-curve at any v has control points that mix each column with
-            // the same coefficients, so pairs stay in one row j; otherwise
-            // any two rows mix.
-            let w = |i: usize, j: usize| p.control_point(i, j).w;
-            let separable = (0..=n).all(|i| {
+        // Rational nets: every pair i < k along a direction. With separable
+        // weights (w_ij = a_i b_j: surfaces of revolution, tori, spheres) the
+        // u-curve at any v has control points that mix each column with the
+        // same coefficients, so pairs stay in one row j; otherwise any two
+        // rows mix (and likewise along v).
+        let w = |i: usize, j: usize| p.control_point(i, j).w;
+        let separable = !polynomial
+            && (0..=n).all(|i| {
                 (0..=m).all(|j| {
                     let x = w(i, 0) * w(0, j) / w0;
                     (w(i, j) - x).abs() <= 1e-12 * w(i, j).abs()
                 })
             });
-            for i in 0..n {
-                for k in i + 1..=n {
-                    for j in 0..=m {
-                        if separable {
-                            gu.push(c(k, j) - c(i, j));
-                        } else {
-                            for l in 0..=m {
-                                gu.push(c(k, l) - c(i, j));
-                            }
-                        }
-                    }
-                }
-            }
-            for j in 0..m {
-                for l in j + 1..=m {
-                    for i in 0..=n {
-                        if separable {
-                            gv.push(c(i, l) - c(i, j));
-                        } else {
-                            for k in 0..=n {
-                                gv.push(c(k, l) - c(i, j));
-                            }
-                        }
-                    }
-                }
-            }
-        }
+        let kind = match (polynomial, separable) {
+            (true, _) => Generators::Consecutive,
+            (false, true) => Generators::SameRow,
+            (false, false) => Generators::AnyRows,
+        };
+        let mut gu = derivative_generators(n, m, kind, |i, j| c(i, j));
+        let mut gv = derivative_generators(m, n, kind, |j, i| c(i, j));
         // A zero generator adds nothing to a positive combination.
         gu.retain(|a| *a != DVec3::ZERO);
         gv.retain(|b| *b != DVec3::ZERO);
@@ -274,6 +241,55 @@ impl CrossingCone {
     pub fn single_crossing(&self, d: DVec3) -> bool {
         self.axis.dot(d).abs() > self.sin_half * d.length()
     }
+}
+
+/// Which control-point differences span a net's derivative along one
+/// direction (see [`CrossingCone`]).
+#[derive(Clone, Copy)]
+enum Generators {
+    /// Polynomial: consecutive points of each row (the hodograph).
+    Consecutive,
+    /// Rational with separable weights: every pair `i < k` within a row.
+    SameRow,
+    /// Rational: every pair `i < k`, from any two rows.
+    AnyRows,
+}
+
+/// The generators of the derivative along a direction with `along + 1`
+/// points, of nets with `across + 1` rows; `at(i, j)` is point `i` along
+/// row `j`.
+fn derivative_generators(
+    along: usize,
+    across: usize,
+    kind: Generators,
+    at: impl Fn(usize, usize) -> DVec3,
+) -> Vec<DVec3> {
+    let mut g = Vec::new();
+    match kind {
+        Generators::Consecutive => {
+            for j in 0..=across {
+                for i in 0..along {
+                    g.push(at(i + 1, j) - at(i, j));
+                }
+            }
+        }
+        Generators::SameRow | Generators::AnyRows => {
+            for i in 0..along {
+                for k in i + 1..=along {
+                    for j in 0..=across {
+                        if let Generators::SameRow = kind {
+                            g.push(at(k, j) - at(i, j));
+                        } else {
+                            for l in 0..=across {
+                                g.push(at(k, l) - at(i, j));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    g
 }
 
 /// Safety factor of [`SlabBox::single_crossing`], Eq. 13 as published: a flat
@@ -845,7 +861,7 @@ fn build_tree(
     if flat || !(can_u || can_v) {
         pieces.push(Piece {
             slab,
-            aabb: refined_aabb(&refined),
+            aabb: refined_aabb(&refined, sub.degree()),
             region: [bx.0, bx.1, bx.2, bx.3],
         });
         tree[me].end = pieces.len() as u16;
@@ -904,11 +920,20 @@ fn refined_points(p: &RationalBezierPatch, out: &mut Vec<DVec3>) {
     }
 }
 
+/// The box of the surface of `p` from its `REFINE × REFINE` refined nets:
+/// about 16 times tighter than the net's own box (the BVH uses it too).
+pub(crate) fn refined_bounds(p: &RationalBezierPatch) -> Aabb {
+    let mut refined = Vec::new();
+    refined_points(p, &mut refined);
+    refined_aabb(&refined, p.degree())
+}
+
 /// The box of a piece's surface from its refined nets' points, widened by
-/// the rounding of the division.
-fn refined_aabb(refined: &[DVec3]) -> Aabb {
+/// the rounding of the splits and the division (a few ulps per de Casteljau
+/// level).
+fn refined_aabb(refined: &[DVec3], (n, m): (usize, usize)) -> Aabb {
     let b = Aabb::from_points(refined.iter().copied());
-    let pad = DVec3::splat(8.0 * f64::EPSILON * b.max_abs());
+    let pad = DVec3::splat(4.0 * (n + m + 2) as f64 * f64::EPSILON * b.max_abs());
     Aabb {
         min: b.min - pad,
         max: b.max + pad,
