@@ -196,13 +196,7 @@ impl ExactAccel {
         // needs neither a seed nor a walk.
         let grid = &self.grids[p as usize];
         let seg = Ray { tmax, ..*ray };
-        if grid
-            .bounds()
-            .ray_interval(&seg, DVec3::ONE / ray.d)
-            .is_none()
-        {
-            return None;
-        }
+        grid.bounds().ray_interval(&seg, DVec3::ONE / ray.d)?;
         // A root Newton reached on this patch in this ray after crossing in
         // from a neighbour, else Newton from this patch's seed.
         let mut walk_end = tmax;
@@ -314,7 +308,7 @@ impl ExactAccel {
         frame: &RayFrame,
         opts: &NewtonOptions,
         ray: &Ray,
-    ) -> Option<(u32, PatchHit, u32, Option<(f64, f64)>)> {
+    ) -> Option<Handover> {
         if !(u.is_finite() && v.is_finite()) {
             return None;
         }
@@ -516,6 +510,10 @@ fn across_edge(uv: (f64, f64), from: u8, reversed: bool, to: u8) -> (f64, f64) {
         _ => (b, s),
     }
 }
+
+/// Newton carried across an edge: the patch it reached, its root there, the
+/// iterations, and the previous ray's root in that patch's parameters.
+type Handover = (u32, PatchHit, u32, Option<(f64, f64)>);
 
 /// Record this ray's root on patch `p` as a seed for the next ray.
 fn push_seed(ctx: &mut TraceContext, p: u32, h: &PatchHit, prev: Option<(f64, f64)>) {

@@ -185,7 +185,7 @@ impl CrossingCone {
             (false, true) => Generators::SameRow,
             (false, false) => Generators::AnyRows,
         };
-        let mut gu = derivative_generators(n, m, kind, |i, j| c(i, j));
+        let mut gu = derivative_generators(n, m, kind, c);
         let mut gv = derivative_generators(m, n, kind, |j, i| c(i, j));
         // A zero generator adds nothing to a positive combination.
         gu.retain(|a| *a != DVec3::ZERO);
