@@ -254,6 +254,15 @@ fn scene_vs_clip(name: &str, n: usize) -> (TraceStats, usize) {
             print_table1(&what, &st, hits);
             eprintln!("{what}: {seams} seam hits on a neighbouring patch");
             assert!(st.hybrid.newton_calls > 0, "{what}: Newton never ran");
+            // Traversal coherence: most rays start from what their
+            // predecessor hit, and mostly hit it again.
+            assert!(
+                st.lead_tests as f64 > 0.8 * st.rays as f64 && st.lead_kept * 2 > st.lead_tests,
+                "{what}: {} of {} rays tested their predecessor's hit first, {} kept it",
+                st.lead_tests,
+                st.rays,
+                st.lead_kept
+            );
             if first.is_none() {
                 first = Some((st, hits));
             }

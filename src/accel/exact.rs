@@ -558,18 +558,45 @@ impl ExactAccel {
             ) => Some((*p, h)),
             _ => None,
         };
-        let mut best = None;
-        self.bvh.traverse(ray, ray.tmax, |i, tmax| {
-            let h = match (self.prims[i], own) {
-                (Prim::Patch(p), Some((o, origin))) if p == o => {
-                    self.own_patch(p, origin, ray, tmax, Query::Closest, ctx)?
-                }
-                _ => self.test_prim(i, ray, tmax, Query::Closest, ctx)?,
-            };
-            best = Some(h);
+        // Coherence for the traversal as well (beyond the paper): the
+        // primitive the previous ray of the scanline hit is tested first, so
+        // the BVH walk starts with the ray already cut at that hit and skips
+        // what lies behind it. The answer is the same in any order.
+        let lead = if self.opts.method == Method::Hybrid {
+            ctx.prev_lead
+        } else {
+            None
+        };
+        let mut best: Option<(Hit, usize)> = None;
+        let test = |i: usize, tmax: f64, ctx: &mut TraceContext| match (self.prims[i], own) {
+            (Prim::Patch(p), Some((o, origin))) if p == o => {
+                self.own_patch(p, origin, ray, tmax, Query::Closest, ctx)
+            }
+            _ => self.test_prim(i, ray, tmax, Query::Closest, ctx),
+        };
+        let mut tmax = ray.tmax;
+        if let Some(l) = lead {
+            if let Some(h) = test(l as usize, tmax, ctx) {
+                tmax = h.t;
+                best = Some((h, l as usize));
+            }
+        }
+        self.bvh.traverse(ray, tmax, |i, tmax| {
+            if lead == Some(i as u32) {
+                return None;
+            }
+            let h = test(i, tmax, ctx)?;
+            best = Some((h, i));
             Some(h.t)
         });
-        best
+        ctx.cur_lead = best.map(|(_, i)| i as u32);
+        if lead.is_some() {
+            ctx.stats.lead_tests += 1;
+            if ctx.cur_lead == lead {
+                ctx.stats.lead_kept += 1;
+            }
+        }
+        best.map(|(h, _)| h)
     }
 }
 
@@ -578,7 +605,7 @@ impl Accelerator for ExactAccel {
         // A lone ray: no seeds in, none kept.
         ctx.start_scanline();
         let h = self.trace_closest(ray, None, ctx);
-        ctx.cur_seeds.clear();
+        ctx.start_scanline();
         h
     }
 
@@ -594,8 +621,7 @@ impl Accelerator for ExactAccel {
         ctx.start_scanline();
         for (r, h) in rays.iter().zip(hits.iter_mut()) {
             *h = self.trace_closest(r, None, ctx);
-            std::mem::swap(&mut ctx.prev_seeds, &mut ctx.cur_seeds);
-            ctx.cur_seeds.clear();
+            ctx.next_ray();
         }
         ctx.start_scanline();
     }
@@ -605,8 +631,7 @@ impl Accelerator for ExactAccel {
         // this one (the caller starts each scanline afresh); otherwise no
         // seeds at all.
         if self.opts.secondary_coherence && self.opts.method == Method::Hybrid {
-            std::mem::swap(&mut ctx.prev_seeds, &mut ctx.cur_seeds);
-            ctx.cur_seeds.clear();
+            ctx.next_ray();
         } else {
             ctx.start_scanline();
         }

@@ -97,6 +97,11 @@ pub struct TraceStats {
     /// Of those, how many needed no intersection test at all (Table 3's
     /// "Avoid/Call" numerator).
     pub self_avoided: u64,
+    /// Rays that tested the primitive the previous ray of their scanline hit
+    /// before walking the BVH (the hybrid's traversal coherence).
+    pub lead_tests: u64,
+    /// Of those, rays whose closest hit was on that primitive again.
+    pub lead_kept: u64,
 }
 
 /// The paper's Table 1 counters.
@@ -152,6 +157,8 @@ impl TraceStats {
         self.grid.add(&o.grid);
         self.self_calls += o.self_calls;
         self.self_avoided += o.self_avoided;
+        self.lead_tests += o.lead_tests;
+        self.lead_kept += o.lead_kept;
     }
 }
 
@@ -170,6 +177,11 @@ pub struct TraceContext {
     /// neighbour during the current ray, with the previous ray's root in
     /// that patch's parameters.
     pub(crate) handovers: Vec<(u32, crate::intersect::PatchHit, Option<(f64, f64)>)>,
+    /// The primitive (an index into the backend's list) the previous ray of
+    /// the scanline hit, tested first by the next ray.
+    pub(crate) prev_lead: Option<u32>,
+    /// The primitive the current ray hit.
+    pub(crate) cur_lead: Option<u32>,
 }
 
 impl TraceContext {
@@ -181,6 +193,15 @@ impl TraceContext {
     pub fn start_scanline(&mut self) {
         self.prev_seeds.clear();
         self.cur_seeds.clear();
+        self.prev_lead = None;
+        self.cur_lead = None;
+    }
+
+    /// What the current ray found becomes what the next ray starts from.
+    pub(crate) fn next_ray(&mut self) {
+        std::mem::swap(&mut self.prev_seeds, &mut self.cur_seeds);
+        self.cur_seeds.clear();
+        self.prev_lead = self.cur_lead.take();
     }
 }
 

@@ -483,6 +483,11 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
         "  failed: left patch {}, ill-conditioned {}, no convergence {}; converged across a shared edge {}",
         h.newton_left_domain, h.newton_ill_conditioned, h.newton_no_convergence, h.newton_handovers
     );
+    println!(
+        "  traversal: {:.1}% of rays tested their predecessor's primitive first; it stayed closest on {:.1}%",
+        100.0 * sh.lead_tests as f64 / sh.rays.max(1) as f64,
+        100.0 * sh.lead_kept as f64 / sh.rays.max(1) as f64
+    );
     println!();
     println!(
         "Table 2 (primary rays; patches bounded by their nets' min-max boxes, as in the paper)"
@@ -563,6 +568,7 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
                 "newton_calls": h.newton_calls, "newton_converged": h.newton_converged,
                 "conv_per_call": conv, "closest": h.closest, "not_closest": h.not_closest,
                 "avg_iterations": iters, "clip_hits": h.clip_hits,
+                "lead_tests": sh.lead_tests, "lead_kept": sh.lead_kept,
             },
             "table2": {
                 "hybrid": {"newton_points": h.newton_converged, "clip_points": sh.clip.hits, "seconds": mh, "setup_seconds": hybrid_setup, "hits": hh},
