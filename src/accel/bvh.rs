@@ -1,25 +1,42 @@
 //! A bounding volume hierarchy over primitive boxes (binned SAH build).
+//!
+//! Stored as pairs: each interior node holds the boxes of both its children
+//! side by side ([`AabbPair`]), so a ray tests the two with one set of
+//! two-lane operations and a node is one memory fetch.
 
-use crate::geometry::{Aabb, Ray};
+use crate::geometry::{Aabb, AabbPair, BoxRay, Ray};
 use glam::DVec3;
 
-/// A BVH node: interior nodes have `count == 0` and children at `first` and
-/// `first + 1`; leaves hold `count` primitives from `first` in
-/// [`Bvh::prim_order`].
+/// A child of an interior node: a leaf (`count > 0` primitives from `first`
+/// in [`Bvh::prim_order`]) or another interior node (`count == 0`, `first`
+/// its index).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct ChildRef {
+    first: u32,
+    count: u32,
+}
+
+/// An interior node: its two children and their boxes.
 #[derive(Clone, Copy, Debug)]
-pub struct BvhNode {
-    /// Bounds of everything below.
-    pub bounds: Aabb,
-    /// First child (interior) or first primitive slot (leaf).
-    pub first: u32,
-    /// Primitive count; 0 for an interior node.
-    pub count: u32,
+struct PairNode {
+    boxes: AabbPair,
+    child: [ChildRef; 2],
+}
+
+/// A node of the binary tree while it is built.
+#[derive(Clone, Copy, Debug)]
+struct BuildNode {
+    bounds: Aabb,
+    first: u32,
+    count: u32,
 }
 
 /// A bounding volume hierarchy over a set of primitive bounds.
 #[derive(Clone, Debug, Default)]
 pub struct Bvh {
-    nodes: Vec<BvhNode>,
+    nodes: Vec<PairNode>,
+    /// What the root is, and its box.
+    root: Option<(ChildRef, Aabb)>,
     order: Vec<u32>,
 }
 
@@ -42,22 +59,20 @@ impl Bvh {
     /// assert_eq!(seen, vec![3]);
     /// ```
     pub fn build(bounds: &[Aabb], max_leaf: usize, prim_cost: f64) -> Self {
-        let mut bvh = Bvh {
-            nodes: Vec::with_capacity(2 * bounds.len().max(1)),
-            order: (0..bounds.len() as u32).collect(),
-        };
+        let mut order: Vec<u32> = (0..bounds.len() as u32).collect();
+        let mut nodes: Vec<BuildNode> = Vec::with_capacity(2 * bounds.len().max(1));
         let centers: Vec<DVec3> = bounds.iter().map(|b| b.center()).collect();
-        bvh.nodes.push(BvhNode {
+        nodes.push(BuildNode {
             bounds: Aabb::EMPTY,
             first: 0,
             count: 0,
         });
         if bounds.is_empty() {
-            return bvh;
+            return Bvh::default();
         }
         let mut todo = vec![(0usize, 0usize, bounds.len())];
         while let Some((node, start, end)) = todo.pop() {
-            let slice = &mut bvh.order[start..end];
+            let slice = &mut order[start..end];
             let nb = slice
                 .iter()
                 .fold(Aabb::EMPTY, |b, &i| b.union(bounds[i as usize]));
@@ -65,13 +80,13 @@ impl Bvh {
                 .iter()
                 .fold(Aabb::EMPTY, |b, &i| b.including(centers[i as usize]));
             let count = end - start;
-            let leaf = BvhNode {
+            let leaf = BuildNode {
                 bounds: nb,
                 first: start as u32,
                 count: count as u32,
             };
             if count <= 1 {
-                bvh.nodes[node] = leaf;
+                nodes[node] = leaf;
                 continue;
             }
             // Binned SAH over the centroid box's longest axis.
@@ -140,14 +155,14 @@ impl Bvh {
                 // All centroids coincide: split the list in the middle.
                 _ if count > max_leaf => start + count / 2,
                 _ => {
-                    bvh.nodes[node] = leaf;
+                    nodes[node] = leaf;
                     continue;
                 }
             };
-            let first = bvh.nodes.len();
-            bvh.nodes.push(leaf);
-            bvh.nodes.push(leaf);
-            bvh.nodes[node] = BvhNode {
+            let first = nodes.len();
+            nodes.push(leaf);
+            nodes.push(leaf);
+            nodes[node] = BuildNode {
                 bounds: nb,
                 first: first as u32,
                 count: 0,
@@ -155,12 +170,55 @@ impl Bvh {
             todo.push((first, start, mid));
             todo.push((first + 1, mid, end));
         }
-        bvh
+        Self::paired(&nodes, order)
     }
 
-    /// Nodes, root first.
-    pub fn nodes(&self) -> &[BvhNode] {
-        &self.nodes
+    /// The pair layout of a built binary tree (root first, children of
+    /// interior node `n` at `nodes[n].first` and the slot after).
+    fn paired(nodes: &[BuildNode], order: Vec<u32>) -> Self {
+        // Interior build nodes, numbered in order, become pair nodes.
+        let mut index = vec![u32::MAX; nodes.len()];
+        let mut n_pairs = 0u32;
+        for (i, nd) in nodes.iter().enumerate() {
+            if nd.count == 0 {
+                index[i] = n_pairs;
+                n_pairs += 1;
+            }
+        }
+        let child_ref = |c: usize| {
+            if nodes[c].count > 0 {
+                ChildRef {
+                    first: nodes[c].first,
+                    count: nodes[c].count,
+                }
+            } else {
+                ChildRef {
+                    first: index[c],
+                    count: 0,
+                }
+            }
+        };
+        let pairs = nodes
+            .iter()
+            .filter(|nd| nd.count == 0)
+            .map(|nd| {
+                let (a, b) = (nd.first as usize, nd.first as usize + 1);
+                PairNode {
+                    boxes: AabbPair::new(&nodes[a].bounds, &nodes[b].bounds),
+                    child: [child_ref(a), child_ref(b)],
+                }
+            })
+            .collect();
+        Bvh {
+            nodes: pairs,
+            root: Some((child_ref(0), nodes[0].bounds)),
+            order,
+        }
+    }
+
+    /// Interior nodes (each holds its two children).
+    pub fn interior_count(&self) -> usize {
+        self.nodes.len()
     }
 
     /// Primitive indices in leaf order.
@@ -170,7 +228,9 @@ impl Bvh {
 
     /// Bytes of memory held.
     pub fn memory_bytes(&self) -> usize {
-        self.nodes.capacity() * std::mem::size_of::<BvhNode>() + self.order.capacity() * 4
+        std::mem::size_of::<Self>()
+            + self.nodes.capacity() * std::mem::size_of::<PairNode>()
+            + self.order.capacity() * 4
     }
 
     /// Visit, nearest box first, every primitive whose box the ray enters
@@ -207,100 +267,194 @@ impl Bvh {
         tmax: &mut f64,
         mut visit: impl FnMut(usize, &mut f64) -> bool,
     ) -> bool {
-        if self.order.is_empty() {
+        let Some((root, root_box)) = self.root else {
+            return false;
+        };
+        let br = BoxRay::new(ray);
+        let tmin = ray.tmin;
+        if br.interval(&root_box, tmin, *tmax).is_none() {
             return false;
         }
-        let inv_d = DVec3::ONE / ray.d;
-        let mut r = *ray;
-        let mut stack = [0u32; 64];
-        let mut sp = 0usize;
-        let mut node = 0usize;
-        r.tmax = *tmax;
-        if self.nodes[0].bounds.ray_interval(&r, inv_d).is_none() {
-            return false;
-        }
+        // Children still to visit, with the parameter where the ray enters
+        // their box: popped ones that a closer hit has moved past are dropped.
+        let mut stack = Stack::new();
+        let mut cur = root;
         loop {
-            let nd = self.nodes[node];
-            if nd.count > 0 {
-                for k in nd.first..nd.first + nd.count {
+            if cur.count > 0 {
+                for k in cur.first..cur.first + cur.count {
                     if visit(self.order[k as usize] as usize, tmax) {
                         return true;
                     }
                 }
-                r.tmax = *tmax;
             } else {
-                let (a, b) = (nd.first as usize, nd.first as usize + 1);
-                let ia = self.nodes[a].bounds.ray_interval(&r, inv_d);
-                let ib = self.nodes[b].bounds.ray_interval(&r, inv_d);
-                match (ia, ib) {
-                    (Some(x), Some(y)) => {
-                        let (near, far) = if x.0 <= y.0 { (a, b) } else { (b, a) };
-                        if sp < stack.len() {
-                            stack[sp] = far as u32;
-                            sp += 1;
-                            node = near;
-                            continue;
-                        }
-                        // Stack full (degenerate tree): recurse instead.
-                        if self.walk_from(far, &mut r, inv_d, tmax, &mut visit) {
-                            return true;
-                        }
-                        node = near;
+                let nd = &self.nodes[cur.first as usize];
+                let (a, z) = br.interval_pair(&nd.boxes, tmin, *tmax);
+                match (a[0] <= z[0], a[1] <= z[1]) {
+                    (true, true) => {
+                        // Nearer child first; the other waits.
+                        let (near, far) = if a[0] <= a[1] { (0, 1) } else { (1, 0) };
+                        stack.push(nd.child[far], a[far]);
+                        cur = nd.child[near];
                         continue;
                     }
-                    (Some(_), None) => {
-                        node = a;
+                    (true, false) => {
+                        cur = nd.child[0];
                         continue;
                     }
-                    (None, Some(_)) => {
-                        node = b;
+                    (false, true) => {
+                        cur = nd.child[1];
                         continue;
                     }
-                    (None, None) => {}
+                    (false, false) => {}
                 }
             }
-            // Pop the next node still in front of the current tmax.
+            // Pop the next child the ray still enters before tmax (with the
+            // same few-ulp allowance as the box test).
             loop {
-                if sp == 0 {
+                let Some((c, entry)) = stack.pop() else {
                     return false;
-                }
-                sp -= 1;
-                let c = stack[sp] as usize;
-                if self.nodes[c].bounds.ray_interval(&r, inv_d).is_some() {
-                    node = c;
+                };
+                if entry <= *tmax + 4.0 * f64::EPSILON * tmax.abs() {
+                    cur = c;
                     break;
                 }
             }
         }
     }
+}
 
-    fn walk_from(
-        &self,
-        start: usize,
-        r: &mut Ray,
-        inv_d: DVec3,
-        tmax: &mut f64,
-        visit: &mut impl FnMut(usize, &mut f64) -> bool,
-    ) -> bool {
-        let mut todo = vec![start];
-        while let Some(n) = todo.pop() {
-            let nd = self.nodes[n];
-            r.tmax = *tmax;
-            if nd.bounds.ray_interval(r, inv_d).is_none() {
-                continue;
-            }
-            if nd.count > 0 {
-                for k in nd.first..nd.first + nd.count {
-                    if visit(self.order[k as usize] as usize, tmax) {
-                        return true;
-                    }
+/// The traversal stack: 32 entries in place (deep enough for any balanced
+/// tree of fewer than 2^32 leaves; cheap to set up per ray), spilling to the
+/// heap for degenerate trees.
+struct Stack {
+    inline: [(ChildRef, f64); 32],
+    len: usize,
+    spill: Vec<(ChildRef, f64)>,
+}
+
+impl Stack {
+    #[inline]
+    fn new() -> Self {
+        Stack {
+            inline: [(ChildRef { first: 0, count: 0 }, 0.0); 32],
+            len: 0,
+            spill: Vec::new(),
+        }
+    }
+
+    #[inline]
+    fn push(&mut self, c: ChildRef, entry: f64) {
+        if self.len < self.inline.len() {
+            self.inline[self.len] = (c, entry);
+            self.len += 1;
+        } else {
+            self.spill.push((c, entry));
+        }
+    }
+
+    #[inline]
+    fn pop(&mut self) -> Option<(ChildRef, f64)> {
+        if let Some(x) = self.spill.pop() {
+            return Some(x);
+        }
+        if self.len == 0 {
+            return None;
+        }
+        self.len -= 1;
+        Some(self.inline[self.len])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A small deterministic generator (no test may depend on a seed it
+    /// cannot show).
+    struct Lcg(u64);
+    impl Lcg {
+        fn next(&mut self) -> f64 {
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (self.0 >> 11) as f64 / (1u64 << 53) as f64
+        }
+        fn vec(&mut self, s: f64) -> DVec3 {
+            DVec3::new(self.next(), self.next(), self.next()) * s
+        }
+    }
+
+    fn boxes(rng: &mut Lcg, n: usize) -> Vec<Aabb> {
+        (0..n)
+            .map(|_| {
+                let c = rng.vec(10.0);
+                let h = rng.vec(0.8) + DVec3::splat(0.01);
+                Aabb::from_points([c - h, c + h])
+            })
+            .collect()
+    }
+
+    #[test]
+    fn traversal_visits_exactly_the_boxes_the_ray_enters() {
+        let mut rng = Lcg(7);
+        for n in [1, 2, 3, 17, 200] {
+            let bs = boxes(&mut rng, n);
+            let bvh = Bvh::build(&bs, 2, 4.0);
+            for _ in 0..300 {
+                let o = rng.vec(14.0) - DVec3::splat(2.0);
+                let mut d = rng.vec(2.0) - DVec3::ONE;
+                // Axis-parallel rays too: infinities in 1/d.
+                if rng.next() < 0.2 {
+                    d.x = 0.0;
                 }
-            } else {
-                todo.push(nd.first as usize);
-                todo.push(nd.first as usize + 1);
+                let ray = Ray::new(o, d);
+                let mut seen = vec![];
+                bvh.traverse(&ray, f64::INFINITY, |i, _| {
+                    seen.push(i);
+                    None
+                });
+                seen.sort();
+                let inv = DVec3::ONE / ray.d;
+                let want: Vec<usize> = (0..n)
+                    .filter(|&i| bs[i].ray_interval(&ray, inv).is_some())
+                    .collect();
+                assert_eq!(seen, want, "n = {n}, ray {ray:?}");
             }
         }
-        r.tmax = *tmax;
-        false
+    }
+
+    #[test]
+    fn nearest_first_with_shortening_finds_the_nearest_entry() {
+        // Each primitive "hits" where the ray enters its box: the closest hit
+        // through the BVH must be the brute-force minimum.
+        let mut rng = Lcg(11);
+        let bs = boxes(&mut rng, 300);
+        let bvh = Bvh::build(&bs, 2, 4.0);
+        for _ in 0..500 {
+            let ray = Ray::new(rng.vec(14.0) - DVec3::splat(2.0), rng.vec(2.0) - DVec3::ONE);
+            let inv = DVec3::ONE / ray.d;
+            let entry = |i: usize| bs[i].ray_interval(&ray, inv).map(|(a, _)| a);
+            let got = bvh.traverse(&ray, f64::INFINITY, |i, tmax| {
+                entry(i).filter(|&t| t < tmax)
+            });
+            let want = (0..bs.len())
+                .filter_map(entry)
+                .fold(f64::INFINITY, f64::min);
+            assert_eq!(got, want);
+            assert_eq!(bvh.any(&ray, |i| entry(i).is_some()), want.is_finite());
+        }
+    }
+
+    #[test]
+    fn stack_spills_in_order() {
+        let mut st = Stack::new();
+        for i in 0..100u32 {
+            st.push(ChildRef { first: i, count: 0 }, i as f64);
+        }
+        for i in (0..100u32).rev() {
+            assert_eq!(st.pop().map(|(c, t)| (c.first, t)), Some((i, i as f64)));
+        }
+        assert!(st.pop().is_none());
     }
 }

@@ -9,7 +9,7 @@ mod embree_sys;
 mod exact;
 pub mod obstruction;
 
-pub use bvh::{Bvh, BvhNode};
+pub use bvh::Bvh;
 pub use exact::{ExactAccel, ExactOptions, Method};
 
 #[cfg(feature = "embree")]

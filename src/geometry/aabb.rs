@@ -131,6 +131,128 @@ impl Aabb {
     }
 }
 
+/// A ray prepared for many box tests: its origin, reciprocal direction and,
+/// per axis, which face it enters by (Williams et al.'s sign trick). A test is
+/// then six subtract-multiplies with no per-axis min and max, the inner loop
+/// of every BVH walk.
+///
+/// ```
+/// use glam::DVec3;
+/// use patchtrace::geometry::{Aabb, BoxRay, Ray};
+/// let b = Aabb::from_points([DVec3::ZERO, DVec3::ONE]);
+/// let ray = Ray::new(DVec3::new(0.5, 0.5, -1.0), DVec3::Z);
+/// let (t0, t1) = BoxRay::new(&ray).interval(&b, 0.0, f64::INFINITY).unwrap();
+/// assert!((t0 - 1.0).abs() < 1e-12 && (t1 - 2.0).abs() < 1e-12);
+/// ```
+#[derive(Clone, Copy, Debug)]
+pub struct BoxRay {
+    o: DVec3,
+    inv_d: DVec3,
+    neg: [bool; 3],
+}
+
+impl BoxRay {
+    /// Prepare `ray` (its `tmin`/`tmax` are not used: see
+    /// [`BoxRay::interval`]).
+    #[inline]
+    pub fn new(ray: &Ray) -> Self {
+        let inv_d = DVec3::ONE / ray.d;
+        BoxRay {
+            o: ray.o,
+            inv_d,
+            // The sign of 1/d, so a zero component of either sign enters
+            // by the face its infinity points away from.
+            neg: [
+                inv_d.x.is_sign_negative(),
+                inv_d.y.is_sign_negative(),
+                inv_d.z.is_sign_negative(),
+            ],
+        }
+    }
+
+    /// The part of `(t0, t1)` the ray spends inside `b`, widened by a few
+    /// ulps like [`Aabb::ray_interval`], or `None` when it misses.
+    #[inline(always)]
+    pub fn interval(&self, b: &Aabb, t0: f64, t1: f64) -> Option<(f64, f64)> {
+        let pick = |neg: bool, lo: f64, hi: f64| if neg { (hi, lo) } else { (lo, hi) };
+        let (nx, fx) = pick(self.neg[0], b.min.x, b.max.x);
+        let (ny, fy) = pick(self.neg[1], b.min.y, b.max.y);
+        let (nz, fz) = pick(self.neg[2], b.min.z, b.max.z);
+        // NaN (0 · ∞: the origin on a face plane of a parallel ray) is
+        // ignored by max_num/min_num, so it never shrinks the interval.
+        let a = max_num(
+            max_num(
+                max_num(t0, (nx - self.o.x) * self.inv_d.x),
+                (ny - self.o.y) * self.inv_d.y,
+            ),
+            (nz - self.o.z) * self.inv_d.z,
+        );
+        let z = min_num(
+            min_num(
+                min_num(t1, (fx - self.o.x) * self.inv_d.x),
+                (fy - self.o.y) * self.inv_d.y,
+            ),
+            (fz - self.o.z) * self.inv_d.z,
+        );
+        let z = z + 4.0 * f64::EPSILON * z.abs();
+        if a <= z {
+            Some((a, z))
+        } else {
+            None
+        }
+    }
+}
+
+/// Two boxes side by side, laid out so one ray tests both at once (two SIMD
+/// lanes on any x86-64): the children of a BVH node. `c[axis][0]` holds the
+/// two minima on that axis, `c[axis][1]` the two maxima.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AabbPair {
+    c: [[[f64; 2]; 2]; 3],
+}
+
+impl AabbPair {
+    /// The pair `(a, b)`.
+    pub fn new(a: &Aabb, b: &Aabb) -> Self {
+        let axis = |k: usize| [[a.min[k], b.min[k]], [a.max[k], b.max[k]]];
+        AabbPair {
+            c: [axis(0), axis(1), axis(2)],
+        }
+    }
+
+    /// Box `j` (0 or 1) of the pair.
+    ///
+    /// # Panics
+    /// If `j > 1`.
+    pub fn get(&self, j: usize) -> Aabb {
+        Aabb {
+            min: DVec3::new(self.c[0][0][j], self.c[1][0][j], self.c[2][0][j]),
+            max: DVec3::new(self.c[0][1][j], self.c[1][1][j], self.c[2][1][j]),
+        }
+    }
+}
+
+impl BoxRay {
+    /// [`BoxRay::interval`] for both boxes of a pair: the entry and exit
+    /// parameters of each; box `j` is entered when `entry[j] <= exit[j]`.
+    #[inline(always)]
+    pub fn interval_pair(&self, p: &AabbPair, t0: f64, t1: f64) -> ([f64; 2], [f64; 2]) {
+        let (mut a, mut z) = ([t0; 2], [t1; 2]);
+        for k in 0..3 {
+            let near = &p.c[k][self.neg[k] as usize];
+            let far = &p.c[k][(!self.neg[k]) as usize];
+            for j in 0..2 {
+                a[j] = max_num(a[j], (near[j] - self.o[k]) * self.inv_d[k]);
+                z[j] = min_num(z[j], (far[j] - self.o[k]) * self.inv_d[k]);
+            }
+        }
+        for zj in &mut z {
+            *zj += 4.0 * f64::EPSILON * zj.abs();
+        }
+        (a, z)
+    }
+}
+
 /// `max(acc, x)` that keeps `acc` when `x` is NaN: one `maxsd`, where
 /// `f64::max` needs a NaN fix-up around it (this is the hot path of every
 /// box test).

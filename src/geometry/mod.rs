@@ -3,5 +3,5 @@
 mod aabb;
 mod ray;
 
-pub use aabb::Aabb;
+pub use aabb::{Aabb, AabbPair, BoxRay};
 pub use ray::Ray;
