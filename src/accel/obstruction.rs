@@ -25,7 +25,7 @@
 //! grid's corner so they keep the patch's own precision, dyadic parameter
 //! boxes as bytes, tree nodes of 24 bytes, voxel lists of `u16`.
 
-use crate::geometry::{Aabb, Ray};
+use crate::geometry::{Aabb, BoxRay, Ray};
 use crate::intersect::{clip_patch_region, ClipScratch, ClipStats, PatchHit, Query};
 use crate::surface::{restrict_strided, RationalBezierPatch};
 use glam::DVec3;
@@ -485,6 +485,7 @@ pub struct ObstructionGrid {
     bounds: Aabb,
     dims: [usize; 3],
     cell: DVec3,
+    inv_cell: DVec3,
     cell_start: Vec<u32>,
     cell_items: Vec<u16>,
 }
@@ -560,6 +561,7 @@ impl ObstructionGrid {
             bounds,
             dims,
             cell,
+            inv_cell: DVec3::ONE / cell,
             cell_start: counts,
             cell_items: items,
         }
@@ -685,23 +687,20 @@ impl ObstructionGrid {
             // The ray crosses the whole patch once: at the known root.
             return None;
         }
-        let inv_d = DVec3::ONE / ray.d;
-        let r = Ray {
-            tmin: t0,
-            tmax: t1,
-            ..*ray
-        };
-        let (ta, tb) = self.bounds.ray_interval(&r, inv_d)?;
+        let br = BoxRay::new(ray);
+        let (ta, tb) = br.interval(&self.bounds, t0, t1)?;
+        let inv_d = br.inv_d();
         let o_rel = ray.o - self.bounds.min;
         // Voxel walk (Amanatides–Woo) from the entry point.
-        let p = ray.at(ta);
+        let p = ray.at(ta) - self.bounds.min;
         let mut idx = [0usize; 3];
         let mut step = [0isize; 3];
         let mut next = [f64::INFINITY; 3];
         let mut delta = [f64::INFINITY; 3];
         for k in 0..3 {
-            let x = ((p[k] - self.bounds.min[k]) / self.cell[k]).floor();
-            idx[k] = (x.max(0.0) as usize).min(self.dims[k] - 1);
+            // Truncation is the floor here (clamped at 0 first), and no
+            // libm call on baseline x86-64.
+            idx[k] = ((p[k] * self.inv_cell[k]).max(0.0) as usize).min(self.dims[k] - 1);
             if ray.d[k] > 0.0 {
                 step[k] = 1;
                 let edge = self.bounds.min[k] + (idx[k] + 1) as f64 * self.cell[k];
@@ -716,8 +715,7 @@ impl ObstructionGrid {
         }
         let mut best: Option<PatchHit> = None;
         let mut tmax = t1;
-        let mut tested: [u16; 48] = [u16::MAX; 48];
-        let mut ntested = 0usize;
+        let mut tested = Mailbox::new();
         loop {
             counters.voxels += 1;
             let c = (idx[2] * self.dims[1] + idx[1]) * self.dims[0] + idx[0];
@@ -726,13 +724,9 @@ impl ObstructionGrid {
                 &self.cell_items[self.cell_start[c] as usize..self.cell_start[c + 1] as usize];
             for &s in items {
                 let si = s as usize;
-                if (skip_lo..skip_hi).contains(&si) || tested[..ntested.min(48)].contains(&s) {
+                if (skip_lo..skip_hi).contains(&si) || !tested.first_visit(s) {
                     continue;
                 }
-                if ntested < 48 {
-                    tested[ntested] = s;
-                }
-                ntested += 1;
                 counters.slab_tests += 1;
                 let sub = &self.subs[si];
                 if sub.slab.ray_interval(o_rel, ray.d, t0, tmax).is_none() {
@@ -784,6 +778,41 @@ impl ObstructionGrid {
             next[k] += delta[k];
         }
         best
+    }
+}
+
+/// Which sub-patches a walk has tested already (a piece spans several
+/// voxels): a bit each for the first 256, a short list beyond (those are
+/// rare: a grid holds 4096 pieces at most, and a ray meets few).
+struct Mailbox {
+    bits: [u64; 4],
+    more: Vec<u16>,
+}
+
+impl Mailbox {
+    #[inline]
+    fn new() -> Self {
+        Mailbox {
+            bits: [0; 4],
+            more: Vec::new(),
+        }
+    }
+
+    /// Mark `s`; whether it was unmarked.
+    #[inline]
+    fn first_visit(&mut self, s: u16) -> bool {
+        let i = s as usize;
+        if i < 256 {
+            let (w, b) = (i / 64, 1u64 << (i % 64));
+            let fresh = self.bits[w] & b == 0;
+            self.bits[w] |= b;
+            fresh
+        } else if self.more.contains(&s) {
+            false
+        } else {
+            self.more.push(s);
+            true
+        }
     }
 }
 

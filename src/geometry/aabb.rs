@@ -170,6 +170,12 @@ impl BoxRay {
         }
     }
 
+    /// `1 / d` per component.
+    #[inline]
+    pub fn inv_d(&self) -> DVec3 {
+        self.inv_d
+    }
+
     /// The part of `(t0, t1)` the ray spends inside `b`, widened by a few
     /// ulps like [`Aabb::ray_interval`], or `None` when it misses.
     #[inline(always)]
