@@ -25,7 +25,7 @@
 //! grid's corner so they keep the patch's own precision, dyadic parameter
 //! boxes as bytes, tree nodes of 24 bytes, voxel lists of `u16`.
 
-use crate::geometry::{Aabb, BoxRay, Ray};
+use crate::geometry::{max_num, min_num, Aabb, BoxRay, Ray};
 use crate::intersect::{clip_patch_region, ClipScratch, ClipStats, PatchHit, Query};
 use crate::surface::{restrict_strided, RationalBezierPatch};
 use glam::DVec3;
@@ -368,13 +368,39 @@ impl StoredSlab {
 
     /// Eq. 11–12 for a ray whose origin relative to the grid's corner is
     /// `o_rel`: the interval of `t` inside the box, within `(t0, t1)`.
-    #[inline]
+    ///
+    /// The same arithmetic as [`slab_interval`], written out so the three
+    /// axes' products and divisions are independent and overlap: this is the
+    /// inner loop of every grid walk.
+    #[inline(always)]
     fn ray_interval(&self, o_rel: DVec3, d: DVec3, t0: f64, t1: f64) -> Option<(f64, f64)> {
-        let n = self
-            .n
-            .map(|v| DVec3::new(v[0] as f64, v[1] as f64, v[2] as f64));
-        let (lo, hi) = (self.lo.map(f64::from), self.hi.map(f64::from));
-        slab_interval(&n, &lo, &hi, o_rel, d, t0, t1)
+        let axis = |k: usize| {
+            let n = self.n[k];
+            let (x, y, z) = (n[0] as f64, n[1] as f64, n[2] as f64);
+            let num = x * o_rel.x + y * o_rel.y + z * o_rel.z;
+            let den = x * d.x + y * d.y + z * d.z;
+            (self.lo[k] as f64 - num, self.hi[k] as f64 - num, den)
+        };
+        let (l0, h0, d0) = axis(0);
+        let (l1, h1, d1) = axis(1);
+        let (l2, h2, d2) = axis(2);
+        let (mut a, mut b) = (t0, t1);
+        for (l, h, den) in [(l0, h0, d0), (l1, h1, d1), (l2, h2, d2)] {
+            if den == 0.0 {
+                // Parallel to this pair of faces: inside or never.
+                if l > 0.0 || h < 0.0 {
+                    return None;
+                }
+                continue;
+            }
+            let inv = 1.0 / den;
+            let (x, y) = (l * inv, h * inv);
+            let (x, y) = if x <= y { (x, y) } else { (y, x) };
+            let pad = 4.0 * f64::EPSILON * (x.abs().max(y.abs()));
+            a = max_num(a, x - pad);
+            b = min_num(b, y + pad);
+        }
+        (a <= b).then_some((a, b))
     }
 }
 
@@ -998,4 +1024,96 @@ fn row_deviations(p: &RationalBezierPatch) -> (f64, f64) {
         }
     }
     (du, dv)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::{load_scene, LoadOptions};
+    use std::path::Path;
+
+    /// A small deterministic generator.
+    struct Lcg(u64);
+    impl Lcg {
+        fn next(&mut self) -> f64 {
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (self.0 >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    fn patches(scene: &str) -> Vec<RationalBezierPatch> {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("scenes")
+            .join(scene);
+        let s = load_scene(&path, &LoadOptions::default()).unwrap();
+        s.patches.into_iter().map(|p| p.patch).collect()
+    }
+
+    /// Every surface point of a sub-patch lies in its stored (f32) slab box:
+    /// a ray through the point, in any direction, spends the point's `t`
+    /// inside the box; and the walk from the grid finds the sub-patch's root
+    /// for such a ray.
+    #[test]
+    fn stored_slab_boxes_hold_their_surface() {
+        let mut rng = Lcg(3);
+        for name in ["teapot.gltf", "rings.gltf"] {
+            let ps = patches(name);
+            for p in ps.iter().step_by(if name == "rings.gltf" { 9 } else { 1 }) {
+                let grid = ObstructionGrid::build(p);
+                let o_ref = grid.bounds.min;
+                for (i, sub) in grid.subs.iter().enumerate() {
+                    let (u0, u1, v0, v1) = sub.region();
+                    for _ in 0..6 {
+                        let u = u0 + (u1 - u0) * rng.next();
+                        let v = v0 + (v1 - v0) * rng.next();
+                        let x = p.eval(u, v);
+                        let d = DVec3::new(rng.next() - 0.5, rng.next() - 0.5, rng.next() - 0.5);
+                        let o = x - 3.0 * grid.bounds.diagonal() * d;
+                        // The point is at t = 3 · diagonal.
+                        let t = 3.0 * grid.bounds.diagonal();
+                        let hit = sub.slab.ray_interval(o - o_ref, d, 0.0, f64::INFINITY);
+                        let (a, b) = hit.unwrap_or_else(|| {
+                            panic!("{name}: ray through sub-patch {i} at ({u}, {v}) misses its box")
+                        });
+                        let slack = 1e-9 * t;
+                        assert!(
+                            a <= t + slack && t - slack <= b,
+                            "{name}: sub {i}: t {t} not in [{a}, {b}]"
+                        );
+                        // Same arithmetic as the reference slab routine.
+                        let n = sub
+                            .slab
+                            .n
+                            .map(|v| DVec3::new(v[0] as f64, v[1] as f64, v[2] as f64));
+                        let (lo, hi) = (sub.slab.lo.map(f64::from), sub.slab.hi.map(f64::from));
+                        assert_eq!(
+                            hit,
+                            slab_interval(&n, &lo, &hi, o - o_ref, d, 0.0, f64::INFINITY)
+                        );
+                        // The walk finds a root no farther than the point.
+                        let ray = Ray::new(o, d);
+                        let end = t * (1.0 + 1e-7);
+                        let found = grid.closest_on_segment(
+                            p,
+                            &ray,
+                            0.0,
+                            end,
+                            None,
+                            1e-10,
+                            &mut ClipScratch::default(),
+                            &mut ClipStats::default(),
+                            &mut GridCounters::default(),
+                        );
+                        assert!(
+                            found.is_some_and(|h| h.t <= end),
+                            "{name}: the walk missed sub-patch {i}'s point at ({u}, {v})"
+                        );
+                    }
+                }
+            }
+        }
+    }
 }

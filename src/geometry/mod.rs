@@ -3,5 +3,6 @@
 mod aabb;
 mod ray;
 
+pub(crate) use aabb::{max_num, min_num};
 pub use aabb::{Aabb, AabbPair, BoxRay};
 pub use ray::Ray;
