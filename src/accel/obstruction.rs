@@ -394,9 +394,10 @@ impl StoredSlab {
                 continue;
             }
             let inv = 1.0 / den;
-            let (x, y) = (l * inv, h * inv);
-            let (x, y) = if x <= y { (x, y) } else { (y, x) };
-            let pad = 4.0 * f64::EPSILON * (x.abs().max(y.abs()));
+            let (p, q) = (l * inv, h * inv);
+            let (x, y) = (min_num(p, q), max_num(p, q));
+            // max(|x|, |y|) for x ≤ y (a NaN only widens the interval).
+            let pad = 4.0 * f64::EPSILON * max_num(-x, y);
             a = max_num(a, x - pad);
             b = min_num(b, y + pad);
         }
@@ -727,16 +728,14 @@ impl ObstructionGrid {
             // Truncation is the floor here (clamped at 0 first), and no
             // libm call on baseline x86-64.
             idx[k] = ((p[k] * self.inv_cell[k]).max(0.0) as usize).min(self.dims[k] - 1);
-            if ray.d[k] > 0.0 {
-                step[k] = 1;
-                let edge = self.bounds.min[k] + (idx[k] + 1) as f64 * self.cell[k];
+            // The next voxel boundary ahead, without branches on the sign
+            // (they mispredict); a ray parallel to the axis never crosses.
+            let up = ray.d[k] > 0.0;
+            step[k] = if up { 1 } else { -1 };
+            let edge = self.bounds.min[k] + (idx[k] + up as usize) as f64 * self.cell[k];
+            if ray.d[k] != 0.0 {
                 next[k] = (edge - ray.o[k]) * inv_d[k];
-                delta[k] = self.cell[k] * inv_d[k];
-            } else if ray.d[k] < 0.0 {
-                step[k] = -1;
-                let edge = self.bounds.min[k] + idx[k] as f64 * self.cell[k];
-                next[k] = (edge - ray.o[k]) * inv_d[k];
-                delta[k] = -self.cell[k] * inv_d[k];
+                delta[k] = self.cell[k] * inv_d[k].abs();
             }
         }
         let mut best: Option<PatchHit> = None;
