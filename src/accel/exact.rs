@@ -165,6 +165,7 @@ impl ExactAccel {
         &self.patches
     }
 
+    #[inline(always)]
     fn tri(&self, mesh: u32, tri: u32) -> (DVec3, DVec3, DVec3) {
         let m = &self.meshes[mesh as usize];
         let t = m.triangles[tri as usize];
