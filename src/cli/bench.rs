@@ -39,7 +39,8 @@ pub struct BenchArgs {
     /// Let the scene reference files outside its folder.
     #[arg(long)]
     pub allow_external_files: bool,
-    /// Time only the hybrid (for profiling); tables then omit clipping.
+    /// Time only the hybrid (for profiling), with both kinds of patch boxes
+    /// unless `--tight false`; tables then omit clipping.
     #[arg(long)]
     pub hybrid_only: bool,
     /// Also time both methods with tight patch boxes (the renderer's
@@ -444,17 +445,19 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
             tc.push(t1);
             th.push(t2);
             (sc, sh, hc, hh) = (s1, s2, n1, n2);
-            if !a.hybrid_only && a.tight {
-                tct.push(pass(&clip_tight, &lines).0);
+            if a.tight {
+                if !a.hybrid_only {
+                    tct.push(pass(&clip_tight, &lines).0);
+                }
                 tht.push(pass(&hybrid_tight, &lines).0);
             }
         }
     });
     let (mc, mh) = (median(&mut tc), median(&mut th));
-    let (mct, mht) = if a.hybrid_only || !a.tight {
-        (f64::NAN, f64::NAN)
-    } else {
-        (median(&mut tct), median(&mut tht))
+    let (mct, mht) = match (a.tight, a.hybrid_only) {
+        (false, _) => (f64::NAN, f64::NAN),
+        (true, true) => (f64::NAN, median(&mut tht)),
+        (true, false) => (median(&mut tct), median(&mut tht)),
     };
     let rays = a.width * a.height;
     let h = &sh.hybrid;
@@ -508,6 +511,13 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
         rays as f64 / mc / 1e6
     );
     println!("  speed-up      {:>10.2}x", mc / mh);
+    if a.tight && a.hybrid_only {
+        println!(
+            "  with tight patch boxes (the renderer's default): hybrid {:.4} s ({:.2} Mrays/s)",
+            mht,
+            rays as f64 / mht / 1e6
+        );
+    }
     if a.tight && !a.hybrid_only {
         println!(
         "  with tight patch boxes (the renderer's default) for both: hybrid {:.4} s ({:.2} Mrays/s), clipping {:.4} s, speed-up {:.2}x",

@@ -26,7 +26,7 @@
 
 use super::frame::RayFrame;
 use super::PatchHit;
-use crate::geometry::Ray;
+use crate::geometry::{max_num, min_num, Ray};
 use crate::surface::{
     restrict_strided, split_strided, BernsteinBasis, RationalBezierPatch, MAX_ORDER,
 };
@@ -160,10 +160,10 @@ pub fn clip_patch_region(
     let (mut lo, mut hi) = (DVec4::splat(f64::INFINITY), DVec4::splat(f64::NEG_INFINITY));
     for h in patch.homogeneous_points() {
         let q = frame.project(*h);
-        reach = reach.max((h.truncate() / h.w).length() + olen);
+        reach = max_num(reach, (h.truncate() / h.w).length() + olen);
         let e = euclid(q);
-        lo = lo.min(e);
-        hi = hi.max(e);
+        lo = min4(lo, e);
+        hi = max4(hi, e);
         scratch.root.push(q);
     }
     let (u0, u1, v0, v1) = region;
@@ -386,12 +386,12 @@ impl NetBounds {
             pos1 |= x >= -eta;
             neg2 |= y <= eta;
             pos2 |= y >= -eta;
-            tmin = tmin.min(t);
-            tmax = tmax.max(t);
-            lo1 = lo1.min(x);
-            hi1 = hi1.max(x);
-            lo2 = lo2.min(y);
-            hi2 = hi2.max(y);
+            tmin = min_num(tmin, t);
+            tmax = max_num(tmax, t);
+            lo1 = min_num(lo1, x);
+            hi1 = max_num(hi1, x);
+            lo2 = min_num(lo2, y);
+            hi2 = max_num(hi2, y);
         }
         NetBounds {
             neg1,
@@ -409,6 +409,29 @@ impl NetBounds {
     fn contains_origin(&self) -> bool {
         self.neg1 && self.pos1 && self.neg2 && self.pos2
     }
+}
+
+/// Per-component minimum that ignores a NaN in `x`, like `f64::min` (the
+/// accumulators here are never NaN) but a single `minsd` per lane.
+#[inline(always)]
+fn min4(acc: DVec4, x: DVec4) -> DVec4 {
+    DVec4::new(
+        min_num(acc.x, x.x),
+        min_num(acc.y, x.y),
+        min_num(acc.z, x.z),
+        min_num(acc.w, x.w),
+    )
+}
+
+/// Per-component maximum; see [`min4`].
+#[inline(always)]
+fn max4(acc: DVec4, x: DVec4) -> DVec4 {
+    DVec4::new(
+        max_num(acc.x, x.x),
+        max_num(acc.y, x.y),
+        max_num(acc.z, x.z),
+        max_num(acc.w, x.w),
+    )
 }
 
 #[inline]
@@ -474,8 +497,8 @@ fn clip_interval(net: &[DVec4], n: usize, m: usize, dir: Dir, eta: f64) -> Optio
             };
             let d = normal.x * q.x + normal.y * q.y;
             let slack = 2.0 * eta * q.w;
-            a = a.min(d - slack);
-            b = b.max(d + slack);
+            a = min_num(a, d - slack);
+            b = max_num(b, d + slack);
         }
         lo[c] = a;
         hi[c] = b;
@@ -492,15 +515,15 @@ fn hull_zero_interval(lo: &[f64], hi: &[f64]) -> Option<(f64, f64)> {
     let (mut a, mut b) = (f64::INFINITY, f64::NEG_INFINITY);
     for i in 0..=k {
         if lo[i] <= 0.0 && hi[i] >= 0.0 {
-            a = a.min(x(i));
-            b = b.max(x(i));
+            a = min_num(a, x(i));
+            b = max_num(b, x(i));
         }
     }
     let mut cross = |x0: f64, y0: f64, x1: f64, y1: f64| {
         if (y0 < 0.0 && y1 > 0.0) || (y0 > 0.0 && y1 < 0.0) {
             let xc = x0 + (x1 - x0) * (y0 / (y0 - y1));
-            a = a.min(xc);
-            b = b.max(xc);
+            a = min_num(a, xc);
+            b = max_num(b, xc);
         }
     };
     for i in 0..=k {
