@@ -273,18 +273,26 @@ impl RationalBezierPatch {
         let (bu, du) = BernsteinBasis::values_and_derivatives_fixed::<OU>(u);
         let (bv, dv) = BernsteinBasis::values_and_derivatives_fixed::<OV>(v);
         let pts = &self.pts[..OU * OV];
-        let (mut h, mut hu, mut hv) = (DVec4::ZERO, DVec4::ZERO, DVec4::ZERO);
+        // Lanes as plain arrays, so the sums vectorise (two lanes at a time
+        // on any x86-64); the same products and sums, in the same order.
+        let (mut h, mut hu, mut hv) = ([0.0f64; 4], [0.0f64; 4], [0.0f64; 4]);
         for j in 0..OV {
             let row = &pts[j * OU..(j + 1) * OU];
-            let (mut r0, mut r1) = (DVec4::ZERO, DVec4::ZERO);
+            let (mut r0, mut r1) = ([0.0f64; 4], [0.0f64; 4]);
             for i in 0..OU {
-                r0 += bu[i] * row[i];
-                r1 += du[i] * row[i];
+                let q = row[i].to_array();
+                for c in 0..4 {
+                    r0[c] += bu[i] * q[c];
+                    r1[c] += du[i] * q[c];
+                }
             }
-            h += bv[j] * r0;
-            hu += bv[j] * r1;
-            hv += dv[j] * r0;
+            for c in 0..4 {
+                h[c] += bv[j] * r0[c];
+                hu[c] += bv[j] * r1[c];
+                hv[c] += dv[j] * r0[c];
+            }
         }
+        let (h, hu, hv) = (DVec4::from(h), DVec4::from(hu), DVec4::from(hv));
         let w = h.w;
         let p = h.truncate() / w;
         (
