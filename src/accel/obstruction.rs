@@ -510,6 +510,9 @@ pub struct ObstructionGrid {
     subs: Vec<StoredSub>,
     tree: Vec<TreeNode>,
     bounds: Aabb,
+    /// The slab box of the whole patch: with `bounds`, the first test of
+    /// every walk.
+    root_slab: StoredSlab,
     dims: [usize; 3],
     cell: DVec3,
     inv_cell: DVec3,
@@ -583,6 +586,7 @@ impl ObstructionGrid {
             }
         }
         ObstructionGrid {
+            root_slab: StoredSlab::new(&SlabBox::of_patch(patch), bounds.min),
             subs,
             tree,
             bounds,
@@ -716,8 +720,9 @@ impl ObstructionGrid {
         }
         let br = BoxRay::new(ray);
         let (ta, tb) = br.interval(&self.bounds, t0, t1)?;
-        let inv_d = br.inv_d();
         let o_rel = ray.o - self.bounds.min;
+        let (ta, tb) = self.root_slab.ray_interval(o_rel, ray.d, ta, tb)?;
+        let inv_d = br.inv_d();
         // Voxel walk (Amanatides–Woo) from the entry point.
         let p = ray.at(ta) - self.bounds.min;
         let mut idx = [0usize; 3];
