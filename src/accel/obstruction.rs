@@ -1056,7 +1056,8 @@ mod tests {
         s.patches.into_iter().map(|p| p.patch).collect()
     }
 
-    /// Every surface point of a sub-patch lies in its stored (f32) slab box:
+    /// Every surface point of a sub-patch lies in its stored (f32) slab box
+    /// and in the patch's:
     /// a ray through the point, in any direction, spends the point's `t`
     /// inside the box; and the walk from the grid finds the sub-patch's root
     /// for such a ray.
@@ -1086,6 +1087,15 @@ mod tests {
                         assert!(
                             a <= t + slack && t - slack <= b,
                             "{name}: sub {i}: t {t} not in [{a}, {b}]"
+                        );
+                        // And in the whole patch's slab box.
+                        let (a, b) = grid
+                            .root_slab
+                            .ray_interval(o - o_ref, d, 0.0, f64::INFINITY)
+                            .expect("a surface point outside the patch's slab box");
+                        assert!(
+                            a <= t + slack && t - slack <= b,
+                            "{name}: root box: t {t} not in [{a}, {b}]"
                         );
                         // Same arithmetic as the reference slab routine.
                         let n = sub
