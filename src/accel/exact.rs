@@ -3,7 +3,7 @@
 
 use super::obstruction::{refined_bounds, ObstructionGrid};
 use super::{Accelerator, Bvh, Hit, Prim, Seed, SurfaceInteraction, TraceContext};
-use crate::geometry::{Aabb, Ray};
+use crate::geometry::{Aabb, BoxRay, Ray};
 use crate::intersect::{
     clip_patch, newton, triangle::intersect_triangle, NewtonOptions, NewtonOutcome, NewtonVariant,
     PatchHit, Query, RayFrame,
@@ -189,6 +189,7 @@ impl ExactAccel {
         &self,
         p: u32,
         ray: &Ray,
+        br: &BoxRay,
         tmax: f64,
         ctx: &mut TraceContext,
     ) -> Option<PatchHit> {
@@ -196,8 +197,7 @@ impl ExactAccel {
         // The surface's own box (tighter than the net's): a ray that misses it
         // needs neither a seed nor a walk.
         let grid = &self.grids[p as usize];
-        let seg = Ray { tmax, ..*ray };
-        grid.bounds().ray_interval(&seg, DVec3::ONE / ray.d)?;
+        br.interval(&grid.bounds(), ray.tmin, tmax)?;
         // A root Newton reached on this patch in this ray after crossing in
         // from a neighbour, else Newton from this patch's seed.
         let mut walk_end = tmax;
@@ -249,9 +249,10 @@ impl ExactAccel {
             let grid = &self.grids[p as usize];
             let end = (h.t - self.gap[p as usize] / ray.d.length()).min(tmax);
             let closer = if end > ray.tmin {
-                grid.closest_on_segment(
+                grid.closest_on_segment_prepared(
                     patch,
                     ray,
+                    br,
                     ray.tmin,
                     end,
                     Some((h.u, h.v)),
@@ -281,9 +282,10 @@ impl ExactAccel {
         // No seed, or Newton failed: Bézier clipping, on the flat sub-patches
         // whose slab boxes the ray enters (the grid finds them; a ray that
         // enters the patch's box but none of them costs no clipping at all).
-        let h = self.grids[p as usize].closest_on_segment(
+        let h = self.grids[p as usize].closest_on_segment_prepared(
             patch,
             ray,
+            br,
             ray.tmin,
             tmax,
             None,
@@ -380,6 +382,7 @@ impl ExactAccel {
         p: u32,
         origin: &Hit,
         ray: &Ray,
+        br: &BoxRay,
         tmax: f64,
         ctx: &mut TraceContext,
     ) -> Option<PatchHit> {
@@ -387,9 +390,10 @@ impl ExactAccel {
         let own = (origin.u, origin.v);
         ctx.stats.self_calls += 1;
         let before = ctx.stats.grid.sub_clips;
-        let h = grid.closest_on_segment(
+        let h = grid.closest_on_segment_prepared(
             &self.patches[p as usize].patch,
             ray,
+            br,
             ray.tmin,
             tmax,
             Some(own),
@@ -412,13 +416,14 @@ impl ExactAccel {
         p: u32,
         origin: &Hit,
         ray: &Ray,
+        br: &BoxRay,
         tmax: f64,
         query: Query,
         ctx: &mut TraceContext,
     ) -> Option<Hit> {
         if self.opts.self_skip && !self.grids.is_empty() {
             ctx.stats.patch_tests += 1;
-            self.self_patch(p, origin, ray, tmax, ctx).map(|h| Hit {
+            self.self_patch(p, origin, ray, br, tmax, ctx).map(|h| Hit {
                 t: h.t,
                 prim: Prim::Patch(p),
                 u: h.u,
@@ -427,7 +432,7 @@ impl ExactAccel {
         } else {
             ctx.stats.self_calls += 1;
             let i = self.prim_of_patch(p);
-            self.test_prim(i, ray, tmax, query, ctx)
+            self.test_prim(i, ray, br, tmax, query, ctx)
         }
     }
 
@@ -441,6 +446,7 @@ impl ExactAccel {
         &self,
         i: usize,
         ray: &Ray,
+        br: &BoxRay,
         tmax: f64,
         query: Query,
         ctx: &mut TraceContext,
@@ -448,7 +454,7 @@ impl ExactAccel {
         match self.prims[i] {
             Prim::Patch(p) if self.opts.method == Method::Hybrid && query == Query::Closest => {
                 ctx.stats.patch_tests += 1;
-                self.hybrid_patch(p, ray, tmax, ctx).map(|h| Hit {
+                self.hybrid_patch(p, ray, br, tmax, ctx).map(|h| Hit {
                     t: h.t,
                     prim: Prim::Patch(p),
                     u: h.u,
@@ -569,11 +575,12 @@ impl ExactAccel {
             None
         };
         let mut best: Option<(Hit, usize)> = None;
+        let br = BoxRay::new(ray);
         let test = |i: usize, tmax: f64, ctx: &mut TraceContext| match (self.prims[i], own) {
             (Prim::Patch(p), Some((o, origin))) if p == o => {
-                self.own_patch(p, origin, ray, tmax, Query::Closest, ctx)
+                self.own_patch(p, origin, ray, &br, tmax, Query::Closest, ctx)
             }
-            _ => self.test_prim(i, ray, tmax, Query::Closest, ctx),
+            _ => self.test_prim(i, ray, &br, tmax, Query::Closest, ctx),
         };
         let mut tmax = ray.tmax;
         if let Some(l) = lead {
@@ -612,8 +619,10 @@ impl Accelerator for ExactAccel {
 
     fn occluded(&self, ray: &Ray, ctx: &mut TraceContext) -> bool {
         ctx.stats.rays += 1;
+        let br = BoxRay::new(ray);
         self.bvh.any(ray, |i| {
-            self.test_prim(i, ray, ray.tmax, Query::Any, ctx).is_some()
+            self.test_prim(i, ray, &br, ray.tmax, Query::Any, ctx)
+                .is_some()
         })
     }
 
@@ -644,11 +653,14 @@ impl Accelerator for ExactAccel {
             return self.occluded(ray, ctx);
         };
         ctx.stats.rays += 1;
+        let br = BoxRay::new(ray);
         self.bvh.any(ray, |i| match self.prims[i] {
             Prim::Patch(p) if p == own => self
-                .own_patch(p, origin, ray, ray.tmax, Query::Any, ctx)
+                .own_patch(p, origin, ray, &br, ray.tmax, Query::Any, ctx)
                 .is_some(),
-            _ => self.test_prim(i, ray, ray.tmax, Query::Any, ctx).is_some(),
+            _ => self
+                .test_prim(i, ray, &br, ray.tmax, Query::Any, ctx)
+                .is_some(),
         })
     }
 

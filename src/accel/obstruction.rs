@@ -704,6 +704,28 @@ impl ObstructionGrid {
         stats: &mut ClipStats,
         counters: &mut GridCounters,
     ) -> Option<PatchHit> {
+        let br = BoxRay::new(ray);
+        self.closest_on_segment_prepared(
+            patch, ray, &br, t0, t1, own, tolerance, scratch, stats, counters,
+        )
+    }
+
+    /// [`ObstructionGrid::closest_on_segment`] for a ray already prepared
+    /// for box tests (once per ray, not once per patch).
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn closest_on_segment_prepared(
+        &self,
+        patch: &RationalBezierPatch,
+        ray: &Ray,
+        br: &BoxRay,
+        t0: f64,
+        t1: f64,
+        own: Option<(f64, f64)>,
+        tolerance: f64,
+        scratch: &mut ClipScratch,
+        stats: &mut ClipStats,
+        counters: &mut GridCounters,
+    ) -> Option<PatchHit> {
         // What the known root rules out (the rigorous Eq. 13).
         let skip = own.and_then(|(u, v)| self.single_crossing_range(u, v, ray.d));
         if own.is_some() {
@@ -718,7 +740,6 @@ impl ObstructionGrid {
             // The ray crosses the whole patch once: at the known root.
             return None;
         }
-        let br = BoxRay::new(ray);
         let (ta, tb) = br.interval(&self.bounds, t0, t1)?;
         let o_rel = ray.o - self.bounds.min;
         let (ta, tb) = self.root_slab.ray_interval(o_rel, ray.d, ta, tb)?;
