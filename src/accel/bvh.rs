@@ -42,6 +42,10 @@ pub struct Bvh {
 
 const BINS: usize = 16;
 
+/// Nodes of at most this many primitives get the exact SAH sweep (sorting
+/// costs n log n per axis); larger ones are binned.
+const SWEEP_MAX: usize = 4096;
+
 impl Bvh {
     /// Build over `bounds[i]` (one per primitive) with the surface-area
     /// heuristic; `max_leaf` primitives at most per leaf, `prim_cost` the cost
@@ -89,65 +93,98 @@ impl Bvh {
                 nodes[node] = leaf;
                 continue;
             }
-            // Binned SAH over the centroid box's longest axis.
-            let ext = cb.extent();
-            let axis = if ext.x >= ext.y && ext.x >= ext.z {
-                0
-            } else if ext.y >= ext.z {
-                1
-            } else {
-                2
+            let parent = nb.surface_area().max(f64::MIN_POSITIVE);
+            let leaf_cost = prim_cost * count as f64;
+            let sah = |la: f64, ln: usize, ra: f64, rn: usize| {
+                1.0 + prim_cost * (la * ln as f64 + ra * rn as f64) / parent
             };
-            let (lo, span) = (cb.min[axis], ext[axis]);
             let mut split_at = None;
-            if span > 0.0 {
-                let bin_of =
-                    |c: DVec3| (((c[axis] - lo) / span * BINS as f64) as usize).min(BINS - 1);
-                let mut bin_box = [Aabb::EMPTY; BINS];
-                let mut bin_cnt = [0usize; BINS];
-                for &i in slice.iter() {
-                    let b = bin_of(centers[i as usize]);
-                    bin_box[b] = bin_box[b].union(bounds[i as usize]);
-                    bin_cnt[b] += 1;
-                }
-                // Sweep from the right for the areas and counts of every suffix.
-                let mut right_area = [0.0; BINS];
-                let mut right_cnt = [0usize; BINS];
-                let (mut acc, mut accn) = (Aabb::EMPTY, 0usize);
-                for b in (1..BINS).rev() {
-                    acc = acc.union(bin_box[b]);
-                    accn += bin_cnt[b];
-                    right_area[b] = acc.surface_area();
-                    right_cnt[b] = accn;
-                }
-                let (mut lacc, mut lcnt) = (Aabb::EMPTY, 0usize);
-                let parent = nb.surface_area().max(f64::MIN_POSITIVE);
-                let mut best = (f64::INFINITY, 0usize);
-                for b in 1..BINS {
-                    lacc = lacc.union(bin_box[b - 1]);
-                    lcnt += bin_cnt[b - 1];
-                    if lcnt == 0 || right_cnt[b] == 0 {
-                        continue;
+            if count <= SWEEP_MAX {
+                // Small nodes (every patch scene): the exact SAH, sweeping
+                // the primitives sorted by centroid along each axis.
+                let mut best = (f64::INFINITY, 0usize, 0usize);
+                let mut sorted = slice.to_vec();
+                let mut right_area = vec![0.0; count];
+                for axis in 0..3 {
+                    sorted.sort_by(|&a, &b| {
+                        centers[a as usize][axis].total_cmp(&centers[b as usize][axis])
+                    });
+                    let mut acc = Aabb::EMPTY;
+                    for r in (1..count).rev() {
+                        acc = acc.union(bounds[sorted[r] as usize]);
+                        right_area[r] = acc.surface_area();
                     }
-                    let cost = 1.0
-                        + prim_cost
-                            * (lacc.surface_area() * lcnt as f64
-                                + right_area[b] * right_cnt[b] as f64)
-                            / parent;
-                    if cost < best.0 {
-                        best = (cost, b);
-                    }
-                }
-                let leaf_cost = prim_cost * count as f64;
-                if best.0.is_finite() && (best.0 < leaf_cost || count > max_leaf) {
-                    let mut l = 0;
-                    for r in 0..slice.len() {
-                        if bin_of(centers[slice[r] as usize]) < best.1 {
-                            slice.swap(l, r);
-                            l += 1;
+                    let mut lacc = Aabb::EMPTY;
+                    for l in 1..count {
+                        lacc = lacc.union(bounds[sorted[l - 1] as usize]);
+                        let cost = sah(lacc.surface_area(), l, right_area[l], count - l);
+                        if cost < best.0 {
+                            best = (cost, axis, l);
                         }
                     }
-                    split_at = Some(start + l);
+                }
+                if best.0.is_finite() && (best.0 < leaf_cost || count > max_leaf) {
+                    let axis = best.1;
+                    slice.sort_by(|&a, &b| {
+                        centers[a as usize][axis].total_cmp(&centers[b as usize][axis])
+                    });
+                    split_at = Some(start + best.2);
+                }
+            } else {
+                // Binned SAH over the centroid box's longest axis.
+                let ext = cb.extent();
+                let axis = if ext.x >= ext.y && ext.x >= ext.z {
+                    0
+                } else if ext.y >= ext.z {
+                    1
+                } else {
+                    2
+                };
+                let (lo, span) = (cb.min[axis], ext[axis]);
+                if span > 0.0 {
+                    let bin_of = |c: DVec3| {
+                        (((c[axis] - lo) / span * BINS as f64) as usize).min(BINS - 1)
+                    };
+                    let mut bin_box = [Aabb::EMPTY; BINS];
+                    let mut bin_cnt = [0usize; BINS];
+                    for &i in slice.iter() {
+                        let b = bin_of(centers[i as usize]);
+                        bin_box[b] = bin_box[b].union(bounds[i as usize]);
+                        bin_cnt[b] += 1;
+                    }
+                    // Sweep from the right for the areas and counts of every suffix.
+                    let mut right_area = [0.0; BINS];
+                    let mut right_cnt = [0usize; BINS];
+                    let (mut acc, mut accn) = (Aabb::EMPTY, 0usize);
+                    for b in (1..BINS).rev() {
+                        acc = acc.union(bin_box[b]);
+                        accn += bin_cnt[b];
+                        right_area[b] = acc.surface_area();
+                        right_cnt[b] = accn;
+                    }
+                    let (mut lacc, mut lcnt) = (Aabb::EMPTY, 0usize);
+                    let mut best = (f64::INFINITY, 0usize);
+                    for b in 1..BINS {
+                        lacc = lacc.union(bin_box[b - 1]);
+                        lcnt += bin_cnt[b - 1];
+                        if lcnt == 0 || right_cnt[b] == 0 {
+                            continue;
+                        }
+                        let cost = sah(lacc.surface_area(), lcnt, right_area[b], right_cnt[b]);
+                        if cost < best.0 {
+                            best = (cost, b);
+                        }
+                    }
+                    if best.0.is_finite() && (best.0 < leaf_cost || count > max_leaf) {
+                        let mut l = 0;
+                        for r in 0..slice.len() {
+                            if bin_of(centers[slice[r] as usize]) < best.1 {
+                                slice.swap(l, r);
+                                l += 1;
+                            }
+                        }
+                        split_at = Some(start + l);
+                    }
                 }
             }
             let mid = match split_at {
