@@ -297,6 +297,14 @@ fn rings_hybrid_equals_clip() {
     // Rings has a floor mesh: Newton's share is measured on patch hits.
     let h = st.hybrid;
     assert!(h.newton_converged as f64 > 0.5 * (h.closest + h.not_closest + h.clip_hits) as f64);
+    // First hits on a patch: many single-crossing pieces were settled by
+    // Newton instead of clipping (and the hits above still equal clipping's).
+    assert!(
+        st.grid.newton_pieces > st.grid.sub_clips / 4,
+        "Newton settled {} pieces, {} were clipped",
+        st.grid.newton_pieces,
+        st.grid.sub_clips
+    );
 }
 
 #[test]

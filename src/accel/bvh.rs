@@ -142,9 +142,8 @@ impl Bvh {
                 };
                 let (lo, span) = (cb.min[axis], ext[axis]);
                 if span > 0.0 {
-                    let bin_of = |c: DVec3| {
-                        (((c[axis] - lo) / span * BINS as f64) as usize).min(BINS - 1)
-                    };
+                    let bin_of =
+                        |c: DVec3| (((c[axis] - lo) / span * BINS as f64) as usize).min(BINS - 1);
                     let mut bin_box = [Aabb::EMPTY; BINS];
                     let mut bin_cnt = [0usize; BINS];
                     for &i in slice.iter() {

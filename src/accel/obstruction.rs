@@ -26,7 +26,10 @@
 //! boxes as bytes, tree nodes of 24 bytes, voxel lists of `u16`.
 
 use crate::geometry::{max_num, min_num, Aabb, BoxRay, Ray};
-use crate::intersect::{clip_patch_region, ClipScratch, ClipStats, PatchHit, Query};
+use crate::intersect::{
+    clip_patch_region, newton, ClipScratch, ClipStats, NewtonOptions, NewtonOutcome, NewtonVariant,
+    PatchHit, Query, RayFrame,
+};
 use crate::surface::{restrict_strided, RationalBezierPatch};
 use glam::DVec3;
 
@@ -684,6 +687,47 @@ impl ObstructionGrid {
         }
     }
 
+    /// The root of the piece over `region`, when Newton from its centre
+    /// proves it: the ray crosses the piece at most once (its leaf's crossing
+    /// cone) and Newton converges to a root inside the region.
+    fn unique_piece_root(
+        &self,
+        patch: &RationalBezierPatch,
+        ray: &Ray,
+        frame: &mut Option<RayFrame>,
+        region: (f64, f64, f64, f64),
+        tolerance: f64,
+    ) -> PieceRoot {
+        let (u0, u1, v0, v1) = region;
+        let (uc, vc) = (0.5 * (u0 + u1), 0.5 * (v0 + v1));
+        if !self.leaf_cone(uc, vc).single_crossing(ray.d) {
+            return PieceRoot::Unknown;
+        }
+        let frame = frame.get_or_insert_with(|| RayFrame::new(ray));
+        let opts = NewtonOptions {
+            variant: NewtonVariant::Full,
+            max_iterations: NEWTON_ON_PIECE_ITERATIONS,
+            tolerance,
+        };
+        match newton(patch, frame, (uc, vc), &opts) {
+            NewtonOutcome::Converged(h, _)
+                if (u0..=u1).contains(&h.u) && (v0..=v1).contains(&h.v) =>
+            {
+                PieceRoot::Unique(h)
+            }
+            _ => PieceRoot::Unknown,
+        }
+    }
+
+    /// The crossing cone of the leaf (flat piece) holding `(u, v)`.
+    fn leaf_cone(&self, u: f64, v: f64) -> StoredCone {
+        let (mut n, mut bx) = (0usize, (0.0, 1.0, 0.0, 1.0));
+        while self.tree[n].split != LEAF {
+            n = self.child(n, &mut bx, u, v);
+        }
+        self.tree[n].cone
+    }
+
     /// The closest root of the patch on `ray` within `(t0, t1)`, found by
     /// walking the grid and clipping only sub-patches whose slab boxes the
     /// segment enters. `own`, when given, is the parameter point of a root
@@ -767,6 +811,8 @@ impl ObstructionGrid {
         let mut best: Option<PatchHit> = None;
         let mut tmax = t1;
         let mut tested = Mailbox::new();
+        // The ray's Newton frame, made when first needed.
+        let mut frame = None;
         loop {
             counters.voxels += 1;
             let c = (idx[2] * self.dims[1] + idx[1]) * self.dims[0] + idx[0];
@@ -783,6 +829,25 @@ impl ObstructionGrid {
                 if sub.slab.ray_interval(o_rel, ray.d, t0, tmax).is_none() {
                     continue;
                 }
+                let region = sub.region();
+                // Beyond the paper: a piece the ray provably crosses at most
+                // once needs no clipping when Newton, started at its centre,
+                // converges inside it: that root is its only one. (Not on
+                // walks from a known root, whose neighbouring pieces seldom
+                // hold a root: Newton would mostly run back to the known one.)
+                if own.is_none() {
+                    match self.unique_piece_root(patch, ray, &mut frame, region, tolerance) {
+                        PieceRoot::Unique(h) => {
+                            counters.newton_pieces += 1;
+                            if h.t > t0 && h.t < tmax {
+                                tmax = h.t;
+                                best = Some(h);
+                            }
+                            continue;
+                        }
+                        PieceRoot::Unknown => {}
+                    }
+                }
                 counters.sub_clips += 1;
                 if own.is_some() {
                     counters.clips_from_root += 1;
@@ -792,7 +857,6 @@ impl ObstructionGrid {
                     tmax,
                     ..*ray
                 };
-                let region = sub.region();
                 if let Some(h) = clip_patch_region(
                     patch,
                     region,
@@ -831,6 +895,18 @@ impl ObstructionGrid {
         best
     }
 }
+
+/// What Newton proved about a flat piece's roots on a ray.
+enum PieceRoot {
+    /// Its only root (in patch parameters), wherever along the ray.
+    Unique(PatchHit),
+    /// Nothing: clip it.
+    Unknown,
+}
+
+/// Newton's iteration cap on a flat piece: from the centre of a piece the
+/// ray enters, a root is a few steps away or Newton is lost.
+const NEWTON_ON_PIECE_ITERATIONS: u32 = 6;
 
 /// Which sub-patches a walk has tested already (a piece spans several
 /// voxels): a bit each for the first 256, a short list beyond (those are
@@ -876,6 +952,9 @@ pub struct GridCounters {
     pub slab_tests: u64,
     /// Sub-patches clipped.
     pub sub_clips: u64,
+    /// Sub-patches whose root Newton proved instead of clipping (a
+    /// single-crossing piece, Newton from its centre converging inside it).
+    pub newton_pieces: u64,
     /// Walks from a known root whose own sub-patch was skipped: its crossing
     /// cone (the rigorous Eq. 13) proved the ray crosses it only there.
     pub own_skipped: u64,
@@ -893,6 +972,7 @@ impl GridCounters {
         self.voxels += o.voxels;
         self.slab_tests += o.slab_tests;
         self.sub_clips += o.sub_clips;
+        self.newton_pieces += o.newton_pieces;
         self.own_skipped += o.own_skipped;
         self.own_clipped += o.own_clipped;
         self.clips_from_root += o.clips_from_root;

@@ -155,6 +155,7 @@ fn stats_json(s: &TraceStats) -> Value {
         "grid_voxels": s.grid.voxels,
         "grid_slab_tests": s.grid.slab_tests,
         "grid_sub_clips": s.grid.sub_clips,
+        "grid_newton_pieces": s.grid.newton_pieces,
         "grid_own_skipped": s.grid.own_skipped,
         "grid_own_clipped": s.grid.own_clipped,
     })
