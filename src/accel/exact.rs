@@ -569,11 +569,7 @@ impl ExactAccel {
         // primitive the previous ray of the scanline hit is tested first, so
         // the BVH walk starts with the ray already cut at that hit and skips
         // what lies behind it. The answer is the same in any order.
-        let lead = if self.opts.method == Method::Hybrid {
-            ctx.prev_lead
-        } else {
-            None
-        };
+        let lead = ctx.prev_lead;
         let mut best: Option<(Hit, usize)> = None;
         let br = BoxRay::new(ray);
         let test = |i: usize, tmax: f64, ctx: &mut TraceContext| match (self.prims[i], own) {
