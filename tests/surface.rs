@@ -391,3 +391,45 @@ fn normals_at_collapsed_edges_are_the_interior_limit() {
         assert!((n0 - p.normal(u, 1e-6)).length() < 1e-5);
     }
 }
+
+/// `first_derivatives` (Newton's evaluation, with fast paths for degrees
+/// 1–3 and for equal weights) against the direct Bernstein sum and central
+/// differences of it, for rational nets, polynomial nets (weights 1) and nets
+/// whose weights are all one other number.
+#[test]
+fn first_derivatives_match_the_direct_sum() {
+    let mut rng = Rng(777);
+    for (n, m) in [(1, 1), (2, 2), (3, 3), (3, 2), (4, 4)] {
+        for weights in ["rational", "one", "equal"] {
+            let mut pts = random_patch(&mut rng, n, m, 0.5);
+            let w = rng.range(0.5, 3.0);
+            for q in &mut pts {
+                match weights {
+                    "one" => q[3] = 1.0,
+                    "equal" => q[3] = w,
+                    _ => {}
+                }
+            }
+            let p = RationalBezierPatch::from_euclidean(n, m, &pts).unwrap();
+            for _ in 0..10 {
+                let (u, v) = (rng.range(0.1, 0.9), rng.range(0.1, 0.9));
+                let (x, xu, xv) = p.first_derivatives(u, v);
+                let want = bezier_direct(n, m, &pts, u, v);
+                assert!(
+                    (x - want).length() < 1e-12,
+                    "{weights} {n}{m}: {x} vs {want}"
+                );
+                let h = 1e-5;
+                let fu = (bezier_direct(n, m, &pts, u + h, v)
+                    - bezier_direct(n, m, &pts, u - h, v))
+                    / (2.0 * h);
+                let fv = (bezier_direct(n, m, &pts, u, v + h)
+                    - bezier_direct(n, m, &pts, u, v - h))
+                    / (2.0 * h);
+                let scale = 1.0 + xu.length().max(xv.length());
+                assert!((xu - fu).length() < 1e-6 * scale, "{weights} du {n}{m}");
+                assert!((xv - fv).length() < 1e-6 * scale, "{weights} dv {n}{m}");
+            }
+        }
+    }
+}

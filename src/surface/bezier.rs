@@ -27,6 +27,14 @@ pub struct RationalBezierPatch {
     nu: usize,
     nv: usize,
     pts: Vec<DVec4>,
+    /// All weights are the same number (a polynomial patch): evaluation can
+    /// skip the weight lane and the quotient rule.
+    equal_weights: bool,
+}
+
+/// Whether every weight of a net is the first one, exactly.
+fn equal_weights(pts: &[DVec4]) -> bool {
+    pts.iter().all(|h| h.w == pts[0].w)
 }
 
 /// Position and partial derivatives of a surface at one parameter point.
@@ -70,6 +78,7 @@ impl RationalBezierPatch {
         Ok(RationalBezierPatch {
             nu: degree_u,
             nv: degree_v,
+            equal_weights: equal_weights(&homogeneous),
             pts: homogeneous,
         })
     }
@@ -273,14 +282,40 @@ impl RationalBezierPatch {
         let (bu, du) = BernsteinBasis::values_and_derivatives_fixed::<OU>(u);
         let (bv, dv) = BernsteinBasis::values_and_derivatives_fixed::<OV>(v);
         let pts = &self.pts[..OU * OV];
+        if self.equal_weights {
+            // A polynomial patch: P = Σ B·x / w with one w, and the weight
+            // sums are w·Σ B = w (derivatives: 0), so no quotient rule.
+            let (mut h, mut hu, mut hv) = ([0.0f64; 3], [0.0f64; 3], [0.0f64; 3]);
+            for j in 0..OV {
+                let (mut r0, mut r1) = ([0.0f64; 3], [0.0f64; 3]);
+                for i in 0..OU {
+                    let q = pts[j * OU + i];
+                    let q = [q.x, q.y, q.z];
+                    for c in 0..3 {
+                        r0[c] += bu[i] * q[c];
+                        r1[c] += du[i] * q[c];
+                    }
+                }
+                for c in 0..3 {
+                    h[c] += bv[j] * r0[c];
+                    hu[c] += bv[j] * r1[c];
+                    hv[c] += dv[j] * r0[c];
+                }
+            }
+            let inv_w = 1.0 / pts[0].w;
+            return (
+                DVec3::from(h) * inv_w,
+                DVec3::from(hu) * inv_w,
+                DVec3::from(hv) * inv_w,
+            );
+        }
         // Lanes as plain arrays, so the sums vectorise (two lanes at a time
         // on any x86-64); the same products and sums, in the same order.
         let (mut h, mut hu, mut hv) = ([0.0f64; 4], [0.0f64; 4], [0.0f64; 4]);
         for j in 0..OV {
-            let row = &pts[j * OU..(j + 1) * OU];
             let (mut r0, mut r1) = ([0.0f64; 4], [0.0f64; 4]);
             for i in 0..OU {
-                let q = row[i].to_array();
+                let q = pts[j * OU + i].to_array();
                 for c in 0..4 {
                     r0[c] += bu[i] * q[c];
                     r1[c] += du[i] * q[c];
@@ -481,6 +516,7 @@ impl RationalBezierPatch {
         RationalBezierPatch {
             nu: self.nu,
             nv: self.nv,
+            equal_weights: equal_weights(&pts),
             pts,
         }
     }
