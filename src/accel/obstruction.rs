@@ -90,8 +90,8 @@ impl SlabBox {
         for x in refined {
             for k in 0..3 {
                 let d = ns[k].dot(*x);
-                lo[k] = lo[k].min(d);
-                hi[k] = hi[k].max(d);
+                lo[k] = min_num(lo[k], d);
+                hi[k] = max_num(hi[k], d);
             }
         }
         // Widen by rounding of the dot products so the box contains the net.
@@ -219,7 +219,7 @@ impl CrossingCone {
         let cos_min = crosses
             .iter()
             .map(|u| u.dot(axis))
-            .fold(f64::INFINITY, f64::min);
+            .fold(f64::INFINITY, min_num);
         let sin_half = if cos_min <= 0.0 {
             2.0
         } else {
@@ -1061,6 +1061,7 @@ fn refined_points(p: &RationalBezierPatch, out: &mut Vec<DVec3>) {
     let src = p.homogeneous_points();
     let mut strip = Vec::with_capacity(src.len());
     let mut piece = Vec::with_capacity(src.len());
+    out.reserve(REFINE * REFINE * src.len());
     for a in 0..REFINE {
         let (u0, u1) = (a as f64 / k, (a + 1) as f64 / k);
         strip.clear();
