@@ -105,7 +105,7 @@ impl Bvh {
                 let mut best = (f64::INFINITY, 0usize, 0usize);
                 let mut sorted = slice.to_vec();
                 let mut right_area = vec![0.0; count];
-                for axis in 0..3 {
+                for axis in [0usize, 1, 2] {
                     sorted.sort_by(|&a, &b| {
                         centers[a as usize][axis].total_cmp(&centers[b as usize][axis])
                     });

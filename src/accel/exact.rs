@@ -411,6 +411,7 @@ impl ExactAccel {
     /// A secondary ray against the patch it leaves from: the §5 grid walk
     /// when self-skip is on, the ordinary patch test otherwise; counted as a
     /// self test either way (Table 3).
+    #[allow(clippy::too_many_arguments)]
     fn own_patch(
         &self,
         p: u32,
