@@ -23,7 +23,8 @@
 //! Storage is compact (the §3 structure is the exact tracer's main memory):
 //! slab normals and ends in `f32` rounded outwards, ends relative to the
 //! grid's corner so they keep the patch's own precision, dyadic parameter
-//! boxes as bytes, tree nodes of 24 bytes, voxel lists of `u16`.
+//! boxes as bytes, tree nodes of 16 bytes (crossing cones in fixed point),
+//! voxel lists of `u16`.
 
 use crate::geometry::{max_num, min_num, Aabb, BoxRay, Ray};
 use crate::intersect::{
@@ -446,30 +447,44 @@ fn slab_interval(
     Some((a, b))
 }
 
-/// A crossing cone as stored: the axis rounded to f32, the sine rounded up
-/// with room for that rounding (the axis moves by about 1e-7 rad).
+/// A crossing cone as stored, in 8 bytes: the axis in fixed point
+/// (`q = round(S·axis)`, `S = 32767`, each component off by at most ½) and
+/// the sine in the same scale, rounded up with room for the axis's rounding:
+/// `|q·d| > σ|d|` then implies `|axis·d| > sin_half·|d|` for the true cone,
+/// since `|q − S·axis| ≤ ½√3 < 1`.
 #[derive(Clone, Copy, Debug)]
 struct StoredCone {
-    axis: [f32; 3],
-    sin_half: f32,
+    axis: [i16; 3],
+    sin_scaled: u16,
 }
+
+/// The fixed-point scale of [`StoredCone`].
+const CONE_SCALE: f64 = 32767.0;
 
 impl StoredCone {
     fn new(c: &CrossingCone) -> Self {
+        let a = c.axis.normalize_or(DVec3::Z);
+        // A cone opening past a hemisphere (sine above 1) admits nothing;
+        // u16::MAX exceeds any |q·d| / |d| (at most about S).
+        let sigma = (CONE_SCALE * (c.sin_half + 1e-6) + 1.0).ceil();
         StoredCone {
-            axis: c.axis.as_vec3().to_array(),
-            sin_half: f32_up((c.sin_half + 1e-6).min(2.0)),
+            axis: [a.x, a.y, a.z].map(|x| (x * CONE_SCALE).round() as i16),
+            sin_scaled: if c.sin_half >= 1.0 || sigma >= u16::MAX as f64 {
+                u16::MAX
+            } else {
+                sigma as u16
+            },
         }
     }
 
     #[inline]
     fn single_crossing(&self, d: DVec3) -> bool {
-        let a = DVec3::new(
+        let q = DVec3::new(
             self.axis[0] as f64,
             self.axis[1] as f64,
             self.axis[2] as f64,
         );
-        a.dot(d).abs() > self.sin_half as f64 * d.length()
+        q.dot(d).abs() > self.sin_scaled as f64 * d.length()
     }
 }
 
@@ -1231,5 +1246,35 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The 8-byte cone never admits a direction the true cone rejects, and
+    /// admits nearly all it accepts with some room.
+    #[test]
+    fn stored_cones_are_conservative() {
+        let mut rng = Lcg(5);
+        let unit = |rng: &mut Lcg| {
+            DVec3::new(rng.next() - 0.5, rng.next() - 0.5, rng.next() - 0.5).normalize()
+        };
+        let (mut admitted, mut clear) = (0, 0);
+        for _ in 0..20_000 {
+            let cone = CrossingCone {
+                axis: unit(&mut rng),
+                sin_half: [0.0, 1e-3, 0.1, 0.3, 0.9, 0.99999, 1.5, 2.0]
+                    [(rng.next() * 8.0) as usize],
+            };
+            let stored = StoredCone::new(&cone);
+            let d = unit(&mut rng) * (0.01 + 100.0 * rng.next());
+            let truth = cone.axis.dot(d).abs() - cone.sin_half * d.length();
+            if stored.single_crossing(d) {
+                admitted += 1;
+                assert!(truth > 0.0, "{cone:?} admits {d} (margin {truth})");
+            } else if truth > 1e-3 * d.length() {
+                clear += 1;
+            }
+        }
+        assert!(admitted > 1000, "admitted only {admitted}");
+        // Rejected despite a clear margin: quantisation must cost < 1e-3 rad.
+        assert_eq!(clear, 0, "{clear} directions rejected with a clear margin");
     }
 }
