@@ -57,6 +57,9 @@ pub fn svg(report: &Report) -> Result<String, PlotError> {
     let embree99 = points(&report.embree, |e| e.hit_error_p99);
     let all = || exact.iter().chain(&embree).chain(&exact99).chain(&embree99);
     let (x0, x1) = decade_range(all().map(|p| p.0));
+    // Room on the right (two decades, about a label's width): the labels
+    // of the coarsest meshes sit there and would run off the plot.
+    let x1 = x1 * 100.0;
     let (y0, y1) = decade_range(all().map(|p| p.1));
     let mut out = String::new();
     {
@@ -125,7 +128,7 @@ pub fn svg(report: &Report) -> Result<String, PlotError> {
         }
         chart
             .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
+            .position(SeriesLabelPosition::UpperLeft)
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
             .draw()
