@@ -13,3 +13,5 @@ pub mod render;
 pub mod scene;
 pub mod surface;
 pub mod tessellate;
+#[cfg(test)]
+mod test_rng;

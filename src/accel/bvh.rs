@@ -405,27 +405,17 @@ impl Stack {
 mod tests {
     use super::*;
 
-    /// A small deterministic generator (no test may depend on a seed it
-    /// cannot show).
-    struct Lcg(u64);
-    impl Lcg {
-        fn next(&mut self) -> f64 {
-            self.0 = self
-                .0
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (self.0 >> 11) as f64 / (1u64 << 53) as f64
-        }
-        fn vec(&mut self, s: f64) -> DVec3 {
-            DVec3::new(self.next(), self.next(), self.next()) * s
-        }
+    use crate::test_rng::Lcg;
+
+    fn vec3(rng: &mut Lcg, s: f64) -> DVec3 {
+        DVec3::new(rng.next(), rng.next(), rng.next()) * s
     }
 
     fn boxes(rng: &mut Lcg, n: usize) -> Vec<Aabb> {
         (0..n)
             .map(|_| {
-                let c = rng.vec(10.0);
-                let h = rng.vec(0.8) + DVec3::splat(0.01);
+                let c = vec3(rng, 10.0);
+                let h = vec3(rng, 0.8) + DVec3::splat(0.01);
                 Aabb::from_points([c - h, c + h])
             })
             .collect()
@@ -438,8 +428,8 @@ mod tests {
             let bs = boxes(&mut rng, n);
             let bvh = Bvh::build(&bs, 2, 4.0);
             for _ in 0..300 {
-                let o = rng.vec(14.0) - DVec3::splat(2.0);
-                let mut d = rng.vec(2.0) - DVec3::ONE;
+                let o = vec3(&mut rng, 14.0) - DVec3::splat(2.0);
+                let mut d = vec3(&mut rng, 2.0) - DVec3::ONE;
                 // Axis-parallel rays too: infinities in 1/d.
                 if rng.next() < 0.2 {
                     d.x = 0.0;
@@ -468,7 +458,10 @@ mod tests {
         let bs = boxes(&mut rng, 300);
         let bvh = Bvh::build(&bs, 2, 4.0);
         for _ in 0..500 {
-            let ray = Ray::new(rng.vec(14.0) - DVec3::splat(2.0), rng.vec(2.0) - DVec3::ONE);
+            let ray = Ray::new(
+                vec3(&mut rng, 14.0) - DVec3::splat(2.0),
+                vec3(&mut rng, 2.0) - DVec3::ONE,
+            );
             let inv = DVec3::ONE / ray.d;
             let entry = |i: usize| bs[i].ray_interval(&ray, inv).map(|(a, _)| a);
             let got = bvh.traverse(&ray, f64::INFINITY, |i, tmax| {

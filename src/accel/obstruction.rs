@@ -1153,17 +1153,7 @@ mod tests {
     use crate::scene::{load_scene, LoadOptions};
     use std::path::Path;
 
-    /// A small deterministic generator.
-    struct Lcg(u64);
-    impl Lcg {
-        fn next(&mut self) -> f64 {
-            self.0 = self
-                .0
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (self.0 >> 11) as f64 / (1u64 << 53) as f64
-        }
-    }
+    use crate::test_rng::Lcg;
 
     fn patches(scene: &str) -> Vec<RationalBezierPatch> {
         let path = Path::new(env!("CARGO_MANIFEST_DIR"))

@@ -415,23 +415,18 @@ impl NetBounds {
 /// accumulators here are never NaN) but a single `minsd` per lane.
 #[inline(always)]
 fn min4(acc: DVec4, x: DVec4) -> DVec4 {
-    DVec4::new(
-        min_num(acc.x, x.x),
-        min_num(acc.y, x.y),
-        min_num(acc.z, x.z),
-        min_num(acc.w, x.w),
-    )
+    lanewise(acc, x, min_num)
 }
 
 /// Per-component maximum; see [`min4`].
 #[inline(always)]
 fn max4(acc: DVec4, x: DVec4) -> DVec4 {
-    DVec4::new(
-        max_num(acc.x, x.x),
-        max_num(acc.y, x.y),
-        max_num(acc.z, x.z),
-        max_num(acc.w, x.w),
-    )
+    lanewise(acc, x, max_num)
+}
+
+#[inline(always)]
+fn lanewise(a: DVec4, b: DVec4, f: fn(f64, f64) -> f64) -> DVec4 {
+    DVec4::new(f(a.x, b.x), f(a.y, b.y), f(a.z, b.z), f(a.w, b.w))
 }
 
 #[inline]

@@ -282,26 +282,11 @@ impl RationalBezierPatch {
         let (bu, du) = BernsteinBasis::values_and_derivatives_fixed::<OU>(u);
         let (bv, dv) = BernsteinBasis::values_and_derivatives_fixed::<OV>(v);
         let pts = &self.pts[..OU * OV];
+        let basis = (&bu, &du, &bv, &dv);
         if self.equal_weights {
             // A polynomial patch: P = Σ B·x / w with one w, and the weight
             // sums are w·Σ B = w (derivatives: 0), so no quotient rule.
-            let (mut h, mut hu, mut hv) = ([0.0f64; 3], [0.0f64; 3], [0.0f64; 3]);
-            for j in 0..OV {
-                let (mut r0, mut r1) = ([0.0f64; 3], [0.0f64; 3]);
-                for i in 0..OU {
-                    let q = pts[j * OU + i];
-                    let q = [q.x, q.y, q.z];
-                    for c in 0..3 {
-                        r0[c] += bu[i] * q[c];
-                        r1[c] += du[i] * q[c];
-                    }
-                }
-                for c in 0..3 {
-                    h[c] += bv[j] * r0[c];
-                    hu[c] += bv[j] * r1[c];
-                    hv[c] += dv[j] * r0[c];
-                }
-            }
+            let (h, hu, hv) = tensor_sums::<OU, OV, 3>(pts, basis, |q| [q.x, q.y, q.z]);
             let inv_w = 1.0 / pts[0].w;
             return (
                 DVec3::from(h) * inv_w,
@@ -309,24 +294,7 @@ impl RationalBezierPatch {
                 DVec3::from(hv) * inv_w,
             );
         }
-        // Lanes as plain arrays, so the sums vectorise (two lanes at a time
-        // on any x86-64); the same products and sums, in the same order.
-        let (mut h, mut hu, mut hv) = ([0.0f64; 4], [0.0f64; 4], [0.0f64; 4]);
-        for j in 0..OV {
-            let (mut r0, mut r1) = ([0.0f64; 4], [0.0f64; 4]);
-            for i in 0..OU {
-                let q = pts[j * OU + i].to_array();
-                for c in 0..4 {
-                    r0[c] += bu[i] * q[c];
-                    r1[c] += du[i] * q[c];
-                }
-            }
-            for c in 0..4 {
-                h[c] += bv[j] * r0[c];
-                hu[c] += bv[j] * r1[c];
-                hv[c] += dv[j] * r0[c];
-            }
-        }
+        let (h, hu, hv) = tensor_sums::<OU, OV, 4>(pts, basis, |q| q.to_array());
         let (h, hu, hv) = (DVec4::from(h), DVec4::from(hu), DVec4::from(hv));
         let w = h.w;
         let p = h.truncate() / w;
@@ -520,6 +488,36 @@ impl RationalBezierPatch {
             pts,
         }
     }
+}
+
+/// `Σ B_j(v) Σ B_i(u) q_ij` and its u and v derivatives over `L` lanes of
+/// the net's points (`lanes` picks them), for orders known at compile time.
+/// Lanes are plain arrays so the sums vectorise (two at a time on any
+/// x86-64).
+#[inline(always)]
+#[allow(clippy::type_complexity)]
+fn tensor_sums<const OU: usize, const OV: usize, const L: usize>(
+    pts: &[DVec4],
+    (bu, du, bv, dv): (&[f64; OU], &[f64; OU], &[f64; OV], &[f64; OV]),
+    lanes: impl Fn(DVec4) -> [f64; L],
+) -> ([f64; L], [f64; L], [f64; L]) {
+    let (mut h, mut hu, mut hv) = ([0.0f64; L], [0.0f64; L], [0.0f64; L]);
+    for j in 0..OV {
+        let (mut r0, mut r1) = ([0.0f64; L], [0.0f64; L]);
+        for i in 0..OU {
+            let q = lanes(pts[j * OU + i]);
+            for c in 0..L {
+                r0[c] += bu[i] * q[c];
+                r1[c] += du[i] * q[c];
+            }
+        }
+        for c in 0..L {
+            h[c] += bv[j] * r0[c];
+            hu[c] += bv[j] * r1[c];
+            hv[c] += dv[j] * r0[c];
+        }
+    }
+    (h, hu, hv)
 }
 
 fn check_degree(d: usize) -> Result<(), SurfaceError> {
