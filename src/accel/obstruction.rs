@@ -534,7 +534,7 @@ pub struct ObstructionGrid {
     dims: [usize; 3],
     cell: DVec3,
     inv_cell: DVec3,
-    cell_start: Vec<u32>,
+    cell_start: CellStarts,
     cell_items: Vec<u16>,
 }
 
@@ -553,12 +553,12 @@ impl ObstructionGrid {
                 region: p.region,
             })
             .collect();
-        // §3.2: at least as many voxels as patches, cubic voxels of width
-        // ∛(X·Y·Z / Pnum); flat extents get one layer.
+        // §3.2: cubic voxels of width ∛(X·Y·Z / Pnum), here scaled by
+        // VOXEL_SCALE; flat extents get one layer.
         let ext = bounds.extent();
         let diag = ext.length().max(f64::MIN_POSITIVE);
         let e = ext.max(DVec3::splat(1e-6 * diag));
-        let vw = (e.x * e.y * e.z / subs.len() as f64).cbrt();
+        let vw = VOXEL_SCALE * (e.x * e.y * e.z / subs.len() as f64).cbrt();
         let dims = [0, 1, 2].map(|k| ((e[k] / vw).ceil() as usize).clamp(1, 32));
         let cell = DVec3::new(
             e.x / dims[0] as f64,
@@ -611,7 +611,7 @@ impl ObstructionGrid {
             dims,
             cell,
             inv_cell: DVec3::ONE / cell,
-            cell_start: counts,
+            cell_start: CellStarts::new(counts),
             cell_items: items,
         }
     }
@@ -644,7 +644,7 @@ impl ObstructionGrid {
         std::mem::size_of::<Self>()
             + self.subs.len() * std::mem::size_of::<StoredSub>()
             + self.tree.len() * std::mem::size_of::<TreeNode>()
-            + self.cell_start.len() * 4
+            + self.cell_start.memory_bytes()
             + self.cell_items.len() * 2
     }
 
@@ -832,8 +832,7 @@ impl ObstructionGrid {
             counters.voxels += 1;
             let c = (idx[2] * self.dims[1] + idx[1]) * self.dims[0] + idx[0];
             let cell_exit = next[0].min(next[1]).min(next[2]);
-            let items =
-                &self.cell_items[self.cell_start[c] as usize..self.cell_start[c + 1] as usize];
+            let items = &self.cell_items[self.cell_start.range(c)];
             for &s in items {
                 let si = s as usize;
                 if (skip_lo..skip_hi).contains(&si) || !tested.first_visit(s) {
@@ -908,6 +907,49 @@ impl ObstructionGrid {
             next[k] += delta[k];
         }
         best
+    }
+}
+
+/// Voxel width relative to the paper's ∛(X·Y·Z / Pnum). Finer voxels list
+/// fewer pieces a ray passes by; measured in instructions per 192×192 frame
+/// of primary rays (callgrind, paper setup) at 1 / 0.8 / 0.63: rings 161M /
+/// 156M / 153M for grids of 1.15 / 1.21 / 1.30 MB, teapot 144M / 140M / 139M
+/// for 0.28 / 0.30 / 0.32 MB. 0.8 keeps the rings' exact memory well under
+/// 1/50 of Embree's at the 1e-5 tessellation.
+const VOXEL_SCALE: f64 = 0.8;
+
+/// Where each voxel's list starts in the item array (CSR offsets, one more
+/// than voxels): 16 bits while the items fit, which they do for all but
+/// huge grids.
+#[derive(Clone, Debug)]
+enum CellStarts {
+    Small(Vec<u16>),
+    Large(Vec<u32>),
+}
+
+impl CellStarts {
+    fn new(counts: Vec<u32>) -> Self {
+        if counts.last().is_some_and(|&n| n <= u16::MAX as u32) {
+            CellStarts::Small(counts.iter().map(|&x| x as u16).collect())
+        } else {
+            CellStarts::Large(counts)
+        }
+    }
+
+    /// The items of voxel `c`.
+    #[inline]
+    fn range(&self, c: usize) -> std::ops::Range<usize> {
+        match self {
+            CellStarts::Small(v) => v[c] as usize..v[c + 1] as usize,
+            CellStarts::Large(v) => v[c] as usize..v[c + 1] as usize,
+        }
+    }
+
+    fn memory_bytes(&self) -> usize {
+        match self {
+            CellStarts::Small(v) => v.len() * 2,
+            CellStarts::Large(v) => v.len() * 4,
+        }
     }
 }
 
