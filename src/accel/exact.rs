@@ -570,7 +570,9 @@ impl ExactAccel {
         // primitive the previous ray of the scanline hit is tested first, so
         // the BVH walk starts with the ray already cut at that hit and skips
         // what lies behind it. The answer is the same in any order.
-        let lead = ctx.prev_lead;
+        // (A context reused with another accelerator may hold an index of
+        // that one's: ignored.)
+        let lead = ctx.prev_lead.filter(|&l| (l as usize) < self.prims.len());
         let mut best: Option<(Hit, usize)> = None;
         let br = BoxRay::new(ray);
         let test = |i: usize, tmax: f64, ctx: &mut TraceContext| match (self.prims[i], own) {
