@@ -373,38 +373,33 @@ impl StoredSlab {
     /// Eq. 11–12 for a ray whose origin relative to the grid's corner is
     /// `o_rel`: the interval of `t` inside the box, within `(t0, t1)`.
     ///
-    /// The same arithmetic as [`slab_interval`], written out so the three
-    /// axes' products and divisions are independent and overlap: this is the
-    /// inner loop of every grid walk.
+    /// The same arithmetic as [`slab_interval`], written out without
+    /// branches so the three axes' products and divisions overlap: this is
+    /// the inner loop of every grid walk. For a ray parallel to a pair of
+    /// faces the reciprocal is clamped to `±f64::MAX` instead of `±∞`: its
+    /// ends come out infinite on the far side of a face (rejecting the ray
+    /// when outside the pair, leaving it unbounded inside) and 0, not NaN,
+    /// for a ray in a face's plane, as the reference routine decides.
     #[inline(always)]
     fn ray_interval(&self, o_rel: DVec3, d: DVec3, t0: f64, t1: f64) -> Option<(f64, f64)> {
         let axis = |k: usize| {
             let n = self.n[k];
             let (x, y, z) = (n[0] as f64, n[1] as f64, n[2] as f64);
             let num = x * o_rel.x + y * o_rel.y + z * o_rel.z;
-            let den = x * d.x + y * d.y + z * d.z;
-            (self.lo[k] as f64 - num, self.hi[k] as f64 - num, den)
-        };
-        let (l0, h0, d0) = axis(0);
-        let (l1, h1, d1) = axis(1);
-        let (l2, h2, d2) = axis(2);
-        let (mut a, mut b) = (t0, t1);
-        for (l, h, den) in [(l0, h0, d0), (l1, h1, d1), (l2, h2, d2)] {
-            if den == 0.0 {
-                // Parallel to this pair of faces: inside or never.
-                if l > 0.0 || h < 0.0 {
-                    return None;
-                }
-                continue;
-            }
-            let inv = 1.0 / den;
-            let (p, q) = (l * inv, h * inv);
+            let inv = (1.0 / (x * d.x + y * d.y + z * d.z)).clamp(-f64::MAX, f64::MAX);
+            let p = (self.lo[k] as f64 - num) * inv;
+            let q = (self.hi[k] as f64 - num) * inv;
             let (x, y) = (min_num(p, q), max_num(p, q));
-            // max(|x|, |y|) for x ≤ y (a NaN only widens the interval).
-            let pad = 4.0 * f64::EPSILON * max_num(-x, y);
-            a = max_num(a, x - pad);
-            b = min_num(b, y + pad);
-        }
+            // max(|x|, |y|) for x ≤ y, kept finite so that infinite ends
+            // stay infinite.
+            let pad = 4.0 * f64::EPSILON * min_num(f64::MAX, max_num(-x, y));
+            (x - pad, y + pad)
+        };
+        let (a0, b0) = axis(0);
+        let (a1, b1) = axis(1);
+        let (a2, b2) = axis(2);
+        let a = max_num(max_num(max_num(t0, a0), a1), a2);
+        let b = min_num(min_num(min_num(t1, b0), b1), b2);
         (a <= b).then_some((a, b))
     }
 }
@@ -718,7 +713,9 @@ impl ObstructionGrid {
         if !self.leaf_cone(uc, vc).single_crossing(ray.d) {
             return PieceRoot::Unknown;
         }
-        let frame = frame.get_or_insert_with(|| RayFrame::new(ray));
+        // Out of line: inlined, the frame's square root and divisions get
+        // hoisted to the start of every walk, needed or not.
+        let frame = frame.get_or_insert_with(|| ray_frame_cold(ray));
         let opts = NewtonOptions {
             variant: NewtonVariant::Full,
             max_iterations: NEWTON_ON_PIECE_ITERATIONS,
@@ -951,6 +948,12 @@ impl CellStarts {
             CellStarts::Large(v) => v.len() * 4,
         }
     }
+}
+
+/// [`RayFrame::new`], kept out of line (see its one use).
+#[inline(never)]
+fn ray_frame_cold(ray: &Ray) -> RayFrame {
+    RayFrame::new(ray)
 }
 
 /// What Newton proved about a flat piece's roots on a ray.
@@ -1278,6 +1281,63 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The stored slab test agrees with the reference [`slab_interval`] on
+    /// rays parallel to faces (zero direction components against axis
+    /// normals) as well as on general ones: it accepts whatever the reference
+    /// accepts, with an interval holding the reference's, and it rejects a
+    /// ray that passes outside a pair of faces it runs parallel to.
+    #[test]
+    fn stored_slab_test_matches_the_reference_on_parallel_rays() {
+        let mut rng = Lcg(11);
+        let axes = [[1.0f32, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        let (mut parallel_rejects, mut accepts) = (0, 0);
+        for _ in 0..20_000 {
+            let lo = [0; 3].map(|_| (rng.next() * 4.0).floor() as f32);
+            let hi = lo.map(|l| l + 1.0 + (rng.next() * 2.0).floor() as f32);
+            let slab = StoredSlab { n: axes, lo, hi };
+            // Origins on a coarse lattice, so some lie exactly in a face's
+            // plane; directions with components zeroed at random.
+            let o = DVec3::from([0; 3].map(|_| (rng.next() * 12.0).floor() * 0.5 - 1.0));
+            let d = DVec3::from([0; 3].map(|_| {
+                if rng.next() < 0.4 {
+                    0.0
+                } else {
+                    rng.next() - 0.5
+                }
+            }));
+            if d == DVec3::ZERO {
+                continue;
+            }
+            let n = axes.map(|v| DVec3::new(v[0] as f64, v[1] as f64, v[2] as f64));
+            let (lo64, hi64) = (lo.map(f64::from), hi.map(f64::from));
+            let reference = slab_interval(&n, &lo64, &hi64, o, d, 0.0, 1e3);
+            let stored = slab.ray_interval(o, d, 0.0, 1e3);
+            match (reference, stored) {
+                (Some((a, b)), Some((sa, sb))) => {
+                    accepts += 1;
+                    assert!(
+                        sa <= a && b <= sb,
+                        "{o} {d}: [{sa}, {sb}] misses [{a}, {b}]"
+                    );
+                }
+                (Some(r), None) => panic!("{o} {d}: reference {r:?}, stored rejects"),
+                (None, _) => {
+                    // Outside a pair of faces the ray runs parallel to:
+                    // rejected by the stored test too.
+                    let outside = (0..3).any(|k| d[k] == 0.0 && (o[k] < lo64[k] || o[k] > hi64[k]));
+                    if outside {
+                        parallel_rejects += 1;
+                        assert_eq!(stored, None, "{o} {d}: parallel and outside, accepted");
+                    }
+                }
+            }
+        }
+        assert!(
+            accepts > 500 && parallel_rejects > 500,
+            "{accepts} {parallel_rejects}"
+        );
     }
 
     /// The 8-byte cone never admits a direction the true cone rejects, and
