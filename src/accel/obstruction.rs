@@ -386,7 +386,8 @@ impl StoredSlab {
             let n = self.n[k];
             let (x, y, z) = (n[0] as f64, n[1] as f64, n[2] as f64);
             let num = x * o_rel.x + y * o_rel.y + z * o_rel.z;
-            let inv = (1.0 / (x * d.x + y * d.y + z * d.z)).clamp(-f64::MAX, f64::MAX);
+            let inv = 1.0 / (x * d.x + y * d.y + z * d.z);
+            let inv = min_num(f64::MAX, max_num(-f64::MAX, inv));
             let p = (self.lo[k] as f64 - num) * inv;
             let q = (self.hi[k] as f64 - num) * inv;
             let (x, y) = (min_num(p, q), max_num(p, q));
