@@ -527,6 +527,11 @@ pub struct ObstructionGrid {
     /// The slab box of the whole patch: with `bounds`, the first test of
     /// every walk.
     root_slab: StoredSlab,
+    /// The slab boxes of the subdivision tree's nodes at depth
+    /// [`COARSE_DEPTH`] (or of shallower leaves), with the sub-patches each
+    /// holds: together they hold the surface far more tightly than the root
+    /// slab, and cut the segment a walk must step through.
+    coarse: Vec<(StoredSlab, u16, u16)>,
     dims: [usize; 3],
     cell: DVec3,
     inv_cell: DVec3,
@@ -539,9 +544,19 @@ impl ObstructionGrid {
     pub fn build(patch: &RationalBezierPatch) -> Self {
         let mut pieces = Vec::new();
         let mut tree = Vec::new();
+        let mut coarse = Vec::new();
         let full = DYADIC as u8;
-        build_tree(patch, (0, full, 0, full), 0, 0, &mut pieces, &mut tree);
+        let mut out = TreeOut {
+            pieces: &mut pieces,
+            tree: &mut tree,
+            coarse: &mut coarse,
+        };
+        build_tree(patch, (0, full, 0, full), 0, 0, &mut out);
         let bounds = pieces.iter().fold(Aabb::EMPTY, |a, p| a.union(p.aabb));
+        let coarse = coarse
+            .iter()
+            .map(|(slab, first, end)| (StoredSlab::new(slab, bounds.min), *first, *end))
+            .collect();
         let subs: Vec<StoredSub> = pieces
             .iter()
             .map(|p| StoredSub {
@@ -601,6 +616,7 @@ impl ObstructionGrid {
         }
         ObstructionGrid {
             root_slab: StoredSlab::new(&SlabBox::of_patch(patch), bounds.min),
+            coarse,
             subs,
             tree,
             bounds,
@@ -640,6 +656,7 @@ impl ObstructionGrid {
         std::mem::size_of::<Self>()
             + self.subs.len() * std::mem::size_of::<StoredSub>()
             + self.tree.len() * std::mem::size_of::<TreeNode>()
+            + self.coarse.len() * std::mem::size_of::<(StoredSlab, u16, u16)>()
             + self.cell_start.memory_bytes()
             + self.cell_items.len() * 2
     }
@@ -800,6 +817,22 @@ impl ObstructionGrid {
         let (ta, tb) = br.interval(&self.bounds, t0, t1)?;
         let o_rel = ray.o - self.bounds.min;
         let (ta, tb) = self.root_slab.ray_interval(o_rel, ray.d, ta, tb)?;
+        // The coarse slabs the segment enters, leaving out those whose pieces
+        // are all skipped, cut it to where a root can be (beyond the paper).
+        let (mut ca, mut cb) = (f64::INFINITY, f64::NEG_INFINITY);
+        for (slab, first, end) in &self.coarse {
+            if skip_lo <= *first as usize && *end as usize <= skip_hi {
+                continue;
+            }
+            if let Some((a, b)) = slab.ray_interval(o_rel, ray.d, ta, tb) {
+                ca = min_num(ca, a);
+                cb = max_num(cb, b);
+            }
+        }
+        if !(ca <= cb) {
+            return None;
+        }
+        let (ta, tb) = (ca, cb);
         let inv_d = br.inv_d();
         // Voxel walk (Amanatides–Woo) from the entry point.
         let p = ray.at(ta) - self.bounds.min;
@@ -1055,20 +1088,20 @@ fn build_tree(
     bx: (u8, u8, u8, u8),
     du: u32,
     dv: u32,
-    pieces: &mut Vec<Piece>,
-    tree: &mut Vec<TreeNode>,
+    out: &mut TreeOut,
 ) -> u16 {
-    let me = tree.len();
+    let me = out.tree.len();
     let f = |x: u8| x as f64 / DYADIC;
     let sub = p.sub_patch(f(bx.0), f(bx.1), f(bx.2), f(bx.3));
     let mut refined = Vec::new();
     refined_points(&sub, &mut refined);
     let slab = SlabBox::of_patch_with(&sub, &refined);
     let cone = CrossingCone::of_patch(&sub);
-    tree.push(TreeNode {
+    let first = out.pieces.len() as u16;
+    out.tree.push(TreeNode {
         cone: StoredCone::new(&cone),
         right: 0,
-        first: pieces.len() as u16,
+        first,
         end: 0,
         split: LEAF,
     });
@@ -1079,13 +1112,24 @@ fn build_tree(
     let len_v = (c(0, m) - c(0, 0)).length() + (c(n, m) - c(n, 0)).length();
     let can_u = du < MAX_SPLIT_DEPTH;
     let can_v = dv < MAX_SPLIT_DEPTH;
-    if flat || !(can_u || can_v) {
-        pieces.push(Piece {
+    let leaf = flat || !(can_u || can_v);
+    let depth = du + dv;
+    if depth == COARSE_DEPTH || (leaf && depth < COARSE_DEPTH) {
+        // Its pieces are the next ones; their range is closed below.
+        out.coarse.push((slab, first, first));
+    }
+    let coarse_slot = out.coarse.len().wrapping_sub(1);
+    if leaf {
+        out.pieces.push(Piece {
             slab,
             aabb: refined_aabb(&refined, sub.degree()),
             region: [bx.0, bx.1, bx.2, bx.3],
         });
-        tree[me].end = pieces.len() as u16;
+        let end = out.pieces.len() as u16;
+        out.tree[me].end = end;
+        if depth <= COARSE_DEPTH {
+            out.coarse[coarse_slot].2 = end;
+        }
         return me as u16;
     }
     // Split the less flat direction: the one whose rows of control points
@@ -1098,19 +1142,34 @@ fn build_tree(
     let split_u = can_u && (prefer_u || !can_v);
     let right = if split_u {
         let mid = (bx.0 + bx.1) / 2;
-        build_tree(p, (bx.0, mid, bx.2, bx.3), du + 1, dv, pieces, tree);
-        build_tree(p, (mid, bx.1, bx.2, bx.3), du + 1, dv, pieces, tree)
+        build_tree(p, (bx.0, mid, bx.2, bx.3), du + 1, dv, out);
+        build_tree(p, (mid, bx.1, bx.2, bx.3), du + 1, dv, out)
     } else {
         let mid = (bx.2 + bx.3) / 2;
-        build_tree(p, (bx.0, bx.1, bx.2, mid), du, dv + 1, pieces, tree);
-        build_tree(p, (bx.0, bx.1, mid, bx.3), du, dv + 1, pieces, tree)
+        build_tree(p, (bx.0, bx.1, bx.2, mid), du, dv + 1, out);
+        build_tree(p, (bx.0, bx.1, mid, bx.3), du, dv + 1, out)
     };
-    let node = &mut tree[me];
+    let end = out.pieces.len() as u16;
+    let node = &mut out.tree[me];
     node.right = right;
     node.split = if split_u { SPLIT_U } else { SPLIT_V };
-    node.end = pieces.len() as u16;
+    node.end = end;
+    if depth == COARSE_DEPTH {
+        out.coarse[coarse_slot].2 = end;
+    }
     me as u16
 }
+
+/// What [`build_tree`] appends to: pieces, tree nodes and coarse slabs.
+struct TreeOut<'a> {
+    pieces: &'a mut Vec<Piece>,
+    tree: &'a mut Vec<TreeNode>,
+    coarse: &'a mut Vec<(SlabBox, u16, u16)>,
+}
+
+/// Depth in the subdivision tree of the nodes whose slab boxes cut each
+/// walk's segment first (up to 2^depth of them).
+const COARSE_DEPTH: u32 = 2;
 
 /// Euclidean control points of the `REFINE × REFINE` sub-nets of `p`, the
 /// same numbers `p.sub_patch` gives (restricted in u, then in v), appended
@@ -1222,6 +1281,17 @@ mod tests {
             for p in ps.iter().step_by(if name == "rings.gltf" { 9 } else { 1 }) {
                 let grid = ObstructionGrid::build(p);
                 let o_ref = grid.bounds.min;
+                // The coarse slabs' pieces run in order and cover them all.
+                let mut next = 0;
+                for &(_, first, end) in &grid.coarse {
+                    assert!(
+                        first as usize == next && end > first,
+                        "{name}: coarse ranges"
+                    );
+                    next = end as usize;
+                }
+                assert_eq!(next, grid.subs.len(), "{name}: coarse ranges end early");
+                assert!(grid.coarse.len() <= 1 << COARSE_DEPTH);
                 for (i, sub) in grid.subs.iter().enumerate() {
                     let (u0, u1, v0, v1) = sub.region();
                     for _ in 0..6 {
@@ -1249,6 +1319,19 @@ mod tests {
                         assert!(
                             a <= t + slack && t - slack <= b,
                             "{name}: root box: t {t} not in [{a}, {b}]"
+                        );
+                        // And in the coarse slab box over it.
+                        let (slab, ..) = grid
+                            .coarse
+                            .iter()
+                            .find(|c| (c.1 as usize..c.2 as usize).contains(&i))
+                            .expect("a sub-patch under no coarse slab");
+                        let (a, b) = slab
+                            .ray_interval(o - o_ref, d, 0.0, f64::INFINITY)
+                            .expect("a surface point outside its coarse slab box");
+                        assert!(
+                            a <= t + slack && t - slack <= b,
+                            "{name}: coarse box: t {t} not in [{a}, {b}]"
                         );
                         // Same arithmetic as the reference slab routine.
                         let n = sub
