@@ -94,15 +94,17 @@ pub fn newton(
                 let det = fu.x * fv.y - fu.y * fv.x;
                 // (c) relative to the tangents' own lengths: singular at
                 // silhouettes (ray in the tangent plane) and at poles.
-                if !(det.abs() > 1e-8 * fu.length() * fv.length()) {
+                // (Squared: no square roots in the loop.)
+                if !(det * det > 1e-16 * fu.length_squared() * fv.length_squared()) {
                     return NewtonOutcome::IllConditioned;
                 }
                 fixed = Some((fu, fv, det));
                 (fu, fv, det)
             }
         };
-        let du = -(fv.y * f.x - fv.x * f.y) / det;
-        let dv = -(fu.x * f.y - fu.y * f.x) / det;
+        let inv_det = 1.0 / det;
+        let du = -(fv.y * f.x - fv.x * f.y) * inv_det;
+        let dv = -(fu.x * f.y - fu.y * f.x) * inv_det;
         let (nu, nv) = (u + du, v + dv);
         // (d) outside the parametric interval (rounding onto the edge is fine).
         let slack = 1e-12;
@@ -140,8 +142,9 @@ pub fn newton(
                 if !(det.abs() > 0.0) {
                     break;
                 }
-                let su = -(fv.y * f.x - fv.x * f.y) / det;
-                let sv = -(fu.x * f.y - fu.y * f.x) / det;
+                let inv_det = 1.0 / det;
+                let su = -(fv.y * f.x - fv.x * f.y) * inv_det;
+                let sv = -(fu.x * f.y - fu.y * f.x) * inv_det;
                 let s = su.abs() + sv.abs();
                 if !(s < last) {
                     break; // no progress: keep the current point
@@ -161,6 +164,13 @@ pub fn newton(
                 u = ru.clamp(0.0, 1.0);
                 v = rv.clamp(0.0, 1.0);
                 last = s;
+                if s <= QUADRATIC_LAST_STEP {
+                    // Newton converges quadratically here: the step after
+                    // this one would be of order s² (below the rounding of
+                    // the parameters), so the position check below is all
+                    // that is left, without the derivatives.
+                    break;
+                }
             }
             // The polished point must be a root to the rounding floor of the
             // evaluation (a few ulps of the coordinates per de Casteljau
@@ -183,3 +193,9 @@ pub fn newton(
     }
     NewtonOutcome::MaxIterations
 }
+
+/// A polish step this small ends the polish: the next would be of order its
+/// square, below `f64::EPSILON` for any reasonably conditioned root (and the
+/// residual check that follows rejects a point that is not a root to the
+/// rounding floor, whatever the conditioning).
+const QUADRATIC_LAST_STEP: f64 = 1e-9;
