@@ -405,6 +405,107 @@ impl StoredSlab {
     }
 }
 
+/// The slab boxes of up to [`COARSE_LANES`] tree nodes (those at
+/// [`COARSE_DEPTH`]), stored lane by lane so that their tests run side by
+/// side, with the range of pieces each holds.
+#[derive(Clone, Debug)]
+struct CoarseSlabs {
+    /// `n[k][c][lane]`: component `c` of slab normal `k`.
+    n: [[[f32; COARSE_LANES]; 3]; 3],
+    lo: [[f32; COARSE_LANES]; 3],
+    hi: [[f32; COARSE_LANES]; 3],
+    first: [u16; COARSE_LANES],
+    end: [u16; COARSE_LANES],
+    count: usize,
+}
+
+/// Tree nodes at [`COARSE_DEPTH`]: at most 2^depth.
+const COARSE_LANES: usize = 1 << COARSE_DEPTH;
+
+impl CoarseSlabs {
+    /// Store `nodes` (slab box, first and end piece) relative to `origin`.
+    ///
+    /// # Panics
+    /// If there are more than [`COARSE_LANES`] nodes.
+    fn new(nodes: &[(SlabBox, u16, u16)], origin: DVec3) -> Self {
+        assert!(nodes.len() <= COARSE_LANES, "more coarse nodes than lanes");
+        let mut c = CoarseSlabs {
+            n: [[[0.0; COARSE_LANES]; 3]; 3],
+            lo: [[0.0; COARSE_LANES]; 3],
+            hi: [[0.0; COARSE_LANES]; 3],
+            first: [0; COARSE_LANES],
+            end: [0; COARSE_LANES],
+            count: nodes.len(),
+        };
+        for (l, (slab, first, end)) in nodes.iter().enumerate() {
+            let s = StoredSlab::new(slab, origin);
+            for k in 0..3 {
+                for comp in 0..3 {
+                    c.n[k][comp][l] = s.n[k][comp];
+                }
+                c.lo[k][l] = s.lo[k];
+                c.hi[k][l] = s.hi[k];
+            }
+            c.first[l] = *first;
+            c.end[l] = *end;
+        }
+        c
+    }
+
+    /// Lane `l` as a stored slab with its pieces (for tests).
+    #[cfg(test)]
+    fn lane(&self, l: usize) -> (StoredSlab, u16, u16) {
+        let slab = StoredSlab {
+            n: [0, 1, 2].map(|k| [0, 1, 2].map(|c| self.n[k][c][l])),
+            lo: [0, 1, 2].map(|k| self.lo[k][l]),
+            hi: [0, 1, 2].map(|k| self.hi[k][l]),
+        };
+        (slab, self.first[l], self.end[l])
+    }
+
+    /// The span of `t` over the boxes the ray enters within `(t0, t1)`,
+    /// leaving out those whose pieces all lie in `skip_lo..skip_hi`: the
+    /// arithmetic of [`StoredSlab::ray_interval`], lane by lane.
+    #[inline(always)]
+    fn span(
+        &self,
+        o_rel: DVec3,
+        d: DVec3,
+        t0: f64,
+        t1: f64,
+        skip_lo: usize,
+        skip_hi: usize,
+    ) -> Option<(f64, f64)> {
+        let mut a = [t0; COARSE_LANES];
+        let mut b = [t1; COARSE_LANES];
+        for k in 0..3 {
+            let n = &self.n[k];
+            for l in 0..COARSE_LANES {
+                let (x, y, z) = (n[0][l] as f64, n[1][l] as f64, n[2][l] as f64);
+                let num = x * o_rel.x + y * o_rel.y + z * o_rel.z;
+                let inv = 1.0 / (x * d.x + y * d.y + z * d.z);
+                let inv = min_num(f64::MAX, max_num(-f64::MAX, inv));
+                let p = (self.lo[k][l] as f64 - num) * inv;
+                let q = (self.hi[k][l] as f64 - num) * inv;
+                let (x, y) = (min_num(p, q), max_num(p, q));
+                let pad = 4.0 * f64::EPSILON * min_num(f64::MAX, max_num(-x, y));
+                a[l] = max_num(a[l], x - pad);
+                b[l] = min_num(b[l], y + pad);
+            }
+        }
+        let (mut ca, mut cb) = (f64::INFINITY, f64::NEG_INFINITY);
+        for l in 0..self.count {
+            let skipped =
+                skip_lo <= self.first[l] as usize && self.end[l] as usize <= skip_hi;
+            if a[l] <= b[l] && !skipped {
+                ca = min_num(ca, a[l]);
+                cb = max_num(cb, b[l]);
+            }
+        }
+        (ca <= cb).then_some((ca, cb))
+    }
+}
+
 /// Eq. 11–12 for the slabs `lo_k ≤ n_k·x ≤ hi_k` and the ray `o + t·d`: the
 /// interval of `t` inside all three, within `(t0, t1)`. A ray parallel to a
 /// pair of faces gets an unbounded interval from that pair when between
@@ -531,7 +632,7 @@ pub struct ObstructionGrid {
     /// [`COARSE_DEPTH`] (or of shallower leaves), with the sub-patches each
     /// holds: together they hold the surface far more tightly than the root
     /// slab, and cut the segment a walk must step through.
-    coarse: Vec<(StoredSlab, u16, u16)>,
+    coarse: CoarseSlabs,
     dims: [usize; 3],
     cell: DVec3,
     inv_cell: DVec3,
@@ -553,10 +654,7 @@ impl ObstructionGrid {
         };
         build_tree(patch, (0, full, 0, full), 0, 0, &mut out);
         let bounds = pieces.iter().fold(Aabb::EMPTY, |a, p| a.union(p.aabb));
-        let coarse = coarse
-            .iter()
-            .map(|(slab, first, end)| (StoredSlab::new(slab, bounds.min), *first, *end))
-            .collect();
+        let coarse = CoarseSlabs::new(&coarse, bounds.min);
         let subs: Vec<StoredSub> = pieces
             .iter()
             .map(|p| StoredSub {
@@ -656,7 +754,6 @@ impl ObstructionGrid {
         std::mem::size_of::<Self>()
             + self.subs.len() * std::mem::size_of::<StoredSub>()
             + self.tree.len() * std::mem::size_of::<TreeNode>()
-            + self.coarse.len() * std::mem::size_of::<(StoredSlab, u16, u16)>()
             + self.cell_start.memory_bytes()
             + self.cell_items.len() * 2
     }
@@ -819,20 +916,7 @@ impl ObstructionGrid {
         let (ta, tb) = self.root_slab.ray_interval(o_rel, ray.d, ta, tb)?;
         // The coarse slabs the segment enters, leaving out those whose pieces
         // are all skipped, cut it to where a root can be (beyond the paper).
-        let (mut ca, mut cb) = (f64::INFINITY, f64::NEG_INFINITY);
-        for (slab, first, end) in &self.coarse {
-            if skip_lo <= *first as usize && *end as usize <= skip_hi {
-                continue;
-            }
-            if let Some((a, b)) = slab.ray_interval(o_rel, ray.d, ta, tb) {
-                ca = min_num(ca, a);
-                cb = max_num(cb, b);
-            }
-        }
-        if !(ca <= cb) {
-            return None;
-        }
-        let (ta, tb) = (ca, cb);
+        let (ta, tb) = self.coarse.span(o_rel, ray.d, ta, tb, skip_lo, skip_hi)?;
         let inv_d = br.inv_d();
         // Voxel walk (Amanatides–Woo) from the entry point.
         let p = ray.at(ta) - self.bounds.min;
@@ -1283,7 +1367,7 @@ mod tests {
                 let o_ref = grid.bounds.min;
                 // The coarse slabs' pieces run in order and cover them all.
                 let mut next = 0;
-                for &(_, first, end) in &grid.coarse {
+                for (_, first, end) in (0..grid.coarse.count).map(|l| grid.coarse.lane(l)) {
                     assert!(
                         first as usize == next && end > first,
                         "{name}: coarse ranges"
@@ -1291,7 +1375,7 @@ mod tests {
                     next = end as usize;
                 }
                 assert_eq!(next, grid.subs.len(), "{name}: coarse ranges end early");
-                assert!(grid.coarse.len() <= 1 << COARSE_DEPTH);
+                assert!(grid.coarse.count <= COARSE_LANES);
                 for (i, sub) in grid.subs.iter().enumerate() {
                     let (u0, u1, v0, v1) = sub.region();
                     for _ in 0..6 {
@@ -1321,9 +1405,8 @@ mod tests {
                             "{name}: root box: t {t} not in [{a}, {b}]"
                         );
                         // And in the coarse slab box over it.
-                        let (slab, ..) = grid
-                            .coarse
-                            .iter()
+                        let (slab, ..) = (0..grid.coarse.count)
+                            .map(|l| grid.coarse.lane(l))
                             .find(|c| (c.1 as usize..c.2 as usize).contains(&i))
                             .expect("a sub-patch under no coarse slab");
                         let (a, b) = slab
@@ -1333,6 +1416,12 @@ mod tests {
                             a <= t + slack && t - slack <= b,
                             "{name}: coarse box: t {t} not in [{a}, {b}]"
                         );
+                        // The lanes' span holds every lane's interval.
+                        let (sa, sb) = grid
+                            .coarse
+                            .span(o - o_ref, d, 0.0, f64::INFINITY, 0, 0)
+                            .expect("the coarse span misses a lane's interval");
+                        assert!(sa <= a && b <= sb, "{name}: span [{sa}, {sb}] ⊉ [{a}, {b}]");
                         // Same arithmetic as the reference slab routine.
                         let n = sub
                             .slab
