@@ -874,3 +874,40 @@ fn eq13_counterexample_on_the_teapot_bottom() {
         "{found:?} vs {near:?}"
     );
 }
+
+/// Scanlines traced as fans (one BVH walk per run of rays) find the same
+/// closest hits as the same rays traced one by one with a walk each.
+#[test]
+fn fans_find_what_single_rays_find() {
+    for name in ["rings.gltf", "teapot.gltf"] {
+        let scene = load(name);
+        for tight_bounds in [false, true] {
+            let accel = ExactAccel::new(
+                &scene,
+                ExactOptions {
+                    tight_bounds,
+                    ..opts(Method::Clip, 1e-9, NewtonVariant::Full)
+                },
+            );
+            let rows = camera_rows(&scene, 96, 72);
+            let (fanned, stats) = trace_rows(&accel, &rows);
+            assert!(
+                stats.fan_rays * 10 >= stats.rays * 9,
+                "{name}: only {} of {} rays in fans",
+                stats.fan_rays,
+                stats.rays
+            );
+            let mut ctx = TraceContext::default();
+            for (row, hits) in rows.iter().zip(&fanned) {
+                for (ray, fan_hit) in row.iter().zip(hits) {
+                    let single = accel.closest_hit(ray, &mut ctx);
+                    assert_eq!(
+                        fan_hit.map(|h| h.t),
+                        single.map(|h| h.t),
+                        "{name} (tight {tight_bounds}): {ray:?}"
+                    );
+                }
+            }
+        }
+    }
+}

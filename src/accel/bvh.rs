@@ -4,6 +4,7 @@
 //! side by side ([`AabbPair`]), so a ray tests the two with one set of
 //! two-lane operations and a node is one memory fetch.
 
+use super::fan::RayFan;
 use crate::geometry::{Aabb, AabbPair, BoxRay, Ray};
 use glam::DVec3;
 
@@ -21,6 +22,15 @@ struct ChildRef {
 struct PairNode {
     boxes: AabbPair,
     child: [ChildRef; 2],
+}
+
+/// A leaf some ray of a fan may enter: its box and primitives.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct FanLeaf {
+    /// The leaf's box.
+    pub bounds: Aabb,
+    first: u32,
+    count: u32,
 }
 
 /// A node of the binary tree while it is built.
@@ -295,6 +305,85 @@ impl Bvh {
         let mut test = test;
         let mut tmax = ray.tmax;
         self.walk(ray, &mut tmax, |p, _| test(p))
+    }
+
+    /// The leaves some ray of `fan` may enter, appended to `out` roughly near
+    /// first: a superset of what [`Bvh::traverse`] visits for each ray of
+    /// the fan, found in one walk for all of them.
+    pub(crate) fn fan_leaves(&self, fan: &RayFan, out: &mut Vec<FanLeaf>) {
+        let Some((root, root_box)) = self.root else {
+            return;
+        };
+        if !fan.may_enter(&root_box) {
+            return;
+        }
+        if root.count > 0 {
+            out.push(FanLeaf {
+                bounds: root_box,
+                first: root.first,
+                count: root.count,
+            });
+            return;
+        }
+        // Interior nodes still to visit (a fan is walked once per few rays:
+        // a small fixed stack, no allocation); leaves go out as found.
+        let mut todo = [0u32; 64];
+        todo[0] = root.first;
+        let mut len = 1;
+        while len > 0 {
+            len -= 1;
+            let nd = &self.nodes[todo[len] as usize];
+            let keep = fan.may_enter_pair(&nd.boxes);
+            let depth = fan.depth_pair(&nd.boxes);
+            let near = (depth[1] < depth[0]) as usize;
+            for j in [near, 1 - near] {
+                let c = nd.child[j];
+                if keep[j] && c.count > 0 {
+                    out.push(FanLeaf {
+                        bounds: nd.boxes.get(j),
+                        first: c.first,
+                        count: c.count,
+                    });
+                }
+            }
+            // The farther child goes on the stack first, so the nearer one
+            // is taken next.
+            for j in [1 - near, near] {
+                let c = nd.child[j];
+                if keep[j] && c.count == 0 {
+                    if len == todo.len() {
+                        // Deeper than any sane tree: every leaf below (still
+                        // a superset).
+                        self.all_leaves((c, nd.boxes.get(j)), out);
+                        continue;
+                    }
+                    todo[len] = c.first;
+                    len += 1;
+                }
+            }
+        }
+    }
+
+    /// Every leaf under `(c, b)`, appended to `out`.
+    fn all_leaves(&self, (c, b): (ChildRef, Aabb), out: &mut Vec<FanLeaf>) {
+        if c.count > 0 {
+            out.push(FanLeaf {
+                bounds: b,
+                first: c.first,
+                count: c.count,
+            });
+            return;
+        }
+        let nd = &self.nodes[c.first as usize];
+        for j in 0..2 {
+            self.all_leaves((nd.child[j], nd.boxes.get(j)), out);
+        }
+    }
+
+    /// The primitives of a leaf from [`Bvh::fan_leaves`].
+    #[inline]
+    pub(crate) fn leaf_prims(&self, leaf: &FanLeaf) -> &[u32] {
+        &self.order[leaf.first as usize..(leaf.first + leaf.count) as usize]
     }
 
     fn walk(

@@ -1,6 +1,7 @@
 //! The exact backend: a BVH over Bézier pieces and mesh triangles, with
 //! patches intersected by Bézier clipping (or the paper's hybrid).
 
+use super::fan::RayFan;
 use super::obstruction::{refined_bounds, ObstructionGrid};
 use super::{Accelerator, Bvh, Hit, Prim, Seed, SurfaceInteraction, TraceContext};
 use crate::geometry::{Aabb, BoxRay, Ray};
@@ -82,6 +83,10 @@ pub struct ExactAccel {
     /// shares it, for carrying Newton seeds across (hybrid only).
     neighbours: Vec<[Option<EdgeMatch>; 4]>,
 }
+
+/// Rays of a scanline that walk the BVH together as one fan: more share a
+/// walk, but each then tests the boxes of more leaves it may not enter.
+pub const FAN_RAYS: usize = 32;
 
 /// Patch tests cost about this many box tests (for the SAH).
 const PATCH_COST: f64 = 40.0;
@@ -549,10 +554,13 @@ impl ExactAccel {
     /// The closest hit of one ray, with Newton seeded from `ctx.prev_seeds`
     /// and this ray's roots gathered in `ctx.cur_seeds` (the caller manages
     /// both). `origin`, for a secondary ray, is the hit it leaves from.
+    /// `fan`: the ray belongs to the fan whose leaves are in
+    /// `ctx.fan_leaves` (no BVH walk of its own).
     fn trace_closest(
         &self,
         ray: &Ray,
         origin: Option<&Hit>,
+        fan: bool,
         ctx: &mut TraceContext,
     ) -> Option<Hit> {
         ctx.stats.rays += 1;
@@ -588,14 +596,37 @@ impl ExactAccel {
                 best = Some((h, l as usize));
             }
         }
-        self.bvh.traverse(ray, tmax, |i, tmax| {
-            if lead == Some(i as u32) {
-                return None;
+        if fan {
+            // The leaves this ray's fan reached, near first: each one whose
+            // box the ray enters before its closest hit so far.
+            ctx.stats.fan_rays += 1;
+            ctx.stats.fan_leaves += ctx.fan_leaves.len() as u64;
+            let leaves = std::mem::take(&mut ctx.fan_leaves);
+            for leaf in &leaves {
+                if br.interval(&leaf.bounds, ray.tmin, tmax).is_none() {
+                    continue;
+                }
+                for &i in self.bvh.leaf_prims(leaf) {
+                    if lead == Some(i) {
+                        continue;
+                    }
+                    if let Some(h) = test(i as usize, tmax, ctx) {
+                        tmax = h.t;
+                        best = Some((h, i as usize));
+                    }
+                }
             }
-            let h = test(i, tmax, ctx)?;
-            best = Some((h, i));
-            Some(h.t)
-        });
+            ctx.fan_leaves = leaves;
+        } else {
+            self.bvh.traverse(ray, tmax, |i, tmax| {
+                if lead == Some(i as u32) {
+                    return None;
+                }
+                let h = test(i, tmax, ctx)?;
+                best = Some((h, i));
+                Some(h.t)
+            });
+        }
         ctx.cur_lead = best.map(|(_, i)| i as u32);
         if lead.is_some() {
             ctx.stats.lead_tests += 1;
@@ -611,7 +642,7 @@ impl Accelerator for ExactAccel {
     fn closest_hit(&self, ray: &Ray, ctx: &mut TraceContext) -> Option<Hit> {
         // A lone ray: no seeds in, none kept.
         ctx.start_scanline();
-        let h = self.trace_closest(ray, None, ctx);
+        let h = self.trace_closest(ray, None, false, ctx);
         ctx.start_scanline();
         h
     }
@@ -627,10 +658,22 @@ impl Accelerator for ExactAccel {
 
     fn closest_hits(&self, rays: &[Ray], hits: &mut [Option<Hit>], ctx: &mut TraceContext) {
         // A scanline: seeds flow from each ray to the next (§4, Fig. 6).
+        // Beyond the paper, runs of FAN_RAYS rays from one origin walk the
+        // BVH together (the answer is the same, found with less work).
         ctx.start_scanline();
-        for (r, h) in rays.iter().zip(hits.iter_mut()) {
-            *h = self.trace_closest(r, None, ctx);
-            ctx.next_ray();
+        for (rs, hs) in rays.chunks(FAN_RAYS).zip(hits.chunks_mut(FAN_RAYS)) {
+            ctx.fan_leaves.clear();
+            let fan = match RayFan::new(rs) {
+                Some(f) => {
+                    self.bvh.fan_leaves(&f, &mut ctx.fan_leaves);
+                    true
+                }
+                None => false,
+            };
+            for (r, h) in rs.iter().zip(hs.iter_mut()) {
+                *h = self.trace_closest(r, None, fan, ctx);
+                ctx.next_ray();
+            }
         }
         ctx.start_scanline();
     }
@@ -644,7 +687,7 @@ impl Accelerator for ExactAccel {
         } else {
             ctx.start_scanline();
         }
-        self.trace_closest(ray, Some(origin), ctx)
+        self.trace_closest(ray, Some(origin), false, ctx)
     }
 
     fn occluded_from(&self, ray: &Ray, origin: &Hit, ctx: &mut TraceContext) -> bool {

@@ -7,10 +7,11 @@ pub mod embree;
 #[cfg(feature = "embree")]
 mod embree_sys;
 mod exact;
+mod fan;
 pub mod obstruction;
 
 pub use bvh::Bvh;
-pub use exact::{ExactAccel, ExactOptions, Method};
+pub use exact::{ExactAccel, ExactOptions, Method, FAN_RAYS};
 
 #[cfg(feature = "embree")]
 pub use embree::{EmbreeAccel, EmbreeError, HitSource, TESSELLATION_MESH};
@@ -102,6 +103,13 @@ pub struct TraceStats {
     pub lead_tests: u64,
     /// Of those, rays whose closest hit was on that primitive again.
     pub lead_kept: u64,
+    /// Rays traced as part of a fan (a scanline from one origin): the BVH
+    /// was walked once for the fan, and each ray tested only the leaves it
+    /// reached.
+    pub fan_rays: u64,
+    /// Leaves the fans reached, summed over their rays (each ray tests the
+    /// boxes of its fan's leaves).
+    pub fan_leaves: u64,
 }
 
 /// The paper's Table 1 counters.
@@ -159,6 +167,8 @@ impl TraceStats {
         self.self_avoided += o.self_avoided;
         self.lead_tests += o.lead_tests;
         self.lead_kept += o.lead_kept;
+        self.fan_rays += o.fan_rays;
+        self.fan_leaves += o.fan_leaves;
     }
 }
 
@@ -182,6 +192,8 @@ pub struct TraceContext {
     pub(crate) prev_lead: Option<u32>,
     /// The primitive the current ray hit.
     pub(crate) cur_lead: Option<u32>,
+    /// The BVH leaves the current fan of rays may enter.
+    pub(crate) fan_leaves: Vec<bvh::FanLeaf>,
 }
 
 impl TraceContext {

@@ -495,8 +495,7 @@ impl CoarseSlabs {
         }
         let (mut ca, mut cb) = (f64::INFINITY, f64::NEG_INFINITY);
         for l in 0..self.count {
-            let skipped =
-                skip_lo <= self.first[l] as usize && self.end[l] as usize <= skip_hi;
+            let skipped = skip_lo <= self.first[l] as usize && self.end[l] as usize <= skip_hi;
             if a[l] <= b[l] && !skipped {
                 ca = min_num(ca, a[l]);
                 cb = max_num(cb, b[l]);

@@ -226,6 +226,21 @@ impl AabbPair {
         }
     }
 
+    /// Centres and half-extents of both boxes, `[axis][box]`.
+    #[inline]
+    pub(crate) fn centres_and_half_extents(&self) -> ([[f64; 2]; 3], [[f64; 2]; 3]) {
+        let mut c = [[0.0; 2]; 3];
+        let mut e = [[0.0; 2]; 3];
+        for k in 0..3 {
+            let [lo, hi] = self.c[k];
+            for j in 0..2 {
+                c[k][j] = 0.5 * (lo[j] + hi[j]);
+                e[k][j] = 0.5 * (hi[j] - lo[j]);
+            }
+        }
+        (c, e)
+    }
+
     /// Box `j` (0 or 1) of the pair.
     ///
     /// # Panics

@@ -1,0 +1,188 @@
+//! A fan of rays: rays from one origin in (nearly) one plane, such as a
+//! scanline of primary rays from a pinhole camera. The BVH is walked once
+//! for the whole fan (a box no ray of it can enter is culled for all), and
+//! each ray then tests only the leaves the fan reached.
+
+use crate::geometry::{Aabb, AabbPair, Ray};
+use glam::DVec3;
+
+/// Rays from a common origin whose directions lie within a thin wedge: at
+/// most `sin_off` out of the plane with unit normal `n`, and on the inner
+/// side (to within `sin_side`) of the two half-planes through the first and
+/// last direction.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct RayFan {
+    o: DVec3,
+    n: DVec3,
+    sin_off: f64,
+    /// Inward unit normals of the wedge's two sides.
+    side: [DVec3; 2],
+    sin_side: f64,
+    /// Between the first and last directions.
+    mid: DVec3,
+    /// `|n|` and `|side|` per component (for box extents).
+    n_abs: DVec3,
+    side_abs: [DVec3; 2],
+}
+
+/// The widest a fan may be out of its plane (radians, about): beyond that
+/// the rays are not a scanline and the fan would cull little.
+const MAX_SIN_OFF: f64 = 1e-3;
+
+impl RayFan {
+    /// The fan of `rays`, if they form one: at least two rays, one origin
+    /// (bit for bit), finite directions that span a plane they lie close
+    /// to, all starting at `tmin >= 0` and turning by less than a half-turn.
+    pub(crate) fn new(rays: &[Ray]) -> Option<Self> {
+        let (first, last) = (rays.first()?, rays.last()?);
+        let o = first.o;
+        let unit = |d: DVec3| d.try_normalize();
+        let (d0, d1) = (unit(first.d)?, unit(last.d)?);
+        let n = d0.cross(d1).try_normalize()?;
+        // Inward: the first side faces the last direction and vice versa.
+        let side = [n.cross(d0), d1.cross(n)];
+        if !(side[0].dot(d1) > 0.0 && side[1].dot(d0) > 0.0) {
+            return None;
+        }
+        let side = side.map(|m| m.normalize());
+        let (mut sin_off, mut sin_side) = (0.0f64, 0.0f64);
+        for r in rays {
+            if r.o != o || !(r.tmin >= 0.0) {
+                return None;
+            }
+            let d = unit(r.d)?;
+            sin_off = sin_off.max(n.dot(d).abs());
+            sin_side = sin_side.max(-side[0].dot(d)).max(-side[1].dot(d));
+        }
+        if !(sin_off <= MAX_SIN_OFF && sin_side <= MAX_SIN_OFF) {
+            return None;
+        }
+        Some(RayFan {
+            o,
+            n,
+            sin_off,
+            side,
+            sin_side,
+            mid: d0 + d1,
+            n_abs: n.abs(),
+            side_abs: side.map(|m| m.abs()),
+        })
+    }
+
+    /// Whether some ray of the fan may enter `b` (false only when none can).
+    ///
+    /// A point `x = o + t·d` of a ray (`t >= 0`) lies within `sin_off·|x−o|`
+    /// of the plane and no further than `sin_side·|x−o|` outside either side;
+    /// `|x−o|` is at most `r`, the 1-norm distance from `o` to the box's
+    /// centre plus its half-extents (no square roots; `r` only scales the
+    /// tiny allowances). The box is culled when all of it is further out,
+    /// with a margin of `1e-9·r` for the rounding of these sums.
+    #[inline]
+    pub(crate) fn may_enter(&self, b: &Aabb) -> bool {
+        let c = 0.5 * (b.min + b.max) - self.o;
+        let e = 0.5 * (b.max - b.min);
+        self.may_enter_centred(c.to_array(), e.to_array())
+    }
+
+    /// [`RayFan::may_enter`] for both boxes of a pair.
+    #[inline]
+    pub(crate) fn may_enter_pair(&self, p: &AabbPair) -> [bool; 2] {
+        let (c, e) = p.centres_and_half_extents();
+        let o = self.o;
+        let lane = |j: usize| {
+            let cj = [c[0][j] - o.x, c[1][j] - o.y, c[2][j] - o.z];
+            self.may_enter_centred(cj, [e[0][j], e[1][j], e[2][j]])
+        };
+        [lane(0), lane(1)]
+    }
+
+    /// [`RayFan::depth`] for both boxes of a pair.
+    #[inline]
+    pub(crate) fn depth_pair(&self, p: &AabbPair) -> [f64; 2] {
+        let (c, _) = p.centres_and_half_extents();
+        let (o, m) = (self.o, self.mid);
+        let lane = |j: usize| m.x * (c[0][j] - o.x) + m.y * (c[1][j] - o.y) + m.z * (c[2][j] - o.z);
+        [lane(0), lane(1)]
+    }
+
+    /// The test for a box of centre `o + c` and half-extents `e`.
+    #[inline(always)]
+    fn may_enter_centred(&self, c: [f64; 3], e: [f64; 3]) -> bool {
+        let dot = |m: DVec3, v: [f64; 3]| m.x * v[0] + m.y * v[1] + m.z * v[2];
+        let r = c[0].abs() + c[1].abs() + c[2].abs() + e[0] + e[1] + e[2];
+        let pad = 1e-9 * r;
+        // Distance range of the box from the plane, then from each side.
+        let s = dot(self.n, c).abs() - dot(self.n_abs, e);
+        let out_of_plane = s > self.sin_off * r + pad;
+        let side_pad = self.sin_side * r + pad;
+        let out0 = dot(self.side[0], c) + dot(self.side_abs[0], e) < -side_pad;
+        let out1 = dot(self.side[1], c) + dot(self.side_abs[1], e) < -side_pad;
+        !(out_of_plane | out0 | out1)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::test_rng::Lcg;
+
+    fn scanline(o: DVec3, n: usize, tilt: f64) -> Vec<Ray> {
+        (0..n)
+            .map(|i| {
+                let x = -0.4 + 0.8 * i as f64 / (n - 1) as f64;
+                Ray::new(o, DVec3::new(x, tilt, -1.0))
+            })
+            .collect()
+    }
+
+    /// A box any ray of the fan enters is never culled; boxes far off the
+    /// fan's plane or beside its wedge are.
+    #[test]
+    fn fans_cull_only_boxes_no_ray_enters() {
+        let mut rng = Lcg(17);
+        let o = DVec3::new(0.3, 1.2, 4.0);
+        let rays = scanline(o, 16, 0.25);
+        let fan = RayFan::new(&rays).expect("a scanline is a fan");
+        let (mut culled, mut entered) = (0, 0);
+        for _ in 0..20_000 {
+            let c = DVec3::new(
+                rng.next() * 6.0 - 3.0,
+                rng.next() * 6.0 - 2.0,
+                rng.next() * -8.0,
+            );
+            let h = DVec3::new(rng.next(), rng.next(), rng.next()) * 0.3 + DVec3::splat(1e-3);
+            let b = Aabb::from_points([c - h, c + h]);
+            let hit = rays.iter().any(|r| {
+                let inv = DVec3::ONE / r.d;
+                b.ray_interval(r, inv).is_some()
+            });
+            if hit {
+                entered += 1;
+                assert!(fan.may_enter(&b), "culled a box a ray enters: {b:?}");
+            } else if !fan.may_enter(&b) {
+                culled += 1;
+            }
+            // The pair test (the BVH walk's) says the same of each box.
+            let other = Aabb::from_points([c + h, c + 2.0 * h + DVec3::splat(0.5)]);
+            let pair = fan.may_enter_pair(&AabbPair::new(&b, &other));
+            assert_eq!(pair, [fan.may_enter(&b), fan.may_enter(&other)]);
+        }
+        assert!(entered > 200, "{entered}");
+        assert!(culled > 10_000, "culled only {culled}");
+    }
+
+    /// Rays that are not a fan get none.
+    #[test]
+    fn non_fans_are_refused() {
+        let o = DVec3::ZERO;
+        assert!(RayFan::new(&scanline(o, 1, 0.0)).is_none());
+        let mut rays = scanline(o, 8, 0.1);
+        rays[3].o.x += 1e-12;
+        assert!(RayFan::new(&rays).is_none(), "two origins");
+        let mut rays = scanline(o, 8, 0.1);
+        rays[4].d.y += 0.05;
+        assert!(RayFan::new(&rays).is_none(), "off the plane");
+        let rays = [Ray::new(o, DVec3::X), Ray::new(o, -DVec3::X)];
+        assert!(RayFan::new(&rays).is_none(), "a half-turn");
+    }
+}
