@@ -45,15 +45,20 @@ impl RayFan {
             return None;
         }
         let side = side.map(|m| m.normalize());
-        let (mut sin_off, mut sin_side) = (0.0f64, 0.0f64);
+        // The largest out-of-plane and outside components over the shortest
+        // direction bound every ray's sines (no root or division per ray).
+        let (mut off, mut out, mut len2) = (0.0f64, 0.0f64, f64::INFINITY);
         for r in rays {
-            if r.o != o || !(r.tmin >= 0.0) {
+            if r.o != o || !(r.tmin >= 0.0) || !r.d.is_finite() {
                 return None;
             }
-            let d = unit(r.d)?;
-            sin_off = sin_off.max(n.dot(d).abs());
-            sin_side = sin_side.max(-side[0].dot(d)).max(-side[1].dot(d));
+            off = off.max(n.dot(r.d).abs());
+            out = out.max(-side[0].dot(r.d)).max(-side[1].dot(r.d));
+            len2 = len2.min(r.d.length_squared());
         }
+        let len = len2.sqrt();
+        let (sin_off, sin_side) = (off / len, out / len);
+        // (Also refuses a zero direction.)
         if !(sin_off <= MAX_SIN_OFF && sin_side <= MAX_SIN_OFF) {
             return None;
         }
@@ -184,5 +189,10 @@ mod tests {
         assert!(RayFan::new(&rays).is_none(), "off the plane");
         let rays = [Ray::new(o, DVec3::X), Ray::new(o, -DVec3::X)];
         assert!(RayFan::new(&rays).is_none(), "a half-turn");
+        let mut rays = scanline(o, 8, 0.1);
+        rays[2].d = DVec3::ZERO;
+        assert!(RayFan::new(&rays).is_none(), "a zero direction");
+        rays[2].d = DVec3::new(f64::NAN, 0.0, -1.0);
+        assert!(RayFan::new(&rays).is_none(), "a NaN direction");
     }
 }
