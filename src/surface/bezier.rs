@@ -30,6 +30,18 @@ pub struct RationalBezierPatch {
     /// All weights are the same number (a polynomial patch): evaluation can
     /// skip the weight lane and the quotient rule.
     equal_weights: bool,
+    /// [`RationalBezierPatch::magnitude_bound`] of `pts`.
+    magnitude: f64,
+}
+
+/// The largest homogeneous coordinate over the smallest weight.
+fn magnitude_bound(pts: &[DVec4]) -> f64 {
+    let (mut x, mut w) = (0.0f64, f64::INFINITY);
+    for h in pts {
+        x = x.max(h.truncate().abs().max_element());
+        w = w.min(h.w);
+    }
+    x / w
 }
 
 /// Whether every weight of a net is the first one, exactly.
@@ -79,6 +91,7 @@ impl RationalBezierPatch {
             nu: degree_u,
             nv: degree_v,
             equal_weights: equal_weights(&homogeneous),
+            magnitude: magnitude_bound(&homogeneous),
             pts: homogeneous,
         })
     }
@@ -353,8 +366,9 @@ impl RationalBezierPatch {
     }
 
     /// An upper bound on every coordinate's magnitude over the patch: the
-    /// largest homogeneous coordinate over the smallest weight (cheaper than
-    /// [`RationalBezierPatch::bounds`], no division per point).
+    /// largest homogeneous coordinate over the smallest weight, computed
+    /// when the patch is made (Newton's residual test reads it on every
+    /// converged root).
     ///
     /// ```
     /// use patchtrace::surface::RationalBezierPatch;
@@ -365,12 +379,7 @@ impl RationalBezierPatch {
     /// assert!(p.magnitude_bound() >= p.bounds().max_abs());
     /// ```
     pub fn magnitude_bound(&self) -> f64 {
-        let (mut x, mut w) = (0.0f64, f64::INFINITY);
-        for h in &self.pts {
-            x = x.max(h.truncate().abs().max_element());
-            w = w.min(h.w);
-        }
-        x / w
+        self.magnitude
     }
 
     /// Axis-aligned bounds of the Euclidean control points; they contain the
@@ -421,6 +430,7 @@ impl RationalBezierPatch {
         let mut p = self.clone();
         p.restrict_u(u0, u1);
         p.restrict_v(v0, v1);
+        p.magnitude = magnitude_bound(&p.pts);
         p
     }
 
@@ -485,6 +495,7 @@ impl RationalBezierPatch {
             nu: self.nu,
             nv: self.nv,
             equal_weights: equal_weights(&pts),
+            magnitude: magnitude_bound(&pts),
             pts,
         }
     }
