@@ -141,6 +141,15 @@ impl BernsteinBasis {
         (b, d)
     }
 
+    /// [`BernsteinBasis::values`] for degree `ORDER − 1` known at compile
+    /// time (the same arithmetic, unrolled).
+    #[inline(always)]
+    pub fn values_fixed<const ORDER: usize>(t: f64) -> [f64; ORDER] {
+        let mut b = [0.0; ORDER];
+        basis_of_degree(ORDER - 1, t, &mut b);
+        b
+    }
+
     /// Only the values `B_i^n(t)` (cheaper than [`BernsteinBasis::new`]).
     #[inline]
     pub fn values(n: usize, t: f64) -> [f64; MAX_ORDER] {

@@ -185,6 +185,13 @@ impl RationalBezierPatch {
     /// Homogeneous point `Σ B_i(u) B_j(v) P_ij`.
     #[inline]
     pub fn eval_homogeneous(&self, u: f64, v: f64) -> DVec4 {
+        // The common degrees get loops unrolled for their size.
+        match (self.nu, self.nv) {
+            (1, 1) => return self.eval_homogeneous_fixed::<2, 2>(u, v),
+            (2, 2) => return self.eval_homogeneous_fixed::<3, 3>(u, v),
+            (3, 3) => return self.eval_homogeneous_fixed::<4, 4>(u, v),
+            _ => {}
+        }
         let bu = BernsteinBasis::values(self.nu, u);
         let bv = BernsteinBasis::values(self.nv, v);
         let mut h = DVec4::ZERO;
@@ -193,6 +200,24 @@ impl RationalBezierPatch {
             let mut r = DVec4::ZERO;
             for i in 0..=self.nu {
                 r += bu[i] * row[i];
+            }
+            h += bv[j] * r;
+        }
+        h
+    }
+
+    /// [`RationalBezierPatch::eval_homogeneous`] for orders known at compile
+    /// time: the same sums in the same order.
+    #[inline(always)]
+    fn eval_homogeneous_fixed<const OU: usize, const OV: usize>(&self, u: f64, v: f64) -> DVec4 {
+        let bu = BernsteinBasis::values_fixed::<OU>(u);
+        let bv = BernsteinBasis::values_fixed::<OV>(v);
+        let pts = &self.pts[..OU * OV];
+        let mut h = DVec4::ZERO;
+        for j in 0..OV {
+            let mut r = DVec4::ZERO;
+            for i in 0..OU {
+                r += bu[i] * pts[j * OU + i];
             }
             h += bv[j] * r;
         }
