@@ -375,27 +375,12 @@ impl StoredSlab {
     ///
     /// The same arithmetic as [`slab_interval`], written out without
     /// branches so the three axes' products and divisions overlap: this is
-    /// the inner loop of every grid walk. For a ray parallel to a pair of
-    /// faces the reciprocal is clamped to `±f64::MAX` instead of `±∞`: its
-    /// ends come out infinite on the far side of a face (rejecting the ray
-    /// when outside the pair, leaving it unbounded inside) and 0, not NaN,
-    /// for a ray in a face's plane, as the reference routine decides.
+    /// the inner loop of every grid walk. A ray parallel to a pair of faces
+    /// (see [`slab_axis`]) is rejected when outside the pair and unbounded
+    /// inside, as the reference routine decides.
     #[inline(always)]
     fn ray_interval(&self, o_rel: DVec3, d: DVec3, t0: f64, t1: f64) -> Option<(f64, f64)> {
-        let axis = |k: usize| {
-            let n = self.n[k];
-            let (x, y, z) = (n[0] as f64, n[1] as f64, n[2] as f64);
-            let num = x * o_rel.x + y * o_rel.y + z * o_rel.z;
-            let inv = 1.0 / (x * d.x + y * d.y + z * d.z);
-            let inv = min_num(f64::MAX, max_num(-f64::MAX, inv));
-            let p = (self.lo[k] as f64 - num) * inv;
-            let q = (self.hi[k] as f64 - num) * inv;
-            let (x, y) = (min_num(p, q), max_num(p, q));
-            // max(|x|, |y|) for x ≤ y, kept finite so that infinite ends
-            // stay infinite.
-            let pad = 4.0 * f64::EPSILON * min_num(f64::MAX, max_num(-x, y));
-            (x - pad, y + pad)
-        };
+        let axis = |k: usize| slab_axis(self.n[k], self.lo[k], self.hi[k], o_rel, d);
         let (a0, b0) = axis(0);
         let (a1, b1) = axis(1);
         let (a2, b2) = axis(2);
@@ -403,6 +388,26 @@ impl StoredSlab {
         let b = min_num(min_num(min_num(t1, b0), b1), b2);
         (a <= b).then_some((a, b))
     }
+}
+
+/// One slab `lo ≤ n·x ≤ hi` of a stored box against the ray `o_rel + t·d`:
+/// the interval of `t` between its faces, padded by a few ulps. For a ray
+/// parallel to the faces the reciprocal is clamped to `±f64::MAX` instead of
+/// `±∞`: the ends come out infinite on the far side of a face and 0, not
+/// NaN, for a ray in a face's plane.
+#[inline(always)]
+fn slab_axis(n: [f32; 3], lo: f32, hi: f32, o_rel: DVec3, d: DVec3) -> (f64, f64) {
+    let (x, y, z) = (n[0] as f64, n[1] as f64, n[2] as f64);
+    let num = x * o_rel.x + y * o_rel.y + z * o_rel.z;
+    let inv = 1.0 / (x * d.x + y * d.y + z * d.z);
+    let inv = min_num(f64::MAX, max_num(-f64::MAX, inv));
+    let p = (lo as f64 - num) * inv;
+    let q = (hi as f64 - num) * inv;
+    let (x, y) = (min_num(p, q), max_num(p, q));
+    // max(|x|, |y|) for x ≤ y, kept finite so that infinite ends stay
+    // infinite.
+    let pad = 4.0 * f64::EPSILON * min_num(f64::MAX, max_num(-x, y));
+    (x - pad, y + pad)
 }
 
 /// The slab boxes of up to [`COARSE_LANES`] tree nodes (those at
@@ -481,16 +486,10 @@ impl CoarseSlabs {
         for k in 0..3 {
             let n = &self.n[k];
             for l in 0..COARSE_LANES {
-                let (x, y, z) = (n[0][l] as f64, n[1][l] as f64, n[2][l] as f64);
-                let num = x * o_rel.x + y * o_rel.y + z * o_rel.z;
-                let inv = 1.0 / (x * d.x + y * d.y + z * d.z);
-                let inv = min_num(f64::MAX, max_num(-f64::MAX, inv));
-                let p = (self.lo[k][l] as f64 - num) * inv;
-                let q = (self.hi[k][l] as f64 - num) * inv;
-                let (x, y) = (min_num(p, q), max_num(p, q));
-                let pad = 4.0 * f64::EPSILON * min_num(f64::MAX, max_num(-x, y));
-                a[l] = max_num(a[l], x - pad);
-                b[l] = min_num(b[l], y + pad);
+                let normal = [n[0][l], n[1][l], n[2][l]];
+                let (x, y) = slab_axis(normal, self.lo[k][l], self.hi[k][l], o_rel, d);
+                a[l] = max_num(a[l], x);
+                b[l] = min_num(b[l], y);
             }
         }
         let (mut ca, mut cb) = (f64::INFINITY, f64::NEG_INFINITY);
