@@ -284,3 +284,51 @@ fn invalid_rays_miss_and_occlusion_matches_closest_hit() {
             && si.p_error < 1e-5 * emb.bounds().diagonal() + 1e-5 * si.p.abs().max_element()
     );
 }
+
+/// A batch (16-wide packets) finds what single rays find, lane by lane,
+/// including rays Embree must not see mixed in with good ones (which must
+/// neither abort the Debian build nor disturb their neighbours).
+#[test]
+fn packets_agree_with_single_rays() {
+    let scene = load("teapot.gltf");
+    let emb = EmbreeAccel::new(&scene, 1e-3).unwrap();
+    let mut rays = camera_rays(&scene);
+    // Poison some lanes of some packets (and leave a ragged last packet).
+    for (k, r) in rays.iter_mut().enumerate().filter(|(k, _)| k % 37 == 5) {
+        *r = match k % 3 {
+            0 => Ray::new(r.o, glam::DVec3::new(f64::NAN, 0.0, -1.0)),
+            1 => Ray::new(r.o, glam::DVec3::ZERO),
+            _ => Ray::with_range(r.o, r.d, 1.0, 0.5),
+        };
+    }
+    rays.truncate(rays.len() - 7);
+    let mut ctx = TraceContext::default();
+    let mut batch = vec![None; rays.len()];
+    emb.closest_hits(&rays, &mut batch, &mut ctx);
+    let (mut hits, mut differ) = (0, 0);
+    for (r, b) in rays.iter().zip(&batch) {
+        let single = emb.closest_hit(r, &mut ctx);
+        match (single, b) {
+            (Some(s), Some(b)) => {
+                hits += 1;
+                // The packet kernels may round differently from the single
+                // ray's, and pick the other triangle of a shared edge.
+                assert!((s.t - b.t).abs() <= 1e-5 * s.t, "{r:?}: {} vs {}", s.t, b.t);
+                if s.prim != b.prim {
+                    differ += 1;
+                }
+            }
+            (None, None) => {}
+            _ => differ += 1,
+        }
+        if !(r.d.is_finite() && r.d != glam::DVec3::ZERO && r.tmax > r.tmin) {
+            assert!(b.is_none(), "an invalid ray hit: {r:?}");
+        }
+    }
+    assert!(hits > rays.len() / 10, "{hits} hits");
+    assert!(
+        differ * 1000 <= rays.len(),
+        "{differ} of {} rays differ",
+        rays.len()
+    );
+}

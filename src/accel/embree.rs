@@ -385,6 +385,71 @@ impl EmbreeAccel {
     }
 }
 
+impl EmbreeAccel {
+    /// Up to 16 coherent rays in one `rtcIntersect16` call; rays Embree must
+    /// not see (see [`EmbreeAccel::embree_ray`]) get inactive lanes and no
+    /// hit, as with one ray at a time.
+    fn intersect16(&self, rays: &[Ray], hits: &mut [Option<Hit>], ctx: &mut TraceContext) {
+        debug_assert!(rays.len() <= 16 && rays.len() == hits.len());
+        ctx.stats.rays += rays.len() as u64;
+        let mut valid = sys::Valid16([0; 16]);
+        let mut rh = sys::RTCRayHit16 {
+            ray: sys::RTCRay16 {
+                org_x: [0.0; 16],
+                org_y: [0.0; 16],
+                org_z: [0.0; 16],
+                tnear: [0.0; 16],
+                dir_x: [0.0; 16],
+                dir_y: [0.0; 16],
+                dir_z: [1.0; 16],
+                time: [0.0; 16],
+                tfar: [0.0; 16],
+                mask: [u32::MAX; 16],
+                id: [0; 16],
+                flags: [0; 16],
+            },
+            hit: sys::RTCHit16 {
+                ng_x: [0.0; 16],
+                ng_y: [0.0; 16],
+                ng_z: [0.0; 16],
+                u: [0.0; 16],
+                v: [0.0; 16],
+                prim_id: [sys::RTC_INVALID_GEOMETRY_ID; 16],
+                geom_id: [sys::RTC_INVALID_GEOMETRY_ID; 16],
+                inst_id: [[sys::RTC_INVALID_GEOMETRY_ID; 16]],
+            },
+        };
+        for (l, ray) in rays.iter().enumerate() {
+            let Some(r) = Self::embree_ray(ray) else {
+                continue;
+            };
+            valid.0[l] = -1;
+            let q = &mut rh.ray;
+            (q.org_x[l], q.org_y[l], q.org_z[l]) = (r.org_x, r.org_y, r.org_z);
+            (q.dir_x[l], q.dir_y[l], q.dir_z[l]) = (r.dir_x, r.dir_y, r.dir_z);
+            (q.tnear[l], q.tfar[l]) = (r.tnear, r.tfar);
+        }
+        let mut c = sys::RTCIntersectContext::new(sys::RTC_INTERSECT_CONTEXT_FLAG_COHERENT);
+        // SAFETY: a committed scene; a 64-byte aligned mask and packet whose
+        // active lanes hold sanitised rays; a valid context.
+        unsafe { sys::rtcIntersect16(valid.0.as_ptr(), self.handles.scene, &mut c, &mut rh) };
+        for (l, h) in hits.iter_mut().enumerate() {
+            *h =
+                (valid.0[l] != 0 && rh.hit.geom_id[l] != sys::RTC_INVALID_GEOMETRY_ID).then(|| {
+                    Hit {
+                        t: rh.ray.tfar[l] as f64,
+                        prim: Prim::Triangle {
+                            mesh: TESSELLATION_MESH,
+                            tri: rh.hit.prim_id[l],
+                        },
+                        u: rh.hit.u[l] as f64,
+                        v: rh.hit.v[l] as f64,
+                    }
+                });
+        }
+    }
+}
+
 impl Accelerator for EmbreeAccel {
     fn closest_hit(&self, ray: &Ray, ctx: &mut TraceContext) -> Option<Hit> {
         self.intersect(ray, sys::RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT, ctx)
@@ -402,8 +467,10 @@ impl Accelerator for EmbreeAccel {
     }
 
     fn closest_hits(&self, rays: &[Ray], hits: &mut [Option<Hit>], ctx: &mut TraceContext) {
-        for (r, h) in rays.iter().zip(hits.iter_mut()) {
-            *h = self.intersect(r, sys::RTC_INTERSECT_CONTEXT_FLAG_COHERENT, ctx);
+        // Embree's own answer to a coherent batch: 16-wide packets (its
+        // fastest path for primary rays, as fans are patchtrace's).
+        for (rs, hs) in rays.chunks(16).zip(hits.chunks_mut(16)) {
+            self.intersect16(rs, hs, ctx);
         }
     }
 

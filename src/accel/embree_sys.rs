@@ -63,6 +63,52 @@ pub struct RTCRayHit {
     pub hit: RTCHit,
 }
 
+/// `struct RTCRay16`: 16 rays, structure of arrays.
+#[repr(C, align(64))]
+#[derive(Clone, Copy, Debug)]
+pub struct RTCRay16 {
+    pub org_x: [f32; 16],
+    pub org_y: [f32; 16],
+    pub org_z: [f32; 16],
+    pub tnear: [f32; 16],
+    pub dir_x: [f32; 16],
+    pub dir_y: [f32; 16],
+    pub dir_z: [f32; 16],
+    pub time: [f32; 16],
+    pub tfar: [f32; 16],
+    pub mask: [c_uint; 16],
+    pub id: [c_uint; 16],
+    pub flags: [c_uint; 16],
+}
+
+/// `struct RTCHit16`.
+#[repr(C, align(64))]
+#[derive(Clone, Copy, Debug)]
+pub struct RTCHit16 {
+    pub ng_x: [f32; 16],
+    pub ng_y: [f32; 16],
+    pub ng_z: [f32; 16],
+    pub u: [f32; 16],
+    pub v: [f32; 16],
+    pub prim_id: [c_uint; 16],
+    pub geom_id: [c_uint; 16],
+    pub inst_id: [[c_uint; 16]; 1],
+}
+
+/// `struct RTCRayHit16`.
+#[repr(C, align(64))]
+#[derive(Clone, Copy, Debug)]
+pub struct RTCRayHit16 {
+    pub ray: RTCRay16,
+    pub hit: RTCHit16,
+}
+
+/// The `valid` mask of a 16-wide call: −1 for an active lane, 0 for an
+/// unused one (64-byte aligned, as Embree requires).
+#[repr(C, align(64))]
+#[derive(Clone, Copy, Debug)]
+pub struct Valid16(pub [c_int; 16]);
+
 /// `struct RTCIntersectContext` (what the inline `rtcInitIntersectContext`
 /// fills in).
 #[repr(C)]
@@ -89,6 +135,11 @@ const _: () = assert!(std::mem::size_of::<RTCHit>() == 32);
 const _: () = assert!(std::mem::size_of::<RTCRayHit>() == 80);
 const _: () = assert!(std::mem::align_of::<RTCRayHit>() == 16);
 const _: () = assert!(std::mem::size_of::<RTCIntersectContext>() == 24);
+const _: () = assert!(std::mem::size_of::<RTCRay16>() == 768);
+const _: () = assert!(std::mem::size_of::<RTCHit16>() == 512);
+const _: () = assert!(std::mem::size_of::<RTCRayHit16>() == 1280);
+const _: () = assert!(std::mem::align_of::<RTCRayHit16>() == 64);
+const _: () = assert!(std::mem::align_of::<Valid16>() == 64);
 
 /// `RTCMemoryMonitorFunction`: `(userPtr, bytes, post) -> continue`.
 pub type RTCMemoryMonitorFunction =
@@ -124,5 +175,11 @@ extern "C" {
     pub fn rtcAttachGeometry(scene: RTCScene, geometry: RTCGeometry) -> c_uint;
     pub fn rtcReleaseGeometry(geometry: RTCGeometry);
     pub fn rtcIntersect1(scene: RTCScene, ctx: *mut RTCIntersectContext, rayhit: *mut RTCRayHit);
+    pub fn rtcIntersect16(
+        valid: *const c_int,
+        scene: RTCScene,
+        ctx: *mut RTCIntersectContext,
+        rayhit: *mut RTCRayHit16,
+    );
     pub fn rtcOccluded1(scene: RTCScene, ctx: *mut RTCIntersectContext, ray: *mut RTCRay);
 }
