@@ -364,19 +364,21 @@ impl Bvh {
         }
     }
 
-    /// Every leaf under `(c, b)`, appended to `out`.
-    fn all_leaves(&self, (c, b): (ChildRef, Aabb), out: &mut Vec<FanLeaf>) {
-        if c.count > 0 {
-            out.push(FanLeaf {
-                bounds: b,
-                first: c.first,
-                count: c.count,
-            });
-            return;
-        }
-        let nd = &self.nodes[c.first as usize];
-        for j in 0..2 {
-            self.all_leaves((nd.child[j], nd.boxes.get(j)), out);
+    /// Every leaf under `(c, b)`, appended to `out` (a heap stack: this is
+    /// for trees too deep for the fan walk's own).
+    fn all_leaves(&self, top: (ChildRef, Aabb), out: &mut Vec<FanLeaf>) {
+        let mut todo = vec![top];
+        while let Some((c, b)) = todo.pop() {
+            if c.count > 0 {
+                out.push(FanLeaf {
+                    bounds: b,
+                    first: c.first,
+                    count: c.count,
+                });
+                continue;
+            }
+            let nd = &self.nodes[c.first as usize];
+            todo.extend((0..2).map(|j| (nd.child[j], nd.boxes.get(j))));
         }
     }
 
@@ -562,6 +564,86 @@ mod tests {
             assert_eq!(got, want);
             assert_eq!(bvh.any(&ray, |i| entry(i).is_some()), want.is_finite());
         }
+    }
+
+    /// A fan's leaves hold every primitive any of its rays visits.
+    #[test]
+    fn fan_leaves_hold_what_each_ray_visits() {
+        let mut rng = Lcg(23);
+        for bs in [boxes(&mut rng, 300), boxes(&mut rng, 7)] {
+            let bvh = Bvh::build(&bs, 2, 4.0);
+            for _ in 0..100 {
+                let o = vec3(&mut rng, 14.0) - DVec3::splat(2.0);
+                let target = vec3(&mut rng, 10.0);
+                let (across, up) = (vec3(&mut rng, 2.0) - DVec3::ONE, DVec3::Y * 0.1);
+                let rays: Vec<Ray> = (0..32)
+                    .map(|k| Ray::new(o, target - o + (k as f64 / 31.0 - 0.5) * across + up))
+                    .collect();
+                let Some(fan) = RayFan::new(&rays) else {
+                    continue;
+                };
+                let mut leaves = Vec::new();
+                bvh.fan_leaves(&fan, &mut leaves);
+                let mut held: Vec<usize> = leaves
+                    .iter()
+                    .flat_map(|l| bvh.leaf_prims(l).iter().map(|&i| i as usize))
+                    .collect();
+                held.sort();
+                for ray in &rays {
+                    bvh.traverse(ray, f64::INFINITY, |i, _| {
+                        assert!(held.binary_search(&i).is_ok(), "prim {i} of {ray:?}");
+                        None
+                    });
+                }
+            }
+        }
+    }
+
+    /// A tree that keeps one more subtree waiting at every level, deeper
+    /// than the fan walk's stack: every leaf still comes out, once.
+    #[test]
+    fn fan_leaves_survive_a_tree_deeper_than_the_stack() {
+        let near = Aabb::from_points([DVec3::ZERO, DVec3::ONE]);
+        let far = Aabb::from_points([DVec3::new(5.0, 0.0, 0.0), DVec3::new(6.0, 1.0, 1.0)]);
+        let levels = 100u32;
+        let leaf = |p: u32| ChildRef { first: p, count: 1 };
+        let inner = |n: u32| ChildRef { first: n, count: 0 };
+        let mut nodes = Vec::new();
+        for k in 0..levels {
+            // Node 2k: the chain goes on through the nearer child (or ends
+            // in a leaf); node 2k + 1, the farther, holds two leaves.
+            let next = if k + 1 < levels {
+                inner(2 * k + 2)
+            } else {
+                leaf(2 * levels)
+            };
+            nodes.push(PairNode {
+                boxes: AabbPair::new(&near, &far),
+                child: [next, inner(2 * k + 1)],
+            });
+            nodes.push(PairNode {
+                boxes: AabbPair::new(&far, &far),
+                child: [leaf(2 * k), leaf(2 * k + 1)],
+            });
+        }
+        let bvh = Bvh {
+            nodes,
+            root: Some((inner(0), near.union(far))),
+            order: (0..=2 * levels).collect(),
+        };
+        let o = DVec3::new(-10.0, 0.5, 0.5);
+        let rays: Vec<Ray> = (0..8)
+            .map(|k| Ray::new(o, DVec3::new(1.0, 0.0, 0.001 * k as f64)))
+            .collect();
+        let fan = RayFan::new(&rays).expect("a fan");
+        let mut leaves = Vec::new();
+        bvh.fan_leaves(&fan, &mut leaves);
+        let mut prims: Vec<u32> = leaves
+            .iter()
+            .flat_map(|l| bvh.leaf_prims(l).to_vec())
+            .collect();
+        prims.sort();
+        assert_eq!(prims, (0..=2 * levels).collect::<Vec<_>>());
     }
 
     #[test]
