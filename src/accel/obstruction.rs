@@ -32,7 +32,7 @@ use crate::intersect::{
     PatchHit, Query, RayFrame,
 };
 use crate::surface::{restrict_strided, RationalBezierPatch};
-use glam::DVec3;
+use glam::{DVec3, DVec4};
 
 /// An oriented-slab box (Yen et al.; the paper's Eq. 10): the intersection of
 /// three slabs `lo_k ≤ n_k·x ≤ hi_k` with orthonormal `n_k`, `n₀` along the
@@ -164,8 +164,23 @@ pub struct CrossingCone {
 impl CrossingCone {
     /// The cone of a net's derivative cross products.
     pub fn of_patch(p: &RationalBezierPatch) -> Self {
+        Self::of_patch_with(p, &mut ConeScratch::default())
+    }
+
+    /// [`CrossingCone::of_patch`] with working buffers from the caller.
+    fn of_patch_with(p: &RationalBezierPatch, scratch: &mut ConeScratch) -> Self {
         let (n, m) = p.degree();
-        let c = |i: usize, j: usize| p.euclidean_point(i, j);
+        // The Euclidean points, once (each costs a division).
+        let ConeScratch {
+            points,
+            gu,
+            gv,
+            crosses,
+        } = scratch;
+        points.clear();
+        points.extend(p.homogeneous_points().iter().map(|h| h.truncate() / h.w));
+        let points = &*points;
+        let c = |i: usize, j: usize| points[j * (n + 1) + i];
         let w0 = p.control_point(0, 0).w;
         let polynomial = p
             .homogeneous_points()
@@ -189,15 +204,15 @@ impl CrossingCone {
             (false, true) => Generators::SameRow,
             (false, false) => Generators::AnyRows,
         };
-        let mut gu = derivative_generators(n, m, kind, c);
-        let mut gv = derivative_generators(m, n, kind, |j, i| c(i, j));
+        derivative_generators(n, m, kind, c, gu);
+        derivative_generators(m, n, kind, |j, i| c(i, j), gv);
         // A zero generator adds nothing to a positive combination.
         gu.retain(|a| *a != DVec3::ZERO);
         gv.retain(|b| *b != DVec3::ZERO);
-        let mut crosses = Vec::with_capacity(gu.len() * gv.len());
+        crosses.clear();
         let mut sum = DVec3::ZERO;
-        for a in &gu {
-            for b in &gv {
+        for a in gu.iter() {
+            for b in gv.iter() {
                 let x = a.cross(*b);
                 let len = x.length();
                 if !(len > 0.0) {
@@ -259,16 +274,27 @@ enum Generators {
     AnyRows,
 }
 
+/// Working buffers of [`CrossingCone::of_patch`], reused across the nodes
+/// of a grid's build.
+#[derive(Default)]
+struct ConeScratch {
+    points: Vec<DVec3>,
+    gu: Vec<DVec3>,
+    gv: Vec<DVec3>,
+    crosses: Vec<DVec3>,
+}
+
 /// The generators of the derivative along a direction with `along + 1`
-/// points, of nets with `across + 1` rows; `at(i, j)` is point `i` along
-/// row `j`.
+/// points, of nets with `across + 1` rows, into `g` (cleared first);
+/// `at(i, j)` is point `i` along row `j`.
 fn derivative_generators(
     along: usize,
     across: usize,
     kind: Generators,
     at: impl Fn(usize, usize) -> DVec3,
-) -> Vec<DVec3> {
-    let mut g = Vec::new();
+    g: &mut Vec<DVec3>,
+) {
+    g.clear();
     match kind {
         Generators::Consecutive => {
             for j in 0..=across {
@@ -293,7 +319,6 @@ fn derivative_generators(
             }
         }
     }
-    g
 }
 
 /// Safety factor of [`SlabBox::single_crossing`], Eq. 13 as published: a flat
@@ -649,6 +674,10 @@ impl ObstructionGrid {
             pieces: &mut pieces,
             tree: &mut tree,
             coarse: &mut coarse,
+            refined: Vec::new(),
+            strip: Vec::new(),
+            piece: Vec::new(),
+            cone: ConeScratch::default(),
         };
         build_tree(patch, (0, full, 0, full), 0, 0, &mut out);
         let bounds = pieces.iter().fold(Aabb::EMPTY, |a, p| a.union(p.aabb));
@@ -1175,10 +1204,14 @@ fn build_tree(
     let me = out.tree.len();
     let f = |x: u8| x as f64 / DYADIC;
     let sub = p.sub_patch(f(bx.0), f(bx.1), f(bx.2), f(bx.3));
-    let mut refined = Vec::new();
-    refined_points(&sub, &mut refined);
+    // Scratch buffers shared by the whole build (no allocation per node).
+    let mut refined = std::mem::take(&mut out.refined);
+    refined.clear();
+    refined_points_into(&sub, &mut refined, &mut out.strip, &mut out.piece);
     let slab = SlabBox::of_patch_with(&sub, &refined);
-    let cone = CrossingCone::of_patch(&sub);
+    let aabb = refined_aabb(&refined, sub.degree());
+    out.refined = refined;
+    let cone = CrossingCone::of_patch_with(&sub, &mut out.cone);
     let first = out.pieces.len() as u16;
     out.tree.push(TreeNode {
         cone: StoredCone::new(&cone),
@@ -1204,7 +1237,7 @@ fn build_tree(
     if leaf {
         out.pieces.push(Piece {
             slab,
-            aabb: refined_aabb(&refined, sub.degree()),
+            aabb,
             region: [bx.0, bx.1, bx.2, bx.3],
         });
         let end = out.pieces.len() as u16;
@@ -1242,11 +1275,16 @@ fn build_tree(
     me as u16
 }
 
-/// What [`build_tree`] appends to: pieces, tree nodes and coarse slabs.
+/// What [`build_tree`] appends to: pieces, tree nodes and coarse slabs;
+/// and the buffers it reuses from node to node.
 struct TreeOut<'a> {
     pieces: &'a mut Vec<Piece>,
     tree: &'a mut Vec<TreeNode>,
     coarse: &'a mut Vec<(SlabBox, u16, u16)>,
+    refined: Vec<DVec3>,
+    strip: Vec<DVec4>,
+    piece: Vec<DVec4>,
+    cone: ConeScratch,
 }
 
 /// Depth in the subdivision tree of the nodes whose slab boxes cut each
@@ -1257,26 +1295,34 @@ const COARSE_DEPTH: u32 = 2;
 /// same numbers `p.sub_patch` gives (restricted in u, then in v), appended
 /// to `out`; the surface lies in the union of their hulls.
 fn refined_points(p: &RationalBezierPatch, out: &mut Vec<DVec3>) {
+    refined_points_into(p, out, &mut Vec::new(), &mut Vec::new());
+}
+
+/// [`refined_points`] with working buffers from the caller.
+fn refined_points_into(
+    p: &RationalBezierPatch,
+    out: &mut Vec<DVec3>,
+    strip: &mut Vec<DVec4>,
+    piece: &mut Vec<DVec4>,
+) {
     let (n, m) = p.degree();
     let w = n + 1;
     let k = REFINE as f64;
     let src = p.homogeneous_points();
-    let mut strip = Vec::with_capacity(src.len());
-    let mut piece = Vec::with_capacity(src.len());
     out.reserve(REFINE * REFINE * src.len());
     for a in 0..REFINE {
         let (u0, u1) = (a as f64 / k, (a + 1) as f64 / k);
         strip.clear();
         strip.extend_from_slice(src);
         for j in 0..=m {
-            restrict_strided(&mut strip, j * w, 1, n, u0, u1);
+            restrict_strided(strip, j * w, 1, n, u0, u1);
         }
         for b in 0..REFINE {
             let (v0, v1) = (b as f64 / k, (b + 1) as f64 / k);
             piece.clear();
-            piece.extend_from_slice(&strip);
+            piece.extend_from_slice(strip);
             for i in 0..=n {
-                restrict_strided(&mut piece, i, w, m, v0, v1);
+                restrict_strided(piece, i, w, m, v0, v1);
             }
             out.extend(piece.iter().map(|h| h.truncate() / h.w));
         }
