@@ -101,7 +101,8 @@ impl RayFan {
         [lane(0), lane(1)]
     }
 
-    /// [`RayFan::depth`] for both boxes of a pair.
+    /// How far along the fan's middle direction the centres of both boxes
+    /// of a pair lie (for visiting the nearer first).
     #[inline]
     pub(crate) fn depth_pair(&self, p: &AabbPair) -> [f64; 2] {
         let (c, _) = p.centres_and_half_extents();
