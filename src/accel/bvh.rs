@@ -1,8 +1,11 @@
-//! A bounding volume hierarchy over primitive boxes (binned SAH build).
+//! A bounding volume hierarchy over primitive boxes (SAH build: an exact
+//! sweep for nodes of up to 4096 primitives, binned above).
 //!
 //! Stored as pairs: each interior node holds the boxes of both its children
 //! side by side ([`AabbPair`]), so a ray tests the two with one set of
-//! two-lane operations and a node is one memory fetch.
+//! two-lane operations and a node is one memory fetch. Walked ray by ray,
+//! nearer child first, or once for a whole fan of rays (`super::fan`),
+//! which hands each ray the leaves it may enter.
 
 use super::fan::RayFan;
 use crate::geometry::{Aabb, AabbPair, BoxRay, Ray};
