@@ -36,6 +36,19 @@ pub(crate) struct FanLeaf {
     count: u32,
 }
 
+impl FanLeaf {
+    /// The leaf child `c` with box `bounds`.
+    #[inline]
+    fn new(c: ChildRef, bounds: Aabb) -> Self {
+        debug_assert!(c.count > 0, "not a leaf: {c:?}");
+        FanLeaf {
+            bounds,
+            first: c.first,
+            count: c.count,
+        }
+    }
+}
+
 /// A node of the binary tree while it is built.
 #[derive(Clone, Copy, Debug)]
 struct BuildNode {
@@ -321,11 +334,7 @@ impl Bvh {
             return;
         }
         if root.count > 0 {
-            out.push(FanLeaf {
-                bounds: root_box,
-                first: root.first,
-                count: root.count,
-            });
+            out.push(FanLeaf::new(root, root_box));
             return;
         }
         // Interior nodes still to visit (a fan is walked once per few rays:
@@ -342,11 +351,7 @@ impl Bvh {
             for j in [near, 1 - near] {
                 let c = nd.child[j];
                 if keep[j] && c.count > 0 {
-                    out.push(FanLeaf {
-                        bounds: nd.boxes.get(j),
-                        first: c.first,
-                        count: c.count,
-                    });
+                    out.push(FanLeaf::new(c, nd.boxes.get(j)));
                 }
             }
             // The farther child goes on the stack first, so the nearer one
@@ -373,11 +378,7 @@ impl Bvh {
         let mut todo = vec![top];
         while let Some((c, b)) = todo.pop() {
             if c.count > 0 {
-                out.push(FanLeaf {
-                    bounds: b,
-                    first: c.first,
-                    count: c.count,
-                });
+                out.push(FanLeaf::new(c, b));
                 continue;
             }
             let nd = &self.nodes[c.first as usize];
