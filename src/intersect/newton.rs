@@ -94,7 +94,9 @@ pub fn newton(
                 let det = fu.x * fv.y - fu.y * fv.x;
                 // (c) relative to the tangents' own lengths: singular at
                 // silhouettes (ray in the tangent plane) and at poles.
-                // (Squared: no square roots in the loop.)
+                // (Squared, so no square roots in the loop; the squares stay
+                // in range for coordinates between about 1e-70 and 1e70, and
+                // beyond that Newton only hands every ray to clipping.)
                 if !(det * det > 1e-16 * fu.length_squared() * fv.length_squared()) {
                     return NewtonOutcome::IllConditioned;
                 }
