@@ -373,19 +373,14 @@ impl EmbreeAccel {
         if rh.hit.geom_id == sys::RTC_INVALID_GEOMETRY_ID {
             return None;
         }
-        Some(Hit {
-            t: rh.ray.tfar as f64,
-            prim: Prim::Triangle {
-                mesh: TESSELLATION_MESH,
-                tri: rh.hit.prim_id,
-            },
-            u: rh.hit.u as f64,
-            v: rh.hit.v as f64,
-        })
+        Some(tessellation_hit(
+            rh.ray.tfar,
+            rh.hit.prim_id,
+            rh.hit.u,
+            rh.hit.v,
+        ))
     }
-}
 
-impl EmbreeAccel {
     /// Up to 16 coherent rays in one `rtcIntersect16` call; rays Embree must
     /// not see (see [`EmbreeAccel::embree_ray`]) get inactive lanes and no
     /// hit, as with one ray at a time.
@@ -434,19 +429,25 @@ impl EmbreeAccel {
         // active lanes hold sanitised rays; a valid context.
         unsafe { sys::rtcIntersect16(valid.0.as_ptr(), self.handles.scene, &mut c, &mut rh) };
         for (l, h) in hits.iter_mut().enumerate() {
-            *h =
-                (valid.0[l] != 0 && rh.hit.geom_id[l] != sys::RTC_INVALID_GEOMETRY_ID).then(|| {
-                    Hit {
-                        t: rh.ray.tfar[l] as f64,
-                        prim: Prim::Triangle {
-                            mesh: TESSELLATION_MESH,
-                            tri: rh.hit.prim_id[l],
-                        },
-                        u: rh.hit.u[l] as f64,
-                        v: rh.hit.v[l] as f64,
-                    }
-                });
+            let hit = valid.0[l] != 0 && rh.hit.geom_id[l] != sys::RTC_INVALID_GEOMETRY_ID;
+            *h = hit.then(|| {
+                tessellation_hit(rh.ray.tfar[l], rh.hit.prim_id[l], rh.hit.u[l], rh.hit.v[l])
+            });
         }
+    }
+}
+
+/// The hit Embree reports on triangle `tri` of the tessellation, at `t`
+/// with barycentrics `(u, v)`.
+fn tessellation_hit(t: f32, tri: u32, u: f32, v: f32) -> Hit {
+    Hit {
+        t: t as f64,
+        prim: Prim::Triangle {
+            mesh: TESSELLATION_MESH,
+            tri,
+        },
+        u: u as f64,
+        v: v as f64,
     }
 }
 
