@@ -1,5 +1,5 @@
 //! The checked-in scenes: regenerating them reproduces their bytes, and what
-//! they contain matches the facts of the data (README of shared/data).
+//! they contain matches the facts of the data (`data/newell/README.md`).
 
 use glam::{DMat4, DVec3};
 use patchtrace::scene::{bpt_to_string, gltf_to_bytes, load_scene, read_bpt, LoadOptions, Scene};
@@ -10,15 +10,10 @@ fn repo(rel: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
 }
 
-/// Newell's teapot data, beside the repository in `shared/`.
+/// Newell's teapot data, as shipped in `data/newell/`.
 fn newell_teapot() -> Vec<PatchData> {
-    let path = repo("../shared/data/newell_teaset/teapot");
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| {
-        panic!(
-            "{}: {e} (the shared data must be beside the repository)",
-            path.display()
-        )
-    });
+    let path = repo("data/newell/teapot");
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     newell::parse_newell(&text, "teapot").unwrap()
 }
 
@@ -275,9 +270,11 @@ fn gltf_scenes_pass_the_khronos_validator() {
 fn cli_convert_reproduces_the_checked_in_scenes() {
     let dir = std::env::temp_dir().join(format!("patchtrace-scenes-cli-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
+    // From outside the repository: nothing may depend on the working folder
+    // (the generated scenes hold the built-in teapot).
     let run = |args: &[&str]| {
         let out = std::process::Command::new(env!("CARGO_BIN_EXE_patchtrace"))
-            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .current_dir(&dir)
             .args(args)
             .output()
             .unwrap();
@@ -287,14 +284,28 @@ fn cli_convert_reproduces_the_checked_in_scenes() {
             String::from_utf8_lossy(&out.stderr)
         );
     };
-    let newell = repo("../shared/data/newell_teaset/teapot")
-        .display()
-        .to_string();
+    let newell = repo("data/newell/teapot").display().to_string();
+    let checked_in_bpt = repo("scenes/teapot.bpt").display().to_string();
     let out = |n: &str| dir.join(n).display().to_string();
     run(&["convert", "newell", &newell, "-o", &out("teapot.bpt")]);
     run(&["convert", "newell", &newell, "-o", &out("teapot.gltf")]);
-    run(&["convert", "generate", "mirrors", "-o", &out("mirrors.gltf")]);
-    for n in ["teapot.bpt", "teapot.gltf", "mirrors.gltf"] {
+    run(&["convert", "generate", "mirrors", "-o", "mirrors.gltf"]);
+    run(&["convert", "generate", "gallery", "-o", &out("gallery.gltf")]);
+    run(&[
+        "convert",
+        "generate",
+        "gallery",
+        "--teapot",
+        &checked_in_bpt,
+        "-o",
+        &out("gallery-from-file.gltf"),
+    ]);
+    assert!(
+        std::fs::read(dir.join("gallery-from-file.gltf")).unwrap()
+            == std::fs::read(repo("scenes/gallery.gltf")).unwrap(),
+        "gallery from --teapot"
+    );
+    for n in ["teapot.bpt", "teapot.gltf", "mirrors.gltf", "gallery.gltf"] {
         assert!(
             std::fs::read(dir.join(n)).unwrap() == std::fs::read(repo("scenes").join(n)).unwrap(),
             "{n}"
@@ -304,7 +315,7 @@ fn cli_convert_reproduces_the_checked_in_scenes() {
     run(&[
         "convert",
         "bpt",
-        "scenes/teapot.bpt",
+        &checked_in_bpt,
         "--z-up",
         "-o",
         &out("wrapped.glb"),

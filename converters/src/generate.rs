@@ -1071,13 +1071,7 @@ mod tests {
     }
 
     fn teapot() -> Vec<PatchData> {
-        let path = concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../shared/data/newell_teaset/teapot"
-        );
-        let text =
-            std::fs::read_to_string(path).unwrap_or_else(|e| panic!("cannot read {path}: {e}"));
-        crate::newell::parse_newell(&text, "teapot").expect("teapot parses")
+        crate::newell::teapot()
     }
 
     // ----- exact quadrics -----

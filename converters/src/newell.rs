@@ -161,6 +161,26 @@ pub fn parse_newell(text: &str, file_name: &str) -> Result<Vec<PatchData>, Newel
     Ok(parse_newell_net(text, file_name)?.to_patches())
 }
 
+/// Newell's teapot in the teaset format, as shipped in `data/newell/teapot`
+/// (see `data/newell/README.md` for its provenance), compiled in so that
+/// scenes holding the teapot need no file at run time.
+pub const TEAPOT_TEXT: &str = include_str!("../../data/newell/teapot");
+
+/// Newell's teapot as 32 bicubic Bézier patches (z up), parsed from
+/// [`TEAPOT_TEXT`].
+///
+/// # Panics
+/// Never: the shipped file is well formed (a unit test parses it).
+///
+/// ```
+/// let teapot = patchtrace_converters::newell::teapot();
+/// assert_eq!(teapot.len(), 32);
+/// assert_eq!(teapot[0].degree, (3, 3));
+/// ```
+pub fn teapot() -> Vec<PatchData> {
+    parse_newell(TEAPOT_TEXT, "data/newell/teapot").expect("the shipped teapot parses")
+}
+
 /// Parses a teaset file, keeping the vertex-indexed form (for checks such as
 /// unused or shared vertices).
 ///
@@ -368,11 +388,7 @@ mod tests {
     use super::*;
 
     fn teapot_text() -> String {
-        let path = concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../shared/data/newell_teaset/teapot"
-        );
-        std::fs::read_to_string(path).unwrap_or_else(|e| panic!("cannot read {path}: {e}"))
+        TEAPOT_TEXT.to_string()
     }
 
     /// Cubic Bernstein polynomials at t.

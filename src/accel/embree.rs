@@ -151,9 +151,9 @@ impl EmbreeAccel {
     ///
     /// The scene has `RTC_SCENE_FLAG_ROBUST`: with Embree's default triangle
     /// test, closed meshes leak a few rays per million through shared edges
-    /// even when the vertices match bit for bit (measured, see
-    /// `shared/notes/embree.md`); the robust test closes them for 7–21% of
-    /// throughput. Embree builds on its own TBB threads: build before
+    /// even when the vertices match bit for bit (3–10 rays per million,
+    /// measured on closed spheres with Embree 3.13.5); the robust test closes
+    /// them for 7–21% of throughput. Embree builds on its own TBB threads: build before
     /// rendering, not while rayon is busy.
     ///
     /// # Errors

@@ -38,9 +38,10 @@ pub enum ConvertCommand {
         /// Output `.gltf` or `.glb`.
         #[arg(short, long)]
         output: PathBuf,
-        /// The teapot patch file (for `mirrors` and `gallery`).
-        #[arg(long, default_value = "scenes/teapot.bpt")]
-        teapot: PathBuf,
+        /// A teapot patch file for `mirrors` and `gallery` (default: Newell's
+        /// teapot, built into the binary).
+        #[arg(long)]
+        teapot: Option<PathBuf>,
     },
 }
 
@@ -90,10 +91,14 @@ pub fn run(c: ConvertCommand) -> Result<()> {
             output,
             teapot,
         } => {
+            let teapot = || match &teapot {
+                Some(path) => teapot_patches(path),
+                None => Ok(newell::teapot()),
+            };
             let data = match scene {
                 Generated::Rings => generate::rings_scene(),
-                Generated::Mirrors => generate::mirrors_scene(teapot_patches(&teapot)?),
-                Generated::Gallery => generate::gallery_scene(teapot_patches(&teapot)?),
+                Generated::Mirrors => generate::mirrors_scene(teapot()?),
+                Generated::Gallery => generate::gallery_scene(teapot()?),
             };
             write_gltf(&output, &data)?;
         }

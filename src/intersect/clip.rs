@@ -9,7 +9,9 @@
 //! never enters. When a pass keeps more than 80% of the box in both
 //! directions, the box is split in two.
 //!
-//! Robustness, following the hard cases in the prior-art notes:
+//! Robustness, on the hard cases of `tests/clip_hard_cases.rs` (grazing rays,
+//! roots on patch boundaries, collapsed edges, rational weights, double
+//! roots):
 //! - every hull test is widened by a rounding floor `η` computed from the
 //!   magnitudes involved (no world-space epsilon), and clipped ranges are
 //!   widened by a few ulps, so a root on a box or patch boundary is never lost;
