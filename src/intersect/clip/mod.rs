@@ -1,0 +1,348 @@
+//! Bézier clipping (Nishita, Sederberg and Kakimoto 1990; the paper's §2.2),
+//! with the corrections of Campagna, Slusallek and Seidel (1997).
+//!
+//! The patch is mapped into the ray's frame ([`RayFrame`]): a root of the first
+//! two homogeneous coordinates is an intersection. Each pass clips the
+//! parameter box with the convex hull of an explicit distance surface, first
+//! along u (distance to a line through the ray parallel to the v-edges), then
+//! along v. Distances are homogeneous (`w·d`), so the rational denominator
+//! never enters. When a pass keeps more than 80% of the box in both
+//! directions, the box is split in two.
+//!
+//! Robustness, on the hard cases of `tests/clip_hard_cases.rs` (grazing rays,
+//! roots on patch boundaries, collapsed edges, rational weights, double
+//! roots):
+//! - every hull test is widened by a rounding floor `η` computed from the
+//!   magnitudes involved (no world-space epsilon), and clipped ranges are
+//!   widened by a few ulps, so a root on a box or patch boundary is never lost;
+//! - the clipping line comes from a non-degenerate edge when one collapses;
+//! - a box is accepted only when Newton polish converges *inside* it (a
+//!   verified simple root, accurate to ulps; for closest-hit queries also
+//!   provably the box's only root), or when its control net lies within a
+//!   geometric tolerance of the ray relative to the patch (poles, tangent
+//!   rays, double roots, where Newton's Jacobian is singular; a regular root
+//!   in such a piece is still polished to ulps): never an unverified midpoint
+//!   at a depth cap;
+//! - closest-hit queries visit boxes nearest first and prune by the ray-frame
+//!   `t` bounds of the net, so only the roots that matter are refined.
+
+mod hull;
+mod root;
+
+use super::frame::RayFrame;
+use super::PatchHit;
+use crate::geometry::{max_num, Ray};
+use crate::surface::RationalBezierPatch;
+use glam::DVec4;
+use hull::{clip_interval, euclid, max4, min4, restrict, split_item, Dir, NetBounds};
+use root::{clamp_hit, eval_hit, on_patch, polish, polish_newton, single_root, BEYOND};
+
+/// Which root a query wants.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Query {
+    /// The root of smallest `t` in `(tmin, tmax)`.
+    Closest,
+    /// Any root in `(tmin, tmax)` (shadow rays).
+    Any,
+}
+
+/// Counters of the clipping work, summed over calls.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ClipStats {
+    /// Patch/ray clipping calls.
+    pub calls: u64,
+    /// Calls that found a root.
+    pub hits: u64,
+    /// Parameter boxes examined.
+    pub boxes: u64,
+    /// Clipping passes (u and v each count one).
+    pub clips: u64,
+    /// Box splits (a pass removed less than 20%).
+    pub splits: u64,
+    /// Roots accepted by Newton polish (verified simple roots).
+    pub polished: u64,
+    /// Roots accepted by the size of their control net (singular Jacobian).
+    pub by_size: u64,
+    /// Calls stopped by the work cap (never expected; reported for audits).
+    pub capped: u64,
+}
+
+impl ClipStats {
+    /// Add another set of counters to this one.
+    pub fn add(&mut self, o: &ClipStats) {
+        self.calls += o.calls;
+        self.hits += o.hits;
+        self.boxes += o.boxes;
+        self.clips += o.clips;
+        self.splits += o.splits;
+        self.polished += o.polished;
+        self.by_size += o.by_size;
+        self.capped += o.capped;
+    }
+}
+
+/// Reusable buffers for clipping; one per thread, so clipping never allocates
+/// once warmed up.
+#[derive(Default, Debug)]
+pub struct ClipScratch {
+    root: Vec<DVec4>,
+    nets: Vec<DVec4>,
+    stack: Vec<Item>,
+    /// The net of the region a polish searched (uniqueness test).
+    region: Vec<DVec4>,
+}
+
+/// A parameter box still to examine; its control net is the last `K` points
+/// of the arena when it is on top of the stack.
+#[derive(Clone, Copy, Debug)]
+struct Item {
+    u0: f64,
+    u1: f64,
+    v0: f64,
+    v1: f64,
+    /// Lower bound of `t` over the box (from its net), for nearest-first pruning.
+    tlo: f64,
+    /// Newton polish already failed on a box at least this size: wait for the
+    /// box to halve before trying again.
+    polish_after: f64,
+}
+
+/// Boxes examined per call before giving up: far beyond any case seen, it only
+/// bounds the time of a pathological input.
+const MAX_BOXES: u64 = 200_000;
+
+/// Clipping tolerance relaxes nothing below this (parameter units).
+const MIN_TOLERANCE: f64 = 1e-15;
+
+/// Intersect `ray` with `patch` by Bézier clipping.
+///
+/// `tolerance` is the paper's Cv: a box whose parameter size
+/// `|Δu| + |Δv|` is at most Cv is handed to Newton polish; see
+/// `docs/tolerance.md` for how it maps to geometric error. Roots must satisfy
+/// `ray.tmin < t < ray.tmax`. Returns the closest root or any root.
+pub fn clip_patch(
+    patch: &RationalBezierPatch,
+    ray: &Ray,
+    tolerance: f64,
+    query: Query,
+    scratch: &mut ClipScratch,
+    stats: &mut ClipStats,
+) -> Option<PatchHit> {
+    clip_patch_region(
+        patch,
+        (0.0, 1.0, 0.0, 1.0),
+        ray,
+        tolerance,
+        query,
+        scratch,
+        stats,
+    )
+}
+
+/// [`clip_patch`] on the sub-patch over `region = (u0, u1, v0, v1)` of
+/// `patch`, without building it: the net is restricted in the ray's frame.
+/// The root's `(u, v)` are local to the region (`[0, 1]²` spans it); the
+/// rounding floor and acceptance sizes are those of the whole patch.
+pub fn clip_patch_region(
+    patch: &RationalBezierPatch,
+    region: (f64, f64, f64, f64),
+    ray: &Ray,
+    tolerance: f64,
+    query: Query,
+    scratch: &mut ClipScratch,
+    stats: &mut ClipStats,
+) -> Option<PatchHit> {
+    stats.calls += 1;
+    let frame = RayFrame::new(ray);
+    let (n, m) = patch.degree();
+    let k = (n + 1) * (m + 1);
+    let cv = tolerance.max(MIN_TOLERANCE);
+
+    // Map the net into the ray frame; measure the rounding floor and scale.
+    scratch.root.clear();
+    let olen = frame.o.length();
+    let mut reach: f64 = 0.0;
+    let (mut lo, mut hi) = (DVec4::splat(f64::INFINITY), DVec4::splat(f64::NEG_INFINITY));
+    for h in patch.homogeneous_points() {
+        let q = frame.project(*h);
+        reach = max_num(reach, (h.truncate() / h.w).length() + olen);
+        let e = euclid(q);
+        lo = min4(lo, e);
+        hi = max4(hi, e);
+        scratch.root.push(q);
+    }
+    let (u0, u1, v0, v1) = region;
+    restrict(&mut scratch.root, n, m, Dir::U, u0, u1);
+    restrict(&mut scratch.root, n, m, Dir::V, v0, v1);
+    // Projection rounds each homogeneous coordinate by about eps·w·(|x| + |o|).
+    // Subdivision forms positive combinations, so the error of every sub-net
+    // point stays below eps·w·reach for its own weight w: a Euclidean floor
+    // `eta`, applied per point as `eta·w` to homogeneous values.
+    let eta = 64.0 * f64::EPSILON * reach;
+    let dlen = ray.d.length();
+    let diag = ((hi - lo).truncate() * glam::DVec3::new(1.0, 1.0, dlen)).length();
+    // Acceptance by size is for singular cases only (poles, tangents, double
+    // roots), where Newton cannot certify the root: demand a net within 1e-12
+    // of the patch of the ray, floored at rounding. Regular roots are
+    // polished to ulps.
+    let eps_geo = (1e-12 * diag).max(4.0 * eta);
+    // Residual at which Newton polish stops: rounding of the Euclidean
+    // ray-frame coordinates.
+    let res_floor = 0.25 * eta;
+    let eps_t = eta / dlen.max(f64::MIN_POSITIVE);
+
+    scratch.nets.clear();
+    scratch.nets.extend_from_slice(&scratch.root);
+    scratch.stack.clear();
+    scratch.stack.push(Item {
+        u0: 0.0,
+        u1: 1.0,
+        v0: 0.0,
+        v1: 1.0,
+        tlo: f64::NEG_INFINITY,
+        polish_after: f64::INFINITY,
+    });
+
+    let mut best: Option<PatchHit> = None;
+    let mut tmax = ray.tmax;
+    let mut boxes = 0u64;
+    while let Some(mut it) = scratch.stack.pop() {
+        let off = scratch.nets.len() - k;
+        if query == Query::Closest && it.tlo + eps_t >= tmax {
+            scratch.nets.truncate(off);
+            continue;
+        }
+        boxes += 1;
+        if boxes > MAX_BOXES {
+            stats.capped += 1;
+            break;
+        }
+        // Clip this box until it vanishes, is accepted, or must be split.
+        let outcome = loop {
+            let net = &scratch.nets[off..off + k];
+            // Reject when the ray misses the hull or the t-range is outside.
+            let b = NetBounds::of(net, eta);
+            if !b.contains_origin() {
+                break Outcome::Empty;
+            }
+            if b.tmax < ray.tmin - eps_t || b.tmin > tmax + eps_t {
+                break Outcome::Empty;
+            }
+            it.tlo = b.tmin;
+            let psize = (it.u1 - it.u0) + (it.v1 - it.v0);
+            // Accept a verified simple root by Newton polish. A closest-hit
+            // query also needs it to be the region's only root: Newton from
+            // the centre of a box holding a close pair (a grazing entry and
+            // exit) converges to either, and the nearer would be lost.
+            if psize <= cv && psize <= it.polish_after {
+                match polish(&scratch.root, n, m, &it, res_floor) {
+                    Some(h)
+                        if query == Query::Any
+                            || single_root(&scratch.root, &mut scratch.region, n, m, &it) =>
+                    {
+                        break Outcome::Root(h, true, h.t)
+                    }
+                    _ => it.polish_after = 0.5 * psize,
+                }
+            }
+            // Accept by size when the whole net lies within eps_geo of the
+            // ray: every point of the piece is a root within tolerance (poles,
+            // tangent rays, double roots). Only the distance from the ray
+            // counts, not the length along it: at grazing incidence the
+            // rounding floor keeps a stretch ~η/sin α long of boxes it cannot
+            // reject, and demanding that boxes be tiny along the ray too made
+            // closest-hit crawl through that stretch a box at a time.
+            if b.ext1.hypot(b.ext2) <= eps_geo {
+                let (u, v) = (0.5 * (it.u0 + it.u1), 0.5 * (it.v0 + it.v1));
+                // The piece is only within eps_geo of the ray; at grazing
+                // incidence that spans eps_geo/sin α along it. Newton from the
+                // centre, free over the patch (and a little beyond), finds
+                // the actual crossing to ulps.
+                let reach = (-BEYOND, 1.0 + BEYOND, -BEYOND, 1.0 + BEYOND);
+                match polish_newton(&scratch.root, n, m, (u, v), reach, res_floor) {
+                    // A root of this patch: report it. (If the piece itself
+                    // held another, that one is within the tolerance.) The
+                    // piece and everything between it and the root along the
+                    // ray are one root within tolerance, so the piece's front
+                    // bounds the search from then on: otherwise every box of
+                    // that stretch is refined only to converge to the same
+                    // root, box by box.
+                    Some(h) if on_patch(h.u, h.v) => {
+                        let h = clamp_hit(&scratch.root, n, m, h);
+                        let claim = if b.tmin > ray.tmin {
+                            h.t.min(b.tmin)
+                        } else {
+                            h.t
+                        };
+                        break Outcome::Root(h, true, claim);
+                    }
+                    // The crossing is just beyond this patch's edge: on a seam
+                    // it belongs to the neighbour, which finds it exactly (at a
+                    // free edge the ray misses by less than the tolerance).
+                    Some(_) => break Outcome::Empty,
+                    // Singular or wandering (poles, tangents): the centre.
+                    None => {}
+                }
+                let h = eval_hit(&scratch.root, n, m, u, v);
+                break Outcome::Root(h, false, h.t);
+            }
+            // One pass: clip u, then v.
+            let net = &mut scratch.nets[off..off + k];
+            let Some((a, bb)) = clip_interval(net, n, m, Dir::U, eta) else {
+                break Outcome::Empty;
+            };
+            restrict(net, n, m, Dir::U, a, bb);
+            let (w0, w1) = (it.u1 - it.u0, it.v1 - it.v0);
+            let (nu0, nu1) = (it.u0 + a * w0, it.u0 + bb * w0);
+            it.u0 = nu0;
+            it.u1 = nu1;
+            let Some((c, d)) = clip_interval(net, n, m, Dir::V, eta) else {
+                break Outcome::Empty;
+            };
+            restrict(net, n, m, Dir::V, c, d);
+            let (nv0, nv1) = (it.v0 + c * w1, it.v0 + d * w1);
+            it.v0 = nv0;
+            it.v1 = nv1;
+            stats.clips += 2;
+            // Split when the pass kept more than 80% in both directions.
+            if bb - a > 0.8 && d - c > 0.8 {
+                break Outcome::Split;
+            }
+        };
+        match outcome {
+            Outcome::Empty => scratch.nets.truncate(off),
+            Outcome::Root(h, polished, claim) => {
+                scratch.nets.truncate(off);
+                if h.t > ray.tmin && h.t < tmax {
+                    if polished {
+                        stats.polished += 1;
+                    } else {
+                        stats.by_size += 1;
+                    }
+                    tmax = h.t.min(claim);
+                    best = Some(h);
+                    if query == Query::Any {
+                        break;
+                    }
+                }
+            }
+            Outcome::Split => {
+                stats.splits += 1;
+                split_item(scratch, off, n, m, it, dlen);
+            }
+        }
+    }
+    if best.is_some() {
+        stats.hits += 1;
+    }
+    stats.boxes += boxes;
+    best
+}
+
+enum Outcome {
+    Empty,
+    /// A root, whether it was polished, and the `t` from which on the
+    /// search is settled by it (its own `t`, or less: see the size branch).
+    Root(PatchHit, bool, f64),
+    Split,
+}

@@ -1,0 +1,197 @@
+//! Accepting a root of a clipped box: Newton polish to ulps from the box
+//! centre (a verified simple root), the test that a closest-hit box holds
+//! only one root, and evaluation of the ray-frame net.
+
+use super::hull::{restrict, Dir};
+use super::Item;
+use crate::intersect::PatchHit;
+use crate::surface::BernsteinBasis;
+use glam::{DVec2, DVec4};
+
+/// Evaluate the ray-frame net: homogeneous value and first derivatives.
+#[inline]
+fn eval_frame(root: &[DVec4], n: usize, m: usize, u: f64, v: f64) -> (DVec4, DVec4, DVec4) {
+    let bu = BernsteinBasis::new(n, u);
+    let bv = BernsteinBasis::new(m, v);
+    let (mut h, mut hu, mut hv) = (DVec4::ZERO, DVec4::ZERO, DVec4::ZERO);
+    for j in 0..=m {
+        let row = &root[j * (n + 1)..(j + 1) * (n + 1)];
+        let (mut r0, mut r1) = (DVec4::ZERO, DVec4::ZERO);
+        for i in 0..=n {
+            r0 += bu.b[i] * row[i];
+            r1 += bu.d1[i] * row[i];
+        }
+        h += bv.b[j] * r0;
+        hu += bv.b[j] * r1;
+        hv += bv.d1[j] * r0;
+    }
+    (h, hu, hv)
+}
+
+pub(super) fn eval_hit(root: &[DVec4], n: usize, m: usize, u: f64, v: f64) -> PatchHit {
+    let bu = BernsteinBasis::values(n, u);
+    let bv = BernsteinBasis::values(m, v);
+    let mut h = DVec4::ZERO;
+    for j in 0..=m {
+        let mut r = DVec4::ZERO;
+        for i in 0..=n {
+            r += bu[i] * root[j * (n + 1) + i];
+        }
+        h += bv[j] * r;
+    }
+    PatchHit { t: h.z / h.w, u, v }
+}
+
+/// Newton may step this far (parameter units) beyond the patch: a root on a
+/// seam is, after rounding, as likely just outside the patch as inside; the
+/// converged point is clamped back onto it.
+const EDGE_PAD: f64 = 1e-12;
+
+/// How far beyond the patch (parameter units) the Newton run of a size-
+/// accepted piece may go to tell a crossing just past the patch's edge
+/// (the neighbour's) from one on the patch.
+pub(super) const BEYOND: f64 = 1e-6;
+
+/// The parameter region a polish of box `it` may converge in: the box,
+/// widened by 10% (and a little more) on each side, within the patch
+/// widened by [`EDGE_PAD`].
+fn polish_region(it: &Item) -> (f64, f64, f64, f64) {
+    let (wu, wv) = (it.u1 - it.u0, it.v1 - it.v0);
+    let pad_u = 0.1 * wu + 1e-12;
+    let pad_v = 0.1 * wv + 1e-12;
+    (
+        (it.u0 - pad_u).max(-EDGE_PAD),
+        (it.u1 + pad_u).min(1.0 + EDGE_PAD),
+        (it.v0 - pad_v).max(-EDGE_PAD),
+        (it.v1 + pad_v).min(1.0 + EDGE_PAD),
+    )
+}
+
+/// Whether the ray has at most one root in the polish region of box `it`.
+///
+/// Roots are the zeros of the polynomial map `G = (X, Y)` (the first two
+/// homogeneous ray-frame coordinates; `W > 0`). For two points of the
+/// (convex) region, `G(q) − G(p) = Δu·A + Δv·B` with `A` in the convex hull
+/// of the control vectors of `∂G/∂u` and `B` in that of `∂G/∂v`; when every
+/// pair of those control vectors has a determinant of the same strict sign,
+/// `det(A, B) ≠ 0` and `G(q) = G(p)` forces `q = p`: `G` is injective, so it
+/// has at most one zero there.
+pub(super) fn single_root(
+    root: &[DVec4],
+    region: &mut Vec<DVec4>,
+    n: usize,
+    m: usize,
+    it: &Item,
+) -> bool {
+    let (u0, u1, v0, v1) = polish_region(it);
+    let (u0, u1, v0, v1) = (u0.max(0.0), u1.min(1.0), v0.max(0.0), v1.min(1.0));
+    region.clear();
+    region.extend_from_slice(root);
+    restrict(region, n, m, Dir::U, u0, u1);
+    restrict(region, n, m, Dir::V, v0, v1);
+    let at = |i: usize, j: usize| {
+        let q = region[j * (n + 1) + i];
+        DVec2::new(q.x, q.y)
+    };
+    let mut sign = 0.0;
+    for j in 0..=m {
+        for i in 0..n {
+            let a = at(i + 1, j) - at(i, j);
+            for jj in 0..m {
+                for ii in 0..=n {
+                    let b = at(ii, jj + 1) - at(ii, jj);
+                    let det = a.perp_dot(b);
+                    // Rounding of the determinant itself.
+                    if !(det.abs() > 4.0 * f64::EPSILON * a.length() * b.length()) {
+                        return false;
+                    }
+                    if sign == 0.0 {
+                        sign = det.signum();
+                    } else if det.signum() != sign {
+                        return false;
+                    }
+                }
+            }
+        }
+    }
+    true
+}
+
+/// Newton's method on the projected 2D system (Eq. 6–9) from the box centre,
+/// used to polish a clipped box. Succeeds only when it converges inside the
+/// box (slightly widened), so the box's own root is the one found; it iterates
+/// until the residual reaches the rounding floor `res_floor` or the step is a
+/// few ulps, so the point is exact whatever the parametrisation's speed.
+pub(super) fn polish(
+    root: &[DVec4],
+    n: usize,
+    m: usize,
+    it: &Item,
+    res_floor: f64,
+) -> Option<PatchHit> {
+    let centre = (0.5 * (it.u0 + it.u1), 0.5 * (it.v0 + it.v1));
+    polish_newton(root, n, m, centre, polish_region(it), res_floor)
+        .map(|h| clamp_hit(root, n, m, h))
+}
+
+/// Whether `(u, v)` is on the patch, up to [`EDGE_PAD`].
+#[inline]
+pub(super) fn on_patch(u: f64, v: f64) -> bool {
+    let r = -EDGE_PAD..=1.0 + EDGE_PAD;
+    r.contains(&u) && r.contains(&v)
+}
+
+/// A root found up to [`EDGE_PAD`] outside the patch, moved onto it.
+pub(super) fn clamp_hit(root: &[DVec4], n: usize, m: usize, h: PatchHit) -> PatchHit {
+    if (0.0..=1.0).contains(&h.u) && (0.0..=1.0).contains(&h.v) {
+        h
+    } else {
+        eval_hit(root, n, m, h.u.clamp(0.0, 1.0), h.v.clamp(0.0, 1.0))
+    }
+}
+
+/// Newton's method from `start`, failing when an iterate leaves `region`
+/// (`(u0, u1, v0, v1)`, which may reach beyond the patch), the Jacobian is
+/// ill-conditioned, or it does not converge in 12 steps. The point is not
+/// clamped: see [`clamp_hit`].
+pub(super) fn polish_newton(
+    root: &[DVec4],
+    n: usize,
+    m: usize,
+    start: (f64, f64),
+    region: (f64, f64, f64, f64),
+    res_floor: f64,
+) -> Option<PatchHit> {
+    let (lo_u, hi_u, lo_v, hi_v) = region;
+    let (mut u, mut v) = start;
+    for _ in 0..12 {
+        let (h, hu, hv) = eval_frame(root, n, m, u, v);
+        // Off the patch the weight may vanish (wild weights): no root there.
+        if !(h.w > 0.0) {
+            return None;
+        }
+        let inv = 1.0 / h.w;
+        let f = DVec2::new(h.x, h.y) * inv;
+        if f.length() <= res_floor {
+            return Some(PatchHit { t: h.z * inv, u, v });
+        }
+        let fu = (DVec2::new(hu.x, hu.y) - f * hu.w) * inv;
+        let fv = (DVec2::new(hv.x, hv.y) - f * hv.w) * inv;
+        let det = fu.x * fv.y - fu.y * fv.x;
+        // Ill-conditioned relative to the tangents' own lengths: hand over.
+        if !(det.abs() > 1e-10 * fu.length() * fv.length()) {
+            return None;
+        }
+        let du = -(fv.y * f.x - fv.x * f.y) / det;
+        let dv = -(-fu.y * f.x + fu.x * f.y) / det;
+        u += du;
+        v += dv;
+        if !(u >= lo_u && u <= hi_u && v >= lo_v && v <= hi_v) {
+            return None;
+        }
+        if du.abs() + dv.abs() <= 4.0 * f64::EPSILON {
+            return Some(eval_hit(root, n, m, u, v));
+        }
+    }
+    None
+}
