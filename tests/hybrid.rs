@@ -813,7 +813,8 @@ fn coherent_reflection_rays_equal_clip() {
 /// hybrid must return the nearer.
 #[test]
 fn eq13_counterexample_on_the_teapot_bottom() {
-    use patchtrace::accel::obstruction::{ObstructionGrid, SlabBox};
+    use patchtrace::geometry::BoxRay;
+    use patchtrace::intersect::obstruction::{ObstructionGrid, Segment, SlabBox, WalkScratch};
     use patchtrace::intersect::{clip_patch, ClipScratch, ClipStats, Query};
     let scene = load("teapot.gltf");
     let patch = &scene.patches[31].patch;
@@ -855,19 +856,22 @@ fn eq13_counterexample_on_the_teapot_bottom() {
         panic!("Newton from the far root should converge to it");
     };
     assert!((h.t - far.t).abs() < 1e-9 * far.t);
-    let mut counters = Default::default();
+    let seg = Segment {
+        patch,
+        ray: &ray,
+        br: &BoxRay::new(&ray),
+        t0: 0.0,
+        t1: h.t * (1.0 - 1e-9),
+        own: Some((h.u, h.v)),
+        tolerance: 1e-4,
+    };
+    let mut work = WalkScratch {
+        clip: &mut sc,
+        clip_stats: &mut st,
+        counters: &mut Default::default(),
+    };
     let found = grid
-        .closest_on_segment(
-            patch,
-            &ray,
-            0.0,
-            h.t * (1.0 - 1e-9),
-            Some((h.u, h.v)),
-            1e-4,
-            &mut sc,
-            &mut st,
-            &mut counters,
-        )
+        .closest_on_segment(&seg, &mut work)
         .expect("the near root");
     assert!(
         (found.t - near.t).abs() < 1e-9 * near.t,

@@ -2,15 +2,14 @@
 //! patches intersected by Bézier clipping (or the paper's hybrid).
 
 use super::fan::RayFan;
-use super::obstruction::{refined_bounds, ObstructionGrid};
-use super::{Accelerator, Bvh, Hit, Prim, Seed, SurfaceInteraction, TraceContext};
+use super::{Accelerator, Bvh, Hit, Prim, SurfaceInteraction, TraceContext};
 use crate::geometry::{Aabb, BoxRay, Ray};
+use crate::intersect::obstruction::{refined_bounds, ObstructionGrid, WalkScratch};
 use crate::intersect::{
-    clip_patch, newton, triangle::intersect_triangle, NewtonOptions, NewtonOutcome, NewtonVariant,
-    PatchHit, Query, RayFrame,
+    clip_patch, triangle::intersect_triangle, Hybrid, HybridScratch, NewtonOptions, NewtonVariant,
+    PatchHit, Query,
 };
 use crate::scene::{Scene, ScenePatch, TriangleMesh};
-use crate::tessellate::{shared_edges, EdgeMatch};
 use glam::DVec3;
 use rayon::prelude::*;
 
@@ -73,15 +72,9 @@ pub struct ExactAccel {
     bvh: Bvh,
     bounds: Aabb,
     opts: ExactOptions,
-    /// Obstruction grids, one per patch, when the hybrid or self-skip needs them.
-    grids: Vec<ObstructionGrid>,
-    /// Per patch: the gap below a Newton root's `t` (times |d|) that
-    /// obstruction detection leaves out, 1e-9 of the patch size, so the root
-    /// itself is not found again.
-    gap: Vec<f64>,
-    /// Per patch and edge (`0: v=0, 1: u=1, 2: v=1, 3: u=0`), the patch that
-    /// shares it, for carrying Newton seeds across (hybrid only).
-    neighbours: Vec<[Option<EdgeMatch>; 4]>,
+    /// The hybrid's grids and neighbours (§3–§5), when the hybrid or §5
+    /// self-skip needs them.
+    hybrid: Option<Hybrid>,
 }
 
 /// Rays of a scanline that walk the BVH together as one fan: more share a
@@ -127,29 +120,16 @@ impl ExactAccel {
         }
         let bvh = Bvh::build(&boxes, 2, PATCH_COST);
         let bounds = boxes.iter().fold(Aabb::EMPTY, |a, b| a.union(*b));
-        let grids = if opts.method == Method::Hybrid || opts.self_skip {
-            scene
-                .patches
-                .par_iter()
-                .map(|p| ObstructionGrid::build(&p.patch))
-                .collect()
-        } else {
-            Vec::new()
-        };
-        let neighbours = if opts.method == Method::Hybrid {
-            shared_edges(scene, 1e-12 * bounds.diagonal())
-        } else {
-            Vec::new()
-        };
-        let gap = scene
-            .patches
-            .iter()
-            .map(|p| 1e-9 * p.patch.bounds().diagonal())
-            .collect();
+        let hybrid = (opts.method == Method::Hybrid || opts.self_skip).then(|| {
+            let newton = NewtonOptions {
+                variant: opts.newton,
+                max_iterations: opts.max_iterations,
+                tolerance: opts.tolerance,
+            };
+            Hybrid::new(scene, newton, opts.method == Method::Hybrid)
+        });
         ExactAccel {
-            grids,
-            neighbours,
-            gap,
+            hybrid,
             patches: scene.patches.clone(),
             surface_material: scene.surfaces.iter().map(|s| s.material).collect(),
             meshes: scene.meshes.clone(),
@@ -183,262 +163,50 @@ impl ExactAccel {
 
     /// The obstruction grids (empty unless the hybrid or self-skip is on).
     pub fn grids(&self) -> &[ObstructionGrid] {
-        &self.grids
-    }
-
-    /// The paper's hybrid on one patch (§4): Newton from the previous ray's
-    /// root on this patch, verified by obstruction detection; Bézier clipping
-    /// when there is no seed or Newton fails. Records this ray's root as the
-    /// next ray's seed.
-    fn hybrid_patch(
-        &self,
-        p: u32,
-        ray: &Ray,
-        br: &BoxRay,
-        tmax: f64,
-        ctx: &mut TraceContext,
-    ) -> Option<PatchHit> {
-        let patch = &self.patches[p as usize].patch;
-        // The surface's own box (tighter than the net's): a ray that misses it
-        // needs neither a seed nor a walk.
-        let grid = &self.grids[p as usize];
-        br.interval(&grid.bounds(), ray.tmin, tmax)?;
-        // A root Newton reached on this patch in this ray after crossing in
-        // from a neighbour, else Newton from this patch's seed.
-        let mut walk_end = tmax;
-        let mut root: Option<(PatchHit, Option<(f64, f64)>)> = None;
-        if let Some(i) = ctx.handovers.iter().position(|x| x.0 == p) {
-            let (_, h, prev) = ctx.handovers.swap_remove(i);
-            root = Some((h, prev));
-        } else if let Some(seed) = self.seed_for(p, ctx) {
-            let frame = RayFrame::new(ray);
-            let opts = NewtonOptions {
-                variant: self.opts.newton,
-                max_iterations: self.opts.max_iterations,
-                tolerance: self.opts.tolerance,
-            };
-            ctx.stats.hybrid.newton_calls += 1;
-            let stats = &mut ctx.stats.hybrid;
-            match newton(patch, &frame, seed.start(), &opts) {
-                NewtonOutcome::Converged(h, iters) if h.t > ray.tmin => {
-                    stats.newton_converged += 1;
-                    stats.newton_iterations += iters as u64;
-                    root = Some((h, Some((seed.u, seed.v))));
-                }
-                // A root behind the ray's start: no answer for this ray, and
-                // not a failure of Newton's (clipping decides).
-                NewtonOutcome::Converged(..) => {}
-                NewtonOutcome::LeftDomain { u, v } => {
-                    // Beyond the paper: the iterate left through an edge
-                    // shared with another patch, where the surface goes on;
-                    // Newton goes on there (same call). That root is the
-                    // neighbour's to verify when its turn comes; this patch
-                    // still needs clipping, but only before it.
-                    match self.continue_across(p, (u, v), seed, &frame, &opts, ray) {
-                        Some((q, h, iters, prev)) => {
-                            stats.newton_converged += 1;
-                            stats.newton_handovers += 1;
-                            stats.newton_iterations += iters as u64;
-                            walk_end = walk_end.min(h.t);
-                            ctx.handovers.push((q, h, prev));
-                        }
-                        None => stats.newton_left_domain += 1,
-                    }
-                }
-                NewtonOutcome::IllConditioned => stats.newton_ill_conditioned += 1,
-                NewtonOutcome::MaxIterations => stats.newton_no_convergence += 1,
-            }
-        }
-        if let Some((h, prev)) = root {
-            // Obstruction detection: any root of this patch before h?
-            let grid = &self.grids[p as usize];
-            let end = (h.t - self.gap[p as usize] / ray.d.length()).min(tmax);
-            let closer = if end > ray.tmin {
-                grid.closest_on_segment_prepared(
-                    patch,
-                    ray,
-                    br,
-                    ray.tmin,
-                    end,
-                    Some((h.u, h.v)),
-                    self.opts.tolerance,
-                    &mut ctx.clip,
-                    &mut ctx.stats.clip,
-                    &mut ctx.stats.grid,
-                )
-            } else {
-                None
-            };
-            let found = match closer {
-                None => {
-                    ctx.stats.hybrid.closest += 1;
-                    push_seed(ctx, p, &h, prev);
-                    h
-                }
-                Some(c) => {
-                    ctx.stats.hybrid.not_closest += 1;
-                    push_seed(ctx, p, &c, None);
-                    c
-                }
-            };
-            return (found.t < tmax).then_some(found);
-        }
-        let tmax = walk_end;
-        // No seed, or Newton failed: Bézier clipping, on the flat sub-patches
-        // whose slab boxes the ray enters (the grid finds them; a ray that
-        // enters the patch's box but none of them costs no clipping at all).
-        let h = self.grids[p as usize].closest_on_segment_prepared(
-            patch,
-            ray,
-            br,
-            ray.tmin,
-            tmax,
-            None,
-            self.opts.tolerance,
-            &mut ctx.clip,
-            &mut ctx.stats.clip,
-            &mut ctx.stats.grid,
-        )?;
-        ctx.stats.hybrid.clip_hits += 1;
-        push_seed(ctx, p, &h, None);
-        Some(h)
-    }
-
-    /// Newton carried on from patch `p`, whose iterate left it at `(u, v)`,
-    /// into the patch across the edge it crossed: the neighbour, its root,
-    /// the iterations and the previous ray's root in its parameters (for the
-    /// next seed), when Newton converges there.
-    fn continue_across(
-        &self,
-        p: u32,
-        (u, v): (f64, f64),
-        seed: Seed,
-        frame: &RayFrame,
-        opts: &NewtonOptions,
-        ray: &Ray,
-    ) -> Option<Handover> {
-        if !(u.is_finite() && v.is_finite()) {
-            return None;
-        }
-        let edges = self.neighbours.get(p as usize)?;
-        // The edge crossed: the one the iterate lies furthest beyond.
-        let beyond = [-v, u - 1.0, v - 1.0, -u];
-        let (e, _) = beyond
-            .iter()
-            .enumerate()
-            .max_by(|a, b| a.1.total_cmp(b.1))?;
-        let m = edges[e]?;
-        if m.patch == p {
-            // A patch closed onto itself: its own root would go unverified.
-            return None;
-        }
-        let map = |uv: (f64, f64)| across_edge(uv, e as u8, m.reversed, m.edge);
-        let (su, sv) = map((u, v));
-        let start = (su.clamp(0.0, 1.0), sv.clamp(0.0, 1.0));
-        let q = &self.patches[m.patch as usize].patch;
-        match newton(q, frame, start, opts) {
-            NewtonOutcome::Converged(h, iters) if h.t > ray.tmin => {
-                Some((m.patch, h, iters, Some(map((seed.u, seed.v)))))
-            }
-            _ => None,
-        }
-    }
-
-    /// Where Newton starts on patch `p` for this ray (Fig. 7), if anywhere.
-    ///
-    /// A seed extrapolated out of its patch means the ray has left it: Newton
-    /// would end by (d) at once, so that patch goes to clipping. Beyond the
-    /// paper, a seed that left a neighbour across an edge it shares with `p`
-    /// continues on `p`, mapped through the shared edge, so the chain of
-    /// coherent rays survives the crossing instead of restarting by clipping.
-    fn seed_for(&self, p: u32, ctx: &TraceContext) -> Option<Seed> {
-        let inside = |(x, y): (f64, f64)| (0.0..=1.0).contains(&x) && (0.0..=1.0).contains(&y);
-        if let Some(s) = ctx.prev_seeds.iter().find(|s| s.0 == p) {
-            if inside(s.1.start()) {
-                return Some(s.1);
-            }
-        }
-        let edges = self.neighbours.get(p as usize)?;
-        for (e, m) in edges.iter().enumerate() {
-            let Some(m) = m else { continue };
-            let Some(q) = ctx.prev_seeds.iter().find(|s| s.0 == m.patch) else {
-                continue;
-            };
-            let map = |uv: (f64, f64)| across_edge(uv, m.edge, m.reversed, e as u8);
-            let start = map(q.1.start());
-            if inside(start) {
-                let (u, v) = map((q.1.u, q.1.v));
-                return Some(Seed {
-                    u,
-                    v,
-                    prev: q.1.prev.map(map),
-                });
-            }
-        }
-        None
-    }
-
-    /// A secondary ray against the patch it leaves from (§5): walk the
-    /// patch's grid; the sub-patches around the origin that the ray provably
-    /// crosses only there (their crossing cones, the rigorous Eq. 13) are
-    /// skipped, others are clipped only when the ray enters their slab boxes.
-    fn self_patch(
-        &self,
-        p: u32,
-        origin: &Hit,
-        ray: &Ray,
-        br: &BoxRay,
-        tmax: f64,
-        ctx: &mut TraceContext,
-    ) -> Option<PatchHit> {
-        let grid = &self.grids[p as usize];
-        let own = (origin.u, origin.v);
-        ctx.stats.self_calls += 1;
-        let before = ctx.stats.grid.sub_clips;
-        let h = grid.closest_on_segment_prepared(
-            &self.patches[p as usize].patch,
-            ray,
-            br,
-            ray.tmin,
-            tmax,
-            Some(own),
-            self.opts.tolerance,
-            &mut ctx.clip,
-            &mut ctx.stats.clip,
-            &mut ctx.stats.grid,
-        );
-        if ctx.stats.grid.sub_clips == before {
-            ctx.stats.self_avoided += 1;
-        }
-        h
+        self.hybrid.as_ref().map_or(&[], |h| h.grids())
     }
 
     /// A secondary ray against the patch it leaves from: the §5 grid walk
     /// when self-skip is on, the ordinary patch test otherwise; counted as a
-    /// self test either way (Table 3).
-    #[allow(clippy::too_many_arguments)]
+    /// self test either way (Table 3), and as avoided when the walk clipped
+    /// nothing.
     fn own_patch(
         &self,
         p: u32,
         origin: &Hit,
-        ray: &Ray,
-        br: &BoxRay,
+        traced: &Traced,
         tmax: f64,
-        query: Query,
         ctx: &mut TraceContext,
     ) -> Option<Hit> {
-        if self.opts.self_skip && !self.grids.is_empty() {
-            ctx.stats.patch_tests += 1;
-            self.self_patch(p, origin, ray, br, tmax, ctx).map(|h| Hit {
-                t: h.t,
-                prim: Prim::Patch(p),
-                u: h.u,
-                v: h.v,
-            })
-        } else {
-            ctx.stats.self_calls += 1;
-            let i = self.prim_of_patch(p);
-            self.test_prim(i, ray, br, tmax, query, ctx)
+        ctx.stats.self_calls += 1;
+        match &self.hybrid {
+            Some(hybrid) if self.opts.self_skip => {
+                ctx.stats.patch_tests += 1;
+                let before = ctx.stats.grid.sub_clips;
+                let mut work = WalkScratch {
+                    clip: &mut ctx.clip,
+                    clip_stats: &mut ctx.stats.clip,
+                    counters: &mut ctx.stats.grid,
+                };
+                let ray = Ray {
+                    tmax,
+                    ..*traced.ray
+                };
+                let own = (origin.u, origin.v);
+                let h = hybrid.closest_from_own_root(
+                    &self.patches,
+                    p,
+                    own,
+                    &ray,
+                    &traced.br,
+                    &mut work,
+                );
+                if ctx.stats.grid.sub_clips == before {
+                    ctx.stats.self_avoided += 1;
+                }
+                h.map(|h| patch_hit(p, h))
+            }
+            _ => self.test_prim(self.prim_of_patch(p), traced, tmax, ctx),
         }
     }
 
@@ -448,42 +216,44 @@ impl ExactAccel {
         p as usize
     }
 
+    /// Primitive `i` against the traced ray, up to `tmax`.
     fn test_prim(
         &self,
         i: usize,
-        ray: &Ray,
-        br: &BoxRay,
+        traced: &Traced,
         tmax: f64,
-        query: Query,
         ctx: &mut TraceContext,
     ) -> Option<Hit> {
+        let ray = traced.ray;
         match self.prims[i] {
-            Prim::Patch(p) if self.opts.method == Method::Hybrid && query == Query::Closest => {
-                ctx.stats.patch_tests += 1;
-                self.hybrid_patch(p, ray, br, tmax, ctx).map(|h| Hit {
-                    t: h.t,
-                    prim: Prim::Patch(p),
-                    u: h.u,
-                    v: h.v,
-                })
-            }
             Prim::Patch(p) => {
                 ctx.stats.patch_tests += 1;
                 let r = Ray { tmax, ..*ray };
-                clip_patch(
-                    &self.patches[p as usize].patch,
-                    &r,
-                    self.opts.tolerance,
-                    query,
-                    &mut ctx.clip,
-                    &mut ctx.stats.clip,
-                )
-                .map(|h| Hit {
-                    t: h.t,
-                    prim: Prim::Patch(p),
-                    u: h.u,
-                    v: h.v,
-                })
+                match &self.hybrid {
+                    Some(hybrid)
+                        if self.opts.method == Method::Hybrid && traced.query == Query::Closest =>
+                    {
+                        let mut scratch = HybridScratch {
+                            coherence: &mut ctx.coherence,
+                            walk: WalkScratch {
+                                clip: &mut ctx.clip,
+                                clip_stats: &mut ctx.stats.clip,
+                                counters: &mut ctx.stats.grid,
+                            },
+                            stats: &mut ctx.stats.hybrid,
+                        };
+                        hybrid.closest_on_patch(&self.patches, p, &r, &traced.br, &mut scratch)
+                    }
+                    _ => clip_patch(
+                        &self.patches[p as usize].patch,
+                        &r,
+                        self.opts.tolerance,
+                        traced.query,
+                        &mut ctx.clip,
+                        &mut ctx.stats.clip,
+                    ),
+                }
+                .map(|h| patch_hit(p, h))
             }
             Prim::Triangle { mesh, tri } => {
                 ctx.stats.triangle_tests += 1;
@@ -499,45 +269,34 @@ impl ExactAccel {
     }
 }
 
-/// Parameters `(u, v)` of a patch, carried through its edge `from` (`0: v=0,
-/// 1: u=1, 2: v=1, 3: u=0`) onto the patch sharing it as edge `to`
-/// (`reversed` when the edge runs the other way there): the affine map that
-/// keeps the position along the edge and turns the distance inside the first
-/// patch into the distance beyond the second's edge. Points past `from` land
-/// inside the second patch.
-fn across_edge(uv: (f64, f64), from: u8, reversed: bool, to: u8) -> (f64, f64) {
-    let (u, v) = uv;
-    // Distance inside the first patch from its edge, and position along it.
-    let (inward, along) = match from {
-        0 => (v, u),
-        2 => (1.0 - v, u),
-        1 => (1.0 - u, v),
-        _ => (u, v),
-    };
-    let s = if reversed { 1.0 - along } else { along };
-    let b = -inward;
-    match to {
-        0 => (s, b),
-        2 => (s, 1.0 - b),
-        1 => (1.0 - b, s),
-        _ => (b, s),
+/// A ray being traced: the ray, prepared for box tests (once per ray, not
+/// once per primitive), and what it asks for.
+struct Traced<'a> {
+    ray: &'a Ray,
+    br: BoxRay,
+    query: Query,
+}
+
+impl<'a> Traced<'a> {
+    #[inline]
+    fn new(ray: &'a Ray, query: Query) -> Self {
+        Traced {
+            ray,
+            br: BoxRay::new(ray),
+            query,
+        }
     }
 }
 
-/// Newton carried across an edge: the patch it reached, its root there, the
-/// iterations, and the previous ray's root in that patch's parameters.
-type Handover = (u32, PatchHit, u32, Option<(f64, f64)>);
-
-/// Record this ray's root on patch `p` as a seed for the next ray.
-fn push_seed(ctx: &mut TraceContext, p: u32, h: &PatchHit, prev: Option<(f64, f64)>) {
-    ctx.cur_seeds.push((
-        p,
-        Seed {
-            u: h.u,
-            v: h.v,
-            prev,
-        },
-    ));
+/// The hit record of a root on patch `p`.
+#[inline]
+fn patch_hit(p: u32, h: PatchHit) -> Hit {
+    Hit {
+        t: h.t,
+        prim: Prim::Patch(p),
+        u: h.u,
+        v: h.v,
+    }
 }
 
 fn triangle_bounds(m: &TriangleMesh, t: &[u32; 3]) -> Option<Aabb> {
@@ -564,7 +323,7 @@ impl ExactAccel {
         ctx: &mut TraceContext,
     ) -> Option<Hit> {
         ctx.stats.rays += 1;
-        ctx.handovers.clear();
+        ctx.coherence.start_ray();
         let own = match origin {
             Some(
                 h @ Hit {
@@ -582,12 +341,13 @@ impl ExactAccel {
         // that one's: ignored.)
         let lead = ctx.prev_lead.filter(|&l| (l as usize) < self.prims.len());
         let mut best: Option<(Hit, usize)> = None;
-        let br = BoxRay::new(ray);
+        let traced = Traced::new(ray, Query::Closest);
+        let br = &traced.br;
         let test = |i: usize, tmax: f64, ctx: &mut TraceContext| match (self.prims[i], own) {
             (Prim::Patch(p), Some((o, origin))) if p == o => {
-                self.own_patch(p, origin, ray, &br, tmax, Query::Closest, ctx)
+                self.own_patch(p, origin, &traced, tmax, ctx)
             }
-            _ => self.test_prim(i, ray, &br, tmax, Query::Closest, ctx),
+            _ => self.test_prim(i, &traced, tmax, ctx),
         };
         let mut tmax = ray.tmax;
         if let Some(l) = lead {
@@ -649,11 +409,9 @@ impl Accelerator for ExactAccel {
 
     fn occluded(&self, ray: &Ray, ctx: &mut TraceContext) -> bool {
         ctx.stats.rays += 1;
-        let br = BoxRay::new(ray);
-        self.bvh.any(ray, |i| {
-            self.test_prim(i, ray, &br, ray.tmax, Query::Any, ctx)
-                .is_some()
-        })
+        let traced = Traced::new(ray, Query::Any);
+        self.bvh
+            .any(ray, |i| self.test_prim(i, &traced, ray.tmax, ctx).is_some())
     }
 
     fn closest_hits(&self, rays: &[Ray], hits: &mut [Option<Hit>], ctx: &mut TraceContext) {
@@ -695,14 +453,13 @@ impl Accelerator for ExactAccel {
             return self.occluded(ray, ctx);
         };
         ctx.stats.rays += 1;
-        let br = BoxRay::new(ray);
-        self.bvh.any(ray, |i| match self.prims[i] {
-            Prim::Patch(p) if p == own => self
-                .own_patch(p, origin, ray, &br, ray.tmax, Query::Any, ctx)
-                .is_some(),
-            _ => self
-                .test_prim(i, ray, &br, ray.tmax, Query::Any, ctx)
-                .is_some(),
+        let traced = Traced::new(ray, Query::Any);
+        self.bvh.any(ray, |i| {
+            match self.prims[i] {
+                Prim::Patch(p) if p == own => self.own_patch(p, origin, &traced, ray.tmax, ctx),
+                _ => self.test_prim(i, &traced, ray.tmax, ctx),
+            }
+            .is_some()
         })
     }
 
@@ -773,7 +530,7 @@ impl Accelerator for ExactAccel {
             .iter()
             .map(|m| m.positions.len() * 24 * 2 + m.triangles.len() * 12)
             .sum();
-        let grids: usize = self.grids.iter().map(|g| g.memory_bytes()).sum();
+        let grids: usize = self.grids().iter().map(|g| g.memory_bytes()).sum();
         patches
             + meshes
             + grids

@@ -8,8 +8,8 @@ pub mod embree;
 mod embree_sys;
 mod exact;
 mod fan;
-pub mod obstruction;
 
+pub use crate::intersect::HybridStats;
 pub use bvh::Bvh;
 pub use exact::{ExactAccel, ExactOptions, Method, FAN_RAYS};
 
@@ -26,7 +26,8 @@ pub const EMBREE_MISSING: &str = "--method embree needs the `embree` cargo featu
 apt-get install libembree-dev, then cargo build --release --features embree";
 
 use crate::geometry::{Aabb, Ray};
-use crate::intersect::ClipStats;
+use crate::intersect::obstruction::GridCounters;
+use crate::intersect::{ClipStats, Coherence};
 use glam::DVec3;
 
 /// What a hit struck.
@@ -92,7 +93,7 @@ pub struct TraceStats {
     /// The hybrid's counters (the paper's Table 1).
     pub hybrid: HybridStats,
     /// Grid walks of obstruction detection and self-skip.
-    pub grid: obstruction::GridCounters,
+    pub grid: GridCounters,
     /// Secondary rays tested against their own patch (Table 3's calls).
     pub self_calls: u64,
     /// Of those, how many needed no intersection test at all (Table 3's
@@ -110,48 +111,6 @@ pub struct TraceStats {
     /// Leaves the fans reached, summed over their rays (each ray tests the
     /// boxes of its fan's leaves).
     pub fan_leaves: u64,
-}
-
-/// The paper's Table 1 counters.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct HybridStats {
-    /// Newton runs started from a coherent seed.
-    pub newton_calls: u64,
-    /// Runs that converged (termination (a)).
-    pub newton_converged: u64,
-    /// Iterations summed over converged runs.
-    pub newton_iterations: u64,
-    /// Newton hits that obstruction detection proved closest on their patch.
-    pub closest: u64,
-    /// Newton hits that were not the closest (a closer root was clipped).
-    pub not_closest: u64,
-    /// Patch hits found by Bézier clipping (first rays and fallbacks).
-    pub clip_hits: u64,
-    /// Failed runs that ended by (d): the iterate left the patch.
-    pub newton_left_domain: u64,
-    /// Failed runs that ended by (c): an ill-conditioned Jacobian.
-    pub newton_ill_conditioned: u64,
-    /// Failed runs that ended by (b), or stalled short of a root.
-    pub newton_no_convergence: u64,
-    /// Converged runs that left their patch through a shared edge and
-    /// converged on the neighbour (counted in `newton_converged` too).
-    pub newton_handovers: u64,
-}
-
-impl HybridStats {
-    /// Add another set.
-    pub fn add(&mut self, o: &HybridStats) {
-        self.newton_calls += o.newton_calls;
-        self.newton_converged += o.newton_converged;
-        self.newton_iterations += o.newton_iterations;
-        self.closest += o.closest;
-        self.not_closest += o.not_closest;
-        self.clip_hits += o.clip_hits;
-        self.newton_left_domain += o.newton_left_domain;
-        self.newton_ill_conditioned += o.newton_ill_conditioned;
-        self.newton_no_convergence += o.newton_no_convergence;
-        self.newton_handovers += o.newton_handovers;
-    }
 }
 
 impl TraceStats {
@@ -179,14 +138,8 @@ pub struct TraceContext {
     pub clip: crate::intersect::ClipScratch,
     /// Counters since the context was made.
     pub stats: TraceStats,
-    /// Coherent Newton seeds from the previous ray of the scanline.
-    pub(crate) prev_seeds: Vec<(u32, Seed)>,
-    /// Seeds gathered for the next ray.
-    pub(crate) cur_seeds: Vec<(u32, Seed)>,
-    /// Roots Newton reached on a patch after crossing into it from a
-    /// neighbour during the current ray, with the previous ray's root in
-    /// that patch's parameters.
-    pub(crate) handovers: Vec<(u32, crate::intersect::PatchHit, Option<(f64, f64)>)>,
+    /// The hybrid's coherent Newton seeds (§4), from ray to ray.
+    pub(crate) coherence: Coherence,
     /// The primitive (an index into the backend's list) the previous ray of
     /// the scanline hit, tested first by the next ray.
     pub(crate) prev_lead: Option<u32>,
@@ -203,38 +156,15 @@ impl TraceContext {
     /// image row, so a row's result never depends on the rows a thread
     /// traced before it.
     pub fn start_scanline(&mut self) {
-        self.prev_seeds.clear();
-        self.cur_seeds.clear();
+        self.coherence.start_scanline();
         self.prev_lead = None;
         self.cur_lead = None;
     }
 
     /// What the current ray found becomes what the next ray starts from.
     pub(crate) fn next_ray(&mut self) {
-        std::mem::swap(&mut self.prev_seeds, &mut self.cur_seeds);
-        self.cur_seeds.clear();
+        self.coherence.next_ray();
         self.prev_lead = self.cur_lead.take();
-    }
-}
-
-/// A patch root of the previous ray, to start Newton from (§4, Fig. 7).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct Seed {
-    pub u: f64,
-    pub v: f64,
-    /// The root before it, when this one came from Newton (for
-    /// `P_i + (P_i − P_{i−1})`).
-    pub prev: Option<(f64, f64)>,
-}
-
-impl Seed {
-    /// Where Newton starts for the next ray (Fig. 7): `P_i` after clipping,
-    /// `P_i + (P_i − P_{i−1})` after Newton.
-    pub fn start(&self) -> (f64, f64) {
-        match self.prev {
-            Some((pu, pv)) => (2.0 * self.u - pu, 2.0 * self.v - pv),
-            None => (self.u, self.v),
-        }
     }
 }
 

@@ -1,7 +1,7 @@
 //! `patchtrace info SCENE`: what a scene holds, surface by surface.
 
 use anyhow::Result;
-use patchtrace::accel::obstruction::ObstructionGrid;
+use patchtrace::intersect::obstruction::ObstructionGrid;
 use patchtrace::scene::{load_scene, LightKind, LoadOptions, Scene, SurfaceKind};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;

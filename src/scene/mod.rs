@@ -31,6 +31,7 @@ mod gltf_read;
 mod gltf_write;
 mod json_fmt;
 mod paths;
+pub mod topology;
 mod types;
 
 pub use atomic::write_atomically;

@@ -4,7 +4,7 @@
 
 mod scene_mesh;
 
-pub use scene_mesh::{shared_edges, tessellate_scene, EdgeMatch, TessellatedScene, NO_INDEX};
+pub use scene_mesh::{tessellate_scene, TessellatedScene, NO_INDEX};
 
 use crate::surface::RationalBezierPatch;
 use glam::DVec3;

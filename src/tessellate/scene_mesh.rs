@@ -15,8 +15,8 @@
 //! edges) are not detected; the project's scenes have none.
 
 use super::resolution_for_tolerance;
+use crate::scene::topology::{shared_edges, Edge, Neighbours};
 use crate::scene::Scene;
-use crate::surface::RationalBezierPatch;
 use glam::{DVec3, DVec4};
 use rayon::prelude::*;
 
@@ -24,18 +24,6 @@ use rayon::prelude::*;
 /// [`TessellatedScene::tri_patch`], and patch triangles in
 /// [`TessellatedScene::tri_mesh`].
 pub const NO_INDEX: u32 = u32::MAX;
-
-/// Where a patch edge is shared: the other patch, its edge
-/// (`0: v=0, 1: u=1, 2: v=1, 3: u=0`) and whether it runs the other way.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct EdgeMatch {
-    /// Index of the other patch in `Scene::patches`.
-    pub patch: u32,
-    /// The other patch's edge.
-    pub edge: u8,
-    /// Whether the other edge's parameter runs opposite to this one's.
-    pub reversed: bool,
-}
 
 /// A whole scene as one triangle soup, with the way back to the exact
 /// surfaces.
@@ -63,7 +51,7 @@ pub struct TessellatedScene {
     /// `patch_first_vertex[p] + j·(nu+1) + i`.
     pub patch_first_vertex: Vec<usize>,
     /// Per patch and edge, the edge it shares, if any.
-    pub edge_matches: Vec<[Option<EdgeMatch>; 4]>,
+    pub edge_matches: Vec<Neighbours>,
     /// The absolute tolerance asked for (`tol_rel ·` scene diagonal).
     pub tolerance_abs: f64,
     /// Scene bounding-box diagonal.
@@ -92,27 +80,16 @@ impl TessellatedScene {
 
     /// Positions of the vertices along edge `edge` of patch `p`, in that
     /// edge's own parameter order (`u` for edges 0 and 2, `v` for 1 and 3).
-    pub fn edge_vertices(&self, p: usize, edge: usize) -> Vec<DVec3> {
+    pub fn edge_vertices(&self, p: usize, edge: Edge) -> Vec<DVec3> {
         let (nu, nv) = self.patch_resolution[p];
         let base = self.patch_first_vertex[p];
         let at = |i: usize, j: usize| self.positions[base + j * (nu + 1) + i];
         match edge {
-            0 => (0..=nu).map(|i| at(i, 0)).collect(),
-            2 => (0..=nu).map(|i| at(i, nv)).collect(),
-            1 => (0..=nv).map(|j| at(nu, j)).collect(),
-            _ => (0..=nv).map(|j| at(0, j)).collect(),
+            Edge::V0 => (0..=nu).map(|i| at(i, 0)).collect(),
+            Edge::V1 => (0..=nu).map(|i| at(i, nv)).collect(),
+            Edge::U1 => (0..=nv).map(|j| at(nu, j)).collect(),
+            Edge::U0 => (0..=nv).map(|j| at(0, j)).collect(),
         }
-    }
-}
-
-/// Homogeneous control points of edge `e` of `p`, in the edge's parameter order.
-fn edge_points(p: &RationalBezierPatch, e: usize) -> Vec<DVec4> {
-    let (n, m) = p.degree();
-    match e {
-        0 => (0..=n).map(|i| p.control_point(i, 0)).collect(),
-        2 => (0..=n).map(|i| p.control_point(i, m)).collect(),
-        1 => (0..=m).map(|j| p.control_point(n, j)).collect(),
-        _ => (0..=m).map(|j| p.control_point(0, j)).collect(),
     }
 }
 
@@ -127,86 +104,12 @@ fn eval_curve(pts: &[DVec4], t: f64) -> DVec3 {
     b[0].truncate() / b[0].w
 }
 
-/// Whether two edges (homogeneous points) are the same curve, forwards or
-/// reversed: `Some(reversed)`.
-fn same_edge(a: &[DVec4], b: &[DVec4], tol: f64) -> Option<bool> {
-    if a.len() != b.len() {
-        return None;
-    }
-    let close = |x: &DVec4, y: &DVec4, wx: f64, wy: f64| {
-        (x.truncate() / x.w - y.truncate() / y.w).length() <= tol
-            && ((x.w / wx) - (y.w / wy)).abs() <= 1e-12 * (x.w / wx).abs().max(1.0)
-    };
-    let n = a.len();
-    let fwd = (0..n).all(|k| close(&a[k], &b[k], a[0].w, b[0].w));
-    if fwd {
-        return Some(false);
-    }
-    let rev = (0..n).all(|k| close(&a[k], &b[n - 1 - k], a[0].w, b[n - 1].w));
-    rev.then_some(true)
-}
-
 fn find(parent: &mut [usize], mut x: usize) -> usize {
     while parent[x] != x {
         parent[x] = parent[parent[x]];
         x = parent[x];
     }
     x
-}
-
-/// Shared patch edges of `scene`: per patch and edge, the lowest-numbered
-/// other edge with the same control points (up to `tol_abs`), if any.
-/// Collapsed edges (poles) are never matched.
-pub fn shared_edges(scene: &Scene, tol_abs: f64) -> Vec<[Option<EdgeMatch>; 4]> {
-    let np = scene.patches.len();
-    let mut edges = Vec::with_capacity(4 * np);
-    for (pi, sp) in scene.patches.iter().enumerate() {
-        let collapsed = sp.patch.collapsed_edges();
-        for (e, &pole) in collapsed.iter().enumerate() {
-            if pole {
-                continue;
-            }
-            let pts = edge_points(&sp.patch, e);
-            let c = pts.iter().map(|h| h.truncate() / h.w).sum::<DVec3>() / pts.len() as f64;
-            edges.push((c.x, pi, e, pts));
-        }
-    }
-    // Sweep in x of the (reversal-invariant) centroid.
-    edges.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let mut out = vec![[None; 4]; np];
-    for i in 0..edges.len() {
-        for j in i + 1..edges.len() {
-            if edges[j].0 - edges[i].0 > tol_abs {
-                break;
-            }
-            let (_, pa, ea, ref a) = edges[i];
-            let (_, pb, eb, ref b) = edges[j];
-            if pa == pb && ea == eb {
-                continue;
-            }
-            if let Some(reversed) = same_edge(a, b, tol_abs) {
-                let better = |cur: Option<EdgeMatch>, p: usize, e: usize| match cur {
-                    Some(m) => (p, e) < (m.patch as usize, m.edge as usize),
-                    None => true,
-                };
-                if better(out[pa][ea], pb, eb) {
-                    out[pa][ea] = Some(EdgeMatch {
-                        patch: pb as u32,
-                        edge: eb as u8,
-                        reversed,
-                    });
-                }
-                if better(out[pb][eb], pa, ea) {
-                    out[pb][eb] = Some(EdgeMatch {
-                        patch: pa as u32,
-                        edge: ea as u8,
-                        reversed,
-                    });
-                }
-            }
-        }
-    }
-    out
 }
 
 /// One patch's grid and triangles, before concatenation.
@@ -247,12 +150,13 @@ pub fn tessellate_scene(scene: &Scene, tol_rel: f64) -> TessellatedScene {
         .map(|sp| resolution_for_tolerance(&sp.patch, tol_abs))
         .collect();
     let mut parent: Vec<usize> = (0..2 * np).collect();
-    let dir = |e: usize| if e == 0 || e == 2 { 0 } else { 1 };
+    // Resolution variable of a patch's direction along an edge.
+    let dir = |e: Edge| if e.along_u() { 0 } else { 1 };
     for (p, m) in matches.iter().enumerate() {
-        for (e, m) in m.iter().enumerate() {
+        for (e, m) in Edge::ALL.into_iter().zip(m) {
             if let Some(m) = m {
                 let a = find(&mut parent, 2 * p + dir(e));
-                let b = find(&mut parent, 2 * m.patch as usize + dir(m.edge as usize));
+                let b = find(&mut parent, 2 * m.patch as usize + dir(m.edge));
                 parent[a] = b;
             }
         }
@@ -276,10 +180,10 @@ pub fn tessellate_scene(scene: &Scene, tol_rel: f64) -> TessellatedScene {
     // Per edge: the representative edge whose control points define the
     // boundary vertices (the lowest-numbered of the edge and its match), and
     // whether its parameter runs opposite.
-    let source = |p: usize, e: usize| -> (usize, usize, bool) {
-        match matches[p][e] {
-            Some(m) if (m.patch as usize, m.edge as usize) < (p, e) => {
-                (m.patch as usize, m.edge as usize, m.reversed)
+    let source = |p: usize, e: Edge| -> (usize, Edge, bool) {
+        match matches[p][e.index()] {
+            Some(m) if (m.patch as usize, m.edge) < (p, e) => {
+                (m.patch as usize, m.edge, m.reversed)
             }
             _ => (p, e, false),
         }
@@ -291,19 +195,19 @@ pub fn tessellate_scene(scene: &Scene, tol_rel: f64) -> TessellatedScene {
             let patch = &scene.patches[p].patch;
             let (nu, nv) = resolution[p];
             let collapsed = patch.collapsed_edges();
-            let edge_src: Vec<(Vec<DVec4>, bool)> = (0..4)
+            let edge_src: Vec<(Vec<DVec4>, bool)> = Edge::ALL
                 .map(|e| {
                     let (sp, se, rev) = source(p, e);
-                    (edge_points(&scene.patches[sp].patch, se), rev)
+                    (se.control_points(&scene.patches[sp].patch), rev)
                 })
-                .collect();
+                .into();
             // Boundary vertex `k` of `n` along edge `e`.
-            let boundary = |e: usize, k: usize, n: usize| -> DVec3 {
-                if collapsed[e] {
-                    let h = edge_points(patch, e)[0];
+            let boundary = |e: Edge, k: usize, n: usize| -> DVec3 {
+                if collapsed[e.index()] {
+                    let h = e.control_points(patch)[0];
                     return h.truncate() / h.w;
                 }
-                let (pts, rev) = &edge_src[e];
+                let (pts, rev) = &edge_src[e.index()];
                 let k = if *rev { n - k } else { k };
                 eval_curve(pts, k as f64 / n as f64)
             };
@@ -318,21 +222,21 @@ pub fn tessellate_scene(scene: &Scene, tol_rel: f64) -> TessellatedScene {
                     // Collapsed edges first (poles win at corners), then the
                     // boundary curves, then the interior.
                     let pos = if j == 0 && collapsed[0] {
-                        boundary(0, i, nu)
+                        boundary(Edge::V0, i, nu)
                     } else if j == nv && collapsed[2] {
-                        boundary(2, i, nu)
+                        boundary(Edge::V1, i, nu)
                     } else if i == 0 && collapsed[3] {
-                        boundary(3, j, nv)
+                        boundary(Edge::U0, j, nv)
                     } else if i == nu && collapsed[1] {
-                        boundary(1, j, nv)
+                        boundary(Edge::U1, j, nv)
                     } else if j == 0 {
-                        boundary(0, i, nu)
+                        boundary(Edge::V0, i, nu)
                     } else if j == nv {
-                        boundary(2, i, nu)
+                        boundary(Edge::V1, i, nu)
                     } else if i == 0 {
-                        boundary(3, j, nv)
+                        boundary(Edge::U0, j, nv)
                     } else if i == nu {
-                        boundary(1, j, nv)
+                        boundary(Edge::U1, j, nv)
                     } else {
                         patch.eval(u, v)
                     };
@@ -418,6 +322,7 @@ pub fn tessellate_scene(scene: &Scene, tol_rel: f64) -> TessellatedScene {
 mod tests {
     use super::*;
     use crate::scene::{load_scene, LoadOptions, Material, ScenePatch, SurfaceInfo, SurfaceKind};
+    use crate::surface::RationalBezierPatch;
     use patchtrace_converters::generate::{sphere_patches, torus_patches};
     use patchtrace_converters::PatchData;
     use std::collections::HashMap;
@@ -459,14 +364,14 @@ mod tests {
     fn mismatches(t: &TessellatedScene) -> usize {
         let mut bad = 0;
         for (p, m) in t.edge_matches.iter().enumerate() {
-            for (e, m) in m.iter().enumerate() {
+            for (e, m) in Edge::ALL.into_iter().zip(m) {
                 let Some(m) = m else { continue };
                 let a = t.edge_vertices(p, e);
-                let mut b = t.edge_vertices(m.patch as usize, m.edge as usize);
+                let mut b = t.edge_vertices(m.patch as usize, m.edge);
                 if m.reversed {
                     b.reverse();
                 }
-                assert_eq!(a.len(), b.len(), "patch {p} edge {e}: resolutions differ");
+                assert_eq!(a.len(), b.len(), "patch {p} edge {e:?}: resolutions differ");
                 bad += a.iter().zip(&b).filter(|(x, y)| x != y).count();
             }
         }

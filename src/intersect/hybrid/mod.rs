@@ -1,0 +1,282 @@
+//! The paper's hybrid (§4) and its secondary-ray improvement (§5), on the
+//! obstruction grids of §3.
+//!
+//! §4: along a scanline, Newton's method starts on each patch from the
+//! previous ray's root there ([`seed`]); obstruction detection walks the
+//! patch's grid from the Newton hit back towards the ray's origin and either
+//! proves the hit the closest on the patch or clips the closer root; when
+//! there is no seed or Newton fails, the grid walk clips only the flat pieces
+//! whose slab boxes the ray enters.
+//!
+//! §5: a secondary ray leaving a patch walks that patch's grid from its
+//! origin; the pieces around the origin it provably crosses only there are
+//! skipped, so most secondary rays need no self-intersection test at all.
+//!
+//! Beyond the paper: Newton that leaves its patch through an edge shared with
+//! another patch carries on there, and seeds follow rays across shared edges
+//! ([`Coherence`]).
+
+mod seed;
+
+pub use seed::Coherence;
+
+use super::obstruction::{ObstructionGrid, Segment, WalkScratch};
+use super::{newton, NewtonOptions, NewtonOutcome, PatchHit, RayFrame};
+use crate::geometry::{BoxRay, Ray};
+use crate::scene::topology::{shared_edges, Neighbours};
+use crate::scene::{Scene, ScenePatch};
+use crate::surface::RationalBezierPatch;
+use rayon::prelude::*;
+
+/// The hybrid's per-patch structures: an obstruction grid per patch, the
+/// gap left below a Newton root, and (for the hybrid proper) the patches
+/// sharing each edge.
+pub struct Hybrid {
+    /// Obstruction grids, one per patch.
+    grids: Vec<ObstructionGrid>,
+    /// Per patch: the gap below a Newton root's `t` (times |d|) that
+    /// obstruction detection leaves out, 1e-9 of the patch size, so the root
+    /// itself is not found again.
+    gap: Vec<f64>,
+    /// Per patch and edge, the patch that shares it, for carrying Newton
+    /// seeds across (empty when only §5 is wanted).
+    neighbours: Vec<Neighbours>,
+    /// Newton's variant, iteration cap and tolerance (also the clipping
+    /// tolerance of the grid walks).
+    newton: NewtonOptions,
+}
+
+/// The per-thread state the hybrid works with: its coherence from ray to
+/// ray, the grid walks' buffers and counters, and the Table 1 counters.
+#[derive(Debug)]
+pub struct HybridScratch<'a> {
+    /// Seeds from the previous ray, and this ray's.
+    pub coherence: &'a mut Coherence,
+    /// Buffers and counters of the grid walks.
+    pub walk: WalkScratch<'a>,
+    /// Table 1 counters.
+    pub stats: &'a mut HybridStats,
+}
+
+/// The paper's Table 1 counters.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct HybridStats {
+    /// Newton runs started from a coherent seed.
+    pub newton_calls: u64,
+    /// Runs that converged (termination (a)).
+    pub newton_converged: u64,
+    /// Iterations summed over converged runs.
+    pub newton_iterations: u64,
+    /// Newton hits that obstruction detection proved closest on their patch.
+    pub closest: u64,
+    /// Newton hits that were not the closest (a closer root was clipped).
+    pub not_closest: u64,
+    /// Patch hits found by Bézier clipping (first rays and fallbacks).
+    pub clip_hits: u64,
+    /// Failed runs that ended by (d): the iterate left the patch.
+    pub newton_left_domain: u64,
+    /// Failed runs that ended by (c): an ill-conditioned Jacobian.
+    pub newton_ill_conditioned: u64,
+    /// Failed runs that ended by (b), or stalled short of a root.
+    pub newton_no_convergence: u64,
+    /// Converged runs that left their patch through a shared edge and
+    /// converged on the neighbour (counted in `newton_converged` too).
+    pub newton_handovers: u64,
+}
+
+impl HybridStats {
+    /// Add another set.
+    pub fn add(&mut self, o: &HybridStats) {
+        self.newton_calls += o.newton_calls;
+        self.newton_converged += o.newton_converged;
+        self.newton_iterations += o.newton_iterations;
+        self.closest += o.closest;
+        self.not_closest += o.not_closest;
+        self.clip_hits += o.clip_hits;
+        self.newton_left_domain += o.newton_left_domain;
+        self.newton_ill_conditioned += o.newton_ill_conditioned;
+        self.newton_no_convergence += o.newton_no_convergence;
+        self.newton_handovers += o.newton_handovers;
+    }
+}
+
+impl Hybrid {
+    /// Build the grids of every patch of `scene` (in parallel), and with
+    /// `neighbours` the shared edges Newton and seeds cross (the hybrid
+    /// proper; §5 alone needs only the grids).
+    pub fn new(scene: &Scene, newton: NewtonOptions, neighbours: bool) -> Self {
+        let grids = scene
+            .patches
+            .par_iter()
+            .map(|p| ObstructionGrid::build(&p.patch))
+            .collect();
+        let neighbours = if neighbours {
+            shared_edges(scene, 1e-12 * scene.bounds().diagonal())
+        } else {
+            Vec::new()
+        };
+        let gap = scene
+            .patches
+            .iter()
+            .map(|p| 1e-9 * p.patch.bounds().diagonal())
+            .collect();
+        Hybrid {
+            grids,
+            gap,
+            neighbours,
+            newton,
+        }
+    }
+
+    /// The obstruction grids, one per patch.
+    pub fn grids(&self) -> &[ObstructionGrid] {
+        &self.grids
+    }
+
+    /// Bytes held by the grids, gaps and neighbour lists.
+    pub fn memory_bytes(&self) -> usize {
+        self.grids.iter().map(|g| g.memory_bytes()).sum::<usize>()
+            + self.gap.len() * std::mem::size_of::<f64>()
+            + self.neighbours.len() * std::mem::size_of::<Neighbours>()
+    }
+
+    /// The closest root on patch `p` of `ray` within `(ray.tmin, ray.tmax)`
+    /// by the paper's hybrid (§4): Newton from the previous ray's root on
+    /// this patch, verified by obstruction detection; Bézier clipping of the
+    /// pieces the ray enters when there is no seed or Newton fails. Records
+    /// this ray's root as the next ray's seed. `br` is `ray` prepared for box
+    /// tests.
+    pub fn closest_on_patch(
+        &self,
+        patches: &[ScenePatch],
+        p: u32,
+        ray: &Ray,
+        br: &BoxRay,
+        scratch: &mut HybridScratch,
+    ) -> Option<PatchHit> {
+        let HybridScratch {
+            coherence,
+            walk: work,
+            stats,
+        } = scratch;
+        let tmax = ray.tmax;
+        let patch = &patches[p as usize].patch;
+        // The surface's own box (tighter than the net's): a ray that misses it
+        // needs neither a seed nor a walk.
+        let grid = &self.grids[p as usize];
+        br.interval(&grid.bounds(), ray.tmin, tmax)?;
+        // A root Newton reached on this patch in this ray after crossing in
+        // from a neighbour, else Newton from this patch's seed.
+        let mut walk_end = tmax;
+        let mut root: Option<(PatchHit, Option<(f64, f64)>)> = None;
+        if let Some(i) = coherence.handovers.iter().position(|x| x.0 == p) {
+            let (_, h, prev) = coherence.handovers.swap_remove(i);
+            root = Some((h, prev));
+        } else if let Some(seed) = self.seed_for(p, coherence) {
+            let frame = RayFrame::new(ray);
+            let opts = self.newton;
+            stats.newton_calls += 1;
+            match newton(patch, &frame, seed.start(), &opts) {
+                NewtonOutcome::Converged(h, iters) if h.t > ray.tmin => {
+                    stats.newton_converged += 1;
+                    stats.newton_iterations += iters as u64;
+                    root = Some((h, Some((seed.u, seed.v))));
+                }
+                // A root behind the ray's start: no answer for this ray, and
+                // not a failure of Newton's (clipping decides).
+                NewtonOutcome::Converged(..) => {}
+                NewtonOutcome::LeftDomain { u, v } => {
+                    // Beyond the paper: the iterate left through an edge
+                    // shared with another patch, where the surface goes on;
+                    // Newton goes on there (same call). That root is the
+                    // neighbour's to verify when its turn comes; this patch
+                    // still needs clipping, but only before it.
+                    match self.continue_across(patches, p, (u, v), seed, &frame, ray) {
+                        Some((q, h, iters, prev)) => {
+                            stats.newton_converged += 1;
+                            stats.newton_handovers += 1;
+                            stats.newton_iterations += iters as u64;
+                            walk_end = walk_end.min(h.t);
+                            coherence.handovers.push((q, h, prev));
+                        }
+                        None => stats.newton_left_domain += 1,
+                    }
+                }
+                NewtonOutcome::IllConditioned => stats.newton_ill_conditioned += 1,
+                NewtonOutcome::MaxIterations => stats.newton_no_convergence += 1,
+            }
+        }
+        if let Some((h, prev)) = root {
+            // Obstruction detection: any root of this patch before h?
+            let end = (h.t - self.gap[p as usize] / ray.d.length()).min(tmax);
+            let closer = if end > ray.tmin {
+                let seg = self.segment(patch, ray, br, end, Some((h.u, h.v)));
+                self.grids[p as usize].closest_on_segment(&seg, work)
+            } else {
+                None
+            };
+            let found = match closer {
+                None => {
+                    stats.closest += 1;
+                    coherence.push_seed(p, &h, prev);
+                    h
+                }
+                Some(c) => {
+                    stats.not_closest += 1;
+                    coherence.push_seed(p, &c, None);
+                    c
+                }
+            };
+            return (found.t < tmax).then_some(found);
+        }
+        // No seed, or Newton failed: Bézier clipping, on the flat pieces whose
+        // slab boxes the ray enters (the grid finds them; a ray that enters
+        // the patch's box but none of them costs no clipping at all).
+        let seg = self.segment(patch, ray, br, walk_end, None);
+        let h = self.grids[p as usize].closest_on_segment(&seg, work)?;
+        stats.clip_hits += 1;
+        coherence.push_seed(p, &h, None);
+        Some(h)
+    }
+
+    /// A secondary ray against the patch `p` it leaves from at parameters
+    /// `own` (§5): walk the patch's grid; the pieces around the origin that
+    /// the ray provably crosses only there (their crossing cones, the
+    /// rigorous Eq. 13) are skipped, the others are clipped only when the ray
+    /// enters their slab boxes. The closest root in `(ray.tmin, ray.tmax)`,
+    /// if any.
+    pub fn closest_from_own_root(
+        &self,
+        patches: &[ScenePatch],
+        p: u32,
+        own: (f64, f64),
+        ray: &Ray,
+        br: &BoxRay,
+        work: &mut WalkScratch,
+    ) -> Option<PatchHit> {
+        let seg = self.segment(&patches[p as usize].patch, ray, br, ray.tmax, Some(own));
+        self.grids[p as usize].closest_on_segment(&seg, work)
+    }
+
+    /// The segment `(ray.tmin, t1)` of `ray` on `patch`, searched from the
+    /// known root `own` (if any) at the hybrid's tolerance.
+    #[inline]
+    fn segment<'a>(
+        &self,
+        patch: &'a RationalBezierPatch,
+        ray: &'a Ray,
+        br: &'a BoxRay,
+        t1: f64,
+        own: Option<(f64, f64)>,
+    ) -> Segment<'a> {
+        Segment {
+            patch,
+            ray,
+            br,
+            t0: ray.tmin,
+            t1,
+            own,
+            tolerance: self.newton.tolerance,
+        }
+    }
+}

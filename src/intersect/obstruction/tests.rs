@@ -1,0 +1,217 @@
+//! Unit tests of the stored forms: slab boxes, coarse slabs and cones.
+
+use super::coarse::COARSE_LANES;
+use super::cone::StoredCone;
+use super::slab::{slab_interval, StoredSlab};
+use super::*;
+use crate::geometry::{BoxRay, Ray};
+use crate::intersect::ClipScratch;
+use crate::scene::{load_scene, LoadOptions};
+use crate::surface::RationalBezierPatch;
+use crate::test_rng::Lcg;
+use glam::DVec3;
+use std::path::Path;
+
+fn patches(scene: &str) -> Vec<RationalBezierPatch> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenes")
+        .join(scene);
+    let s = load_scene(&path, &LoadOptions::default()).unwrap();
+    s.patches.into_iter().map(|p| p.patch).collect()
+}
+
+/// Every surface point of a sub-patch lies in its stored (f32) slab box
+/// and in the patch's:
+/// a ray through the point, in any direction, spends the point's `t`
+/// inside the box; and the walk from the grid finds the sub-patch's root
+/// for such a ray.
+#[test]
+fn stored_slab_boxes_hold_their_surface() {
+    let mut rng = Lcg(3);
+    for name in ["teapot.gltf", "rings.gltf"] {
+        let ps = patches(name);
+        for p in ps.iter().step_by(if name == "rings.gltf" { 9 } else { 1 }) {
+            let grid = ObstructionGrid::build(p);
+            let o_ref = grid.bounds.min;
+            // The coarse slabs' pieces run in order and cover them all.
+            let mut next = 0;
+            for (_, first, end) in (0..grid.coarse.count).map(|l| grid.coarse.lane(l)) {
+                assert!(
+                    first as usize == next && end > first,
+                    "{name}: coarse ranges"
+                );
+                next = end as usize;
+            }
+            assert_eq!(next, grid.subs.len(), "{name}: coarse ranges end early");
+            assert!(grid.coarse.count <= COARSE_LANES);
+            for (i, sub) in grid.subs.iter().enumerate() {
+                let (u0, u1, v0, v1) = sub.region();
+                for _ in 0..6 {
+                    let u = u0 + (u1 - u0) * rng.next();
+                    let v = v0 + (v1 - v0) * rng.next();
+                    let x = p.eval(u, v);
+                    let d = DVec3::new(rng.next() - 0.5, rng.next() - 0.5, rng.next() - 0.5);
+                    let o = x - 3.0 * grid.bounds.diagonal() * d;
+                    // The point is at t = 3 · diagonal.
+                    let t = 3.0 * grid.bounds.diagonal();
+                    let hit = sub.slab.ray_interval(o - o_ref, d, 0.0, f64::INFINITY);
+                    let (a, b) = hit.unwrap_or_else(|| {
+                        panic!("{name}: ray through sub-patch {i} at ({u}, {v}) misses its box")
+                    });
+                    let slack = 1e-9 * t;
+                    assert!(
+                        a <= t + slack && t - slack <= b,
+                        "{name}: sub {i}: t {t} not in [{a}, {b}]"
+                    );
+                    // And in the whole patch's slab box.
+                    let (a, b) = grid
+                        .root_slab
+                        .ray_interval(o - o_ref, d, 0.0, f64::INFINITY)
+                        .expect("a surface point outside the patch's slab box");
+                    assert!(
+                        a <= t + slack && t - slack <= b,
+                        "{name}: root box: t {t} not in [{a}, {b}]"
+                    );
+                    // And in the coarse slab box over it.
+                    let (slab, ..) = (0..grid.coarse.count)
+                        .map(|l| grid.coarse.lane(l))
+                        .find(|c| (c.1 as usize..c.2 as usize).contains(&i))
+                        .expect("a sub-patch under no coarse slab");
+                    let (a, b) = slab
+                        .ray_interval(o - o_ref, d, 0.0, f64::INFINITY)
+                        .expect("a surface point outside its coarse slab box");
+                    assert!(
+                        a <= t + slack && t - slack <= b,
+                        "{name}: coarse box: t {t} not in [{a}, {b}]"
+                    );
+                    // The lanes' span holds every lane's interval.
+                    let (sa, sb) = grid
+                        .coarse
+                        .span(o - o_ref, d, 0.0, f64::INFINITY, 0, 0)
+                        .expect("the coarse span misses a lane's interval");
+                    assert!(sa <= a && b <= sb, "{name}: span [{sa}, {sb}] ⊉ [{a}, {b}]");
+                    // Same arithmetic as the reference slab routine.
+                    let n = sub
+                        .slab
+                        .n
+                        .map(|v| DVec3::new(v[0] as f64, v[1] as f64, v[2] as f64));
+                    let (lo, hi) = (sub.slab.lo.map(f64::from), sub.slab.hi.map(f64::from));
+                    assert_eq!(
+                        hit,
+                        slab_interval(&n, &lo, &hi, o - o_ref, d, 0.0, f64::INFINITY)
+                    );
+                    // The walk finds a root no farther than the point.
+                    let ray = Ray::new(o, d);
+                    let end = t * (1.0 + 1e-7);
+                    let seg = Segment {
+                        patch: p,
+                        ray: &ray,
+                        br: &BoxRay::new(&ray),
+                        t0: 0.0,
+                        t1: end,
+                        own: None,
+                        tolerance: 1e-10,
+                    };
+                    let found = grid.closest_on_segment(
+                        &seg,
+                        &mut WalkScratch {
+                            clip: &mut ClipScratch::default(),
+                            clip_stats: &mut Default::default(),
+                            counters: &mut GridCounters::default(),
+                        },
+                    );
+                    assert!(
+                        found.is_some_and(|h| h.t <= end),
+                        "{name}: the walk missed sub-patch {i}'s point at ({u}, {v})"
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// The stored slab test agrees with the reference [`slab_interval`] on
+/// rays parallel to faces (zero direction components against axis
+/// normals) as well as on general ones: it accepts whatever the reference
+/// accepts, with an interval holding the reference's, and it rejects a
+/// ray that passes outside a pair of faces it runs parallel to.
+#[test]
+fn stored_slab_test_matches_the_reference_on_parallel_rays() {
+    let mut rng = Lcg(11);
+    let axes = [[1.0f32, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    let (mut parallel_rejects, mut accepts) = (0, 0);
+    for _ in 0..20_000 {
+        let lo = [0; 3].map(|_| (rng.next() * 4.0).floor() as f32);
+        let hi = lo.map(|l| l + 1.0 + (rng.next() * 2.0).floor() as f32);
+        let slab = StoredSlab { n: axes, lo, hi };
+        // Origins on a coarse lattice, so some lie exactly in a face's
+        // plane; directions with components zeroed at random.
+        let o = DVec3::from([0; 3].map(|_| (rng.next() * 12.0).floor() * 0.5 - 1.0));
+        let d = DVec3::from([0; 3].map(|_| {
+            if rng.next() < 0.4 {
+                0.0
+            } else {
+                rng.next() - 0.5
+            }
+        }));
+        if d == DVec3::ZERO {
+            continue;
+        }
+        let n = axes.map(|v| DVec3::new(v[0] as f64, v[1] as f64, v[2] as f64));
+        let (lo64, hi64) = (lo.map(f64::from), hi.map(f64::from));
+        let reference = slab_interval(&n, &lo64, &hi64, o, d, 0.0, 1e3);
+        let stored = slab.ray_interval(o, d, 0.0, 1e3);
+        match (reference, stored) {
+            (Some((a, b)), Some((sa, sb))) => {
+                accepts += 1;
+                assert!(
+                    sa <= a && b <= sb,
+                    "{o} {d}: [{sa}, {sb}] misses [{a}, {b}]"
+                );
+            }
+            (Some(r), None) => panic!("{o} {d}: reference {r:?}, stored rejects"),
+            (None, _) => {
+                // Outside a pair of faces the ray runs parallel to:
+                // rejected by the stored test too.
+                let outside = (0..3).any(|k| d[k] == 0.0 && (o[k] < lo64[k] || o[k] > hi64[k]));
+                if outside {
+                    parallel_rejects += 1;
+                    assert_eq!(stored, None, "{o} {d}: parallel and outside, accepted");
+                }
+            }
+        }
+    }
+    assert!(
+        accepts > 500 && parallel_rejects > 500,
+        "{accepts} {parallel_rejects}"
+    );
+}
+
+/// The 8-byte cone never admits a direction the true cone rejects, and
+/// admits nearly all it accepts with some room.
+#[test]
+fn stored_cones_are_conservative() {
+    let mut rng = Lcg(5);
+    let unit = |rng: &mut Lcg| {
+        DVec3::new(rng.next() - 0.5, rng.next() - 0.5, rng.next() - 0.5).normalize()
+    };
+    let (mut admitted, mut clear) = (0, 0);
+    for _ in 0..20_000 {
+        let cone = CrossingCone {
+            axis: unit(&mut rng),
+            sin_half: [0.0, 1e-3, 0.1, 0.3, 0.9, 0.99999, 1.5, 2.0][(rng.next() * 8.0) as usize],
+        };
+        let stored = StoredCone::new(&cone);
+        let d = unit(&mut rng) * (0.01 + 100.0 * rng.next());
+        let truth = cone.axis.dot(d).abs() - cone.sin_half * d.length();
+        if stored.single_crossing(d) {
+            admitted += 1;
+            assert!(truth > 0.0, "{cone:?} admits {d} (margin {truth})");
+        } else if truth > 1e-3 * d.length() {
+            clear += 1;
+        }
+    }
+    assert!(admitted > 1000, "admitted only {admitted}");
+    // Rejected despite a clear margin: quantisation must cost < 1e-3 rad.
+    assert_eq!(clear, 0, "{clear} directions rejected with a clear margin");
+}

@@ -1,0 +1,88 @@
+//! The subdivision tree of a grid's flat pieces: its nodes (a crossing cone
+//! each) and the queries that descend it to a parameter point.
+
+use super::cone::StoredCone;
+use super::ObstructionGrid;
+use glam::DVec3;
+
+/// What a tree node does with its parameter box.
+pub(super) const LEAF: u8 = 0;
+pub(super) const SPLIT_U: u8 = 1;
+pub(super) const SPLIT_V: u8 = 2;
+
+/// Node of the subdivision tree (preorder: the left child follows its
+/// parent). Its leaves are the sub-patches `first..end`; its cone bounds the
+/// cross products of its whole region, so a ray the cone admits crosses the
+/// region at most once.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct TreeNode {
+    pub(super) cone: StoredCone,
+    pub(super) right: u16,
+    pub(super) first: u16,
+    pub(super) end: u16,
+    pub(super) split: u8,
+}
+
+impl ObstructionGrid {
+    /// The sub-patch holding patch parameters `(u, v)`.
+    pub fn locate(&self, u: f64, v: f64) -> usize {
+        let (mut n, mut bx) = (0usize, (0.0, 1.0, 0.0, 1.0));
+        loop {
+            let nd = self.tree[n];
+            match nd.split {
+                LEAF => return nd.first as usize,
+                _ => n = self.child(n, &mut bx, u, v),
+            }
+        }
+    }
+
+    /// The child of node `n` (box `bx`, updated) holding `(u, v)`.
+    #[inline]
+    pub(super) fn child(&self, n: usize, bx: &mut (f64, f64, f64, f64), u: f64, v: f64) -> usize {
+        let nd = self.tree[n];
+        if nd.split == SPLIT_U {
+            let mid = 0.5 * (bx.0 + bx.1);
+            if u < mid {
+                bx.1 = mid;
+                n + 1
+            } else {
+                bx.0 = mid;
+                nd.right as usize
+            }
+        } else {
+            let mid = 0.5 * (bx.2 + bx.3);
+            if v < mid {
+                bx.3 = mid;
+                n + 1
+            } else {
+                bx.2 = mid;
+                nd.right as usize
+            }
+        }
+    }
+
+    /// The sub-patches `first..end` of the largest tree node around `(u, v)`
+    /// that a ray along `d` provably crosses at most once, if any: a ray
+    /// through the patch point at `(u, v)` meets none of them anywhere else.
+    pub fn single_crossing_range(&self, u: f64, v: f64, d: DVec3) -> Option<(usize, usize)> {
+        let (mut n, mut bx) = (0usize, (0.0, 1.0, 0.0, 1.0));
+        loop {
+            let nd = self.tree[n];
+            if nd.cone.single_crossing(d) {
+                return Some((nd.first as usize, nd.end as usize));
+            }
+            if nd.split == LEAF {
+                return None;
+            }
+            n = self.child(n, &mut bx, u, v);
+        }
+    }
+
+    pub(super) fn leaf_cone(&self, u: f64, v: f64) -> StoredCone {
+        let (mut n, mut bx) = (0usize, (0.0, 1.0, 0.0, 1.0));
+        while self.tree[n].split != LEAF {
+            n = self.child(n, &mut bx, u, v);
+        }
+        self.tree[n].cone
+    }
+}

@@ -1,0 +1,282 @@
+//! The grid walk (§3.2): a ray segment steps through the voxels nearest
+//! first, and each piece whose slab box it enters is clipped, unless the
+//! segment provably crosses it only at a known root (the rigorous Eq. 13) or
+//! Newton proves the piece's only root. Used to verify a Newton hit (§3, §4)
+//! and for a secondary ray leaving its own patch (§5).
+
+use super::constants::NEWTON_ON_PIECE_ITERATIONS;
+use super::mailbox::Mailbox;
+use super::ObstructionGrid;
+use crate::geometry::{BoxRay, Ray};
+use crate::intersect::{
+    clip_patch_region, newton, ClipScratch, ClipStats, NewtonOptions, NewtonOutcome, NewtonVariant,
+    PatchHit, Query, RayFrame,
+};
+use crate::surface::RationalBezierPatch;
+
+/// A segment of a ray to search on one patch's grid.
+#[derive(Clone, Copy, Debug)]
+pub struct Segment<'a> {
+    /// The patch the grid was built for.
+    pub patch: &'a RationalBezierPatch,
+    /// The ray.
+    pub ray: &'a Ray,
+    /// The same ray prepared for box tests (once per ray, not per patch).
+    pub br: &'a BoxRay,
+    /// Where the segment starts along the ray.
+    pub t0: f64,
+    /// Where it ends.
+    pub t1: f64,
+    /// The parameter point of a root the segment starts or ends on (the
+    /// origin of a secondary ray, a Newton hit): the pieces around it that
+    /// the ray provably crosses only there are skipped.
+    pub own: Option<(f64, f64)>,
+    /// The clipping tolerance Cv.
+    pub tolerance: f64,
+}
+
+/// The working state a walk writes to: clipping buffers and counters (one
+/// per thread).
+#[derive(Debug)]
+pub struct WalkScratch<'a> {
+    /// Clipping buffers.
+    pub clip: &'a mut ClipScratch,
+    /// Clipping counters.
+    pub clip_stats: &'a mut ClipStats,
+    /// Walk counters.
+    pub counters: &'a mut GridCounters,
+}
+
+impl ObstructionGrid {
+    /// The closest root of the patch on the segment `(seg.t0, seg.t1)` of
+    /// `seg.ray`, found by walking the grid and clipping only pieces whose
+    /// slab boxes the segment enters; the pieces around `seg.own` that the
+    /// ray provably crosses only there are skipped (see
+    /// [`ObstructionGrid::single_crossing_range`]). Returns the root in patch
+    /// parameters.
+    pub fn closest_on_segment(&self, seg: &Segment, work: &mut WalkScratch) -> Option<PatchHit> {
+        let Segment {
+            patch,
+            ray,
+            br,
+            t0,
+            t1,
+            own,
+            tolerance,
+        } = *seg;
+        let WalkScratch {
+            clip: scratch,
+            clip_stats: stats,
+            counters,
+        } = work;
+        // What the known root rules out (the rigorous Eq. 13).
+        let skip = own.and_then(|(u, v)| self.single_crossing_range(u, v, ray.d));
+        if own.is_some() {
+            if skip.is_some() {
+                counters.own_skipped += 1;
+            } else {
+                counters.own_clipped += 1;
+            }
+        }
+        let (skip_lo, skip_hi) = skip.unwrap_or((0, 0));
+        if skip_lo == 0 && skip_hi == self.subs.len() {
+            // The ray crosses the whole patch once: at the known root.
+            return None;
+        }
+        let (ta, tb) = br.interval(&self.bounds, t0, t1)?;
+        let o_rel = ray.o - self.bounds.min;
+        let (ta, tb) = self.root_slab.ray_interval(o_rel, ray.d, ta, tb)?;
+        // The coarse slabs the segment enters, leaving out those whose pieces
+        // are all skipped, cut it to where a root can be (beyond the paper).
+        let (ta, tb) = self.coarse.span(o_rel, ray.d, ta, tb, skip_lo, skip_hi)?;
+        let inv_d = br.inv_d();
+        // Voxel walk (Amanatides–Woo) from the entry point.
+        let p = ray.at(ta) - self.bounds.min;
+        let mut idx = [0usize; 3];
+        let mut step = [0isize; 3];
+        let mut next = [f64::INFINITY; 3];
+        let mut delta = [f64::INFINITY; 3];
+        for k in 0..3 {
+            // Truncation is the floor here (clamped at 0 first), and no
+            // libm call on baseline x86-64.
+            idx[k] =
+                ((p[k] * self.voxels.inv_cell[k]).max(0.0) as usize).min(self.voxels.dims[k] - 1);
+            // The next voxel boundary ahead, without branches on the sign
+            // (they mispredict); a ray parallel to the axis never crosses.
+            let up = ray.d[k] > 0.0;
+            step[k] = if up { 1 } else { -1 };
+            let edge = self.bounds.min[k] + (idx[k] + up as usize) as f64 * self.voxels.cell[k];
+            if ray.d[k] != 0.0 {
+                next[k] = (edge - ray.o[k]) * inv_d[k];
+                delta[k] = self.voxels.cell[k] * inv_d[k].abs();
+            }
+        }
+        let mut best: Option<PatchHit> = None;
+        let mut tmax = t1;
+        let mut tested = Mailbox::new();
+        // The ray's Newton frame, made when first needed.
+        let mut frame = None;
+        loop {
+            counters.voxels += 1;
+            let cell_exit = next[0].min(next[1]).min(next[2]);
+            let items = self.voxels.items(idx);
+            for &s in items {
+                let si = s as usize;
+                if (skip_lo..skip_hi).contains(&si) || !tested.first_visit(s) {
+                    continue;
+                }
+                counters.slab_tests += 1;
+                let sub = &self.subs[si];
+                if sub.slab.ray_interval(o_rel, ray.d, t0, tmax).is_none() {
+                    continue;
+                }
+                let region = sub.region();
+                // Beyond the paper: a piece the ray provably crosses at most
+                // once needs no clipping when Newton, started at its centre,
+                // converges inside it: that root is its only one. (Not on
+                // walks from a known root, whose neighbouring pieces seldom
+                // hold a root: Newton would mostly run back to the known one.)
+                if own.is_none() {
+                    match self.unique_piece_root(patch, ray, &mut frame, region, tolerance) {
+                        PieceRoot::Unique(h) => {
+                            counters.newton_pieces += 1;
+                            if h.t > t0 && h.t < tmax {
+                                tmax = h.t;
+                                best = Some(h);
+                            }
+                            continue;
+                        }
+                        PieceRoot::Unknown => {}
+                    }
+                }
+                counters.sub_clips += 1;
+                if own.is_some() {
+                    counters.clips_from_root += 1;
+                }
+                let rr = Ray {
+                    tmin: t0,
+                    tmax,
+                    ..*ray
+                };
+                if let Some(h) = clip_patch_region(
+                    patch,
+                    region,
+                    &rr,
+                    tolerance,
+                    Query::Closest,
+                    scratch,
+                    stats,
+                ) {
+                    tmax = h.t;
+                    best = Some(PatchHit {
+                        t: h.t,
+                        u: region.0 + h.u * (region.1 - region.0),
+                        v: region.2 + h.v * (region.3 - region.2),
+                    });
+                }
+            }
+            // Stop once the best root lies before this voxel's exit.
+            if tmax <= cell_exit || cell_exit > tb {
+                break;
+            }
+            let k = if next[0] <= next[1] && next[0] <= next[2] {
+                0
+            } else if next[1] <= next[2] {
+                1
+            } else {
+                2
+            };
+            let ni = idx[k] as isize + step[k];
+            if ni < 0 || ni >= self.voxels.dims[k] as isize {
+                break;
+            }
+            idx[k] = ni as usize;
+            next[k] += delta[k];
+        }
+        best
+    }
+
+    /// The root of the piece over `region`, when Newton from its centre
+    /// proves it: the ray crosses the piece at most once (its leaf's crossing
+    /// cone) and Newton converges to a root inside the region.
+    fn unique_piece_root(
+        &self,
+        patch: &RationalBezierPatch,
+        ray: &Ray,
+        frame: &mut Option<RayFrame>,
+        region: (f64, f64, f64, f64),
+        tolerance: f64,
+    ) -> PieceRoot {
+        let (u0, u1, v0, v1) = region;
+        let (uc, vc) = (0.5 * (u0 + u1), 0.5 * (v0 + v1));
+        if !self.leaf_cone(uc, vc).single_crossing(ray.d) {
+            return PieceRoot::Unknown;
+        }
+        // Out of line: inlined, the frame's square root and divisions get
+        // hoisted to the start of every walk, needed or not.
+        let frame = frame.get_or_insert_with(|| ray_frame_cold(ray));
+        let opts = NewtonOptions {
+            variant: NewtonVariant::Full,
+            max_iterations: NEWTON_ON_PIECE_ITERATIONS,
+            tolerance,
+        };
+        match newton(patch, frame, (uc, vc), &opts) {
+            NewtonOutcome::Converged(h, _)
+                if (u0..=u1).contains(&h.u) && (v0..=v1).contains(&h.v) =>
+            {
+                PieceRoot::Unique(h)
+            }
+            _ => PieceRoot::Unknown,
+        }
+    }
+}
+
+/// [`RayFrame::new`], kept out of line (see its one use).
+#[inline(never)]
+fn ray_frame_cold(ray: &Ray) -> RayFrame {
+    RayFrame::new(ray)
+}
+
+/// What Newton proved about a flat piece's roots on a ray.
+enum PieceRoot {
+    /// Its only root (in patch parameters), wherever along the ray.
+    Unique(PatchHit),
+    /// Nothing: clip it.
+    Unknown,
+}
+
+/// Work counters of grid walks.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct GridCounters {
+    /// Voxels visited.
+    pub voxels: u64,
+    /// Slab-box tests.
+    pub slab_tests: u64,
+    /// Sub-patches clipped.
+    pub sub_clips: u64,
+    /// Sub-patches whose root Newton proved instead of clipping (a
+    /// single-crossing piece, Newton from its centre converging inside it).
+    pub newton_pieces: u64,
+    /// Walks from a known root whose own sub-patch was skipped: its crossing
+    /// cone (the rigorous Eq. 13) proved the ray crosses it only there.
+    pub own_skipped: u64,
+    /// Walks from a known root whose own sub-patch had to be clipped (no
+    /// cone around it proved a single crossing).
+    pub own_clipped: u64,
+    /// Of `sub_clips`, those of walks from a known root (verifying a Newton
+    /// hit, or a secondary ray leaving its own patch).
+    pub clips_from_root: u64,
+}
+
+impl GridCounters {
+    /// Add another set.
+    pub fn add(&mut self, o: &GridCounters) {
+        self.voxels += o.voxels;
+        self.slab_tests += o.slab_tests;
+        self.sub_clips += o.sub_clips;
+        self.newton_pieces += o.newton_pieces;
+        self.own_skipped += o.own_skipped;
+        self.own_clipped += o.own_clipped;
+        self.clips_from_root += o.clips_from_root;
+    }
+}
