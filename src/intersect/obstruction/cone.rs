@@ -94,12 +94,10 @@ impl CrossingCone {
                 crosses.push(u);
             }
         }
+        // No generator pair (an empty sum) or cancelling ones: no axis.
         let Some(axis) = sum.try_normalize() else {
             return CrossingCone::NONE;
         };
-        if crosses.is_empty() {
-            return CrossingCone::NONE;
-        }
         // Half-angle from the widest generator; its sine, or beyond 1 when
         // the cone opens past a hemisphere.
         let cos_min = crosses
