@@ -50,9 +50,12 @@ pub struct ExactOptions {
 }
 
 impl Default for ExactOptions {
+    /// The hybrid with full Newton at the paper's tolerance 1e-4, §5
+    /// self-skip, coherent secondary rays and tight patch boxes: what every
+    /// command uses unless told otherwise.
     fn default() -> Self {
         ExactOptions {
-            method: Method::Clip,
+            method: Method::Hybrid,
             tolerance: 1e-4,
             self_skip: true,
             newton: NewtonVariant::Full,
