@@ -523,21 +523,77 @@ impl Accelerator for ExactAccel {
     }
 
     fn memory_bytes(&self) -> usize {
+        use std::mem::size_of;
         let patches: usize = self
             .patches
             .iter()
-            .map(|p| std::mem::size_of::<ScenePatch>() + p.patch.homogeneous_points().len() * 32)
+            .map(|p| size_of::<ScenePatch>() + p.patch.homogeneous_points().len() * 32)
             .sum();
         let meshes: usize = self
             .meshes
             .iter()
-            .map(|m| m.positions.len() * 24 * 2 + m.triangles.len() * 12)
+            .map(|m| {
+                size_of::<TriangleMesh>()
+                    + m.positions.len() * size_of::<DVec3>()
+                    + m.normals
+                        .as_ref()
+                        .map_or(0, |n| n.len() * size_of::<DVec3>())
+                    + m.triangles.len() * size_of::<[u32; 3]>()
+            })
             .sum();
-        let grids: usize = self.grids().iter().map(|g| g.memory_bytes()).sum();
+        let hybrid = self.hybrid.as_ref().map_or(0, |h| h.memory_bytes());
         patches
             + meshes
-            + grids
-            + self.prims.len() * std::mem::size_of::<Prim>()
+            + hybrid
+            + self.surface_material.len() * size_of::<usize>()
+            + self.prims.len() * size_of::<Prim>()
             + self.bvh.memory_bytes()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::{load_scene, LoadOptions};
+
+    fn teapot() -> Scene {
+        let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/teapot.bpt");
+        load_scene(&p, &LoadOptions::default()).unwrap()
+    }
+
+    /// The memory count follows what is held: a mesh's normals only when it
+    /// has them, and the hybrid's grids, gaps and neighbour lists on top of
+    /// pure clipping's geometry and BVH.
+    #[test]
+    fn memory_counts_what_is_held() {
+        let mut scene = teapot();
+        let n = 1000;
+        scene.meshes.push(TriangleMesh {
+            name: "strip".into(),
+            positions: (0..n)
+                .map(|i| DVec3::new(i as f64, 0.0, (i % 2) as f64))
+                .collect(),
+            normals: None,
+            triangles: (0..n as u32 - 2).map(|i| [i, i + 1, i + 2]).collect(),
+            material: 0,
+        });
+        let clip = ExactOptions {
+            method: Method::Clip,
+            self_skip: false,
+            ..ExactOptions::default()
+        };
+        let bare = ExactAccel::new(&scene, clip).memory_bytes();
+        scene.meshes[0].normals = Some(vec![DVec3::Z; n]);
+        let with_normals = ExactAccel::new(&scene, clip).memory_bytes();
+        assert_eq!(with_normals - bare, n * 24);
+        let hybrid = ExactAccel::new(&scene, ExactOptions::default());
+        let h = hybrid.hybrid.as_ref().unwrap();
+        let grids: usize = h.grids().iter().map(|g| g.memory_bytes()).sum();
+        let patches = scene.patches.len();
+        // Grids, one f64 gap and four optional edge matches per patch.
+        assert_eq!(
+            hybrid.memory_bytes() - with_normals,
+            grids + patches * (8 + std::mem::size_of::<crate::scene::topology::Neighbours>())
+        );
     }
 }
