@@ -278,11 +278,6 @@ impl Bvh {
         }
     }
 
-    /// Interior nodes (each holds its two children).
-    pub fn interior_count(&self) -> usize {
-        self.nodes.len()
-    }
-
     /// Primitive indices in leaf order.
     pub fn prim_order(&self) -> &[u32] {
         &self.order

@@ -97,14 +97,6 @@ impl Aabb {
         2.0 * (e.x * e.y + e.y * e.z + e.z * e.x)
     }
 
-    /// The box grown by `r` on every side.
-    pub fn expanded(&self, r: f64) -> Self {
-        Aabb {
-            min: self.min - DVec3::splat(r),
-            max: self.max + DVec3::splat(r),
-        }
-    }
-
     /// Slab test: the parameter interval `[t0, t1]` of the ray inside the box,
     /// clipped to the ray's `[tmin, tmax]`, or `None` when they do not meet.
     ///

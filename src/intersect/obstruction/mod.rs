@@ -96,14 +96,6 @@ impl ObstructionGrid {
         self.subs.len()
     }
 
-    /// Parameter box `(u0, u1, v0, v1)` of sub-patch `i`.
-    ///
-    /// # Panics
-    /// If `i >= self.sub_patch_count()`.
-    pub fn sub_patch_region(&self, i: usize) -> (f64, f64, f64, f64) {
-        self.subs[i].region()
-    }
-
     /// Box of the patch's surface (of its refined nets).
     pub fn bounds(&self) -> Aabb {
         self.bounds
