@@ -4,7 +4,7 @@
 use super::fan::RayFan;
 use super::{Accelerator, Bvh, Hit, Prim, SurfaceInteraction, TraceContext};
 use crate::geometry::{Aabb, BoxRay, Ray};
-use crate::intersect::obstruction::{refined_bounds, ObstructionGrid, WalkScratch};
+use crate::intersect::obstruction::{refined_bounds, WalkScratch};
 use crate::intersect::{
     clip_patch, triangle::intersect_triangle, Hybrid, HybridScratch, NewtonOptions, NewtonVariant,
     PatchHit, Query,
@@ -148,11 +148,6 @@ impl ExactAccel {
         &self.opts
     }
 
-    /// The world-space patches.
-    pub fn patches(&self) -> &[ScenePatch] {
-        &self.patches
-    }
-
     #[inline(always)]
     fn tri(&self, mesh: u32, tri: u32) -> (DVec3, DVec3, DVec3) {
         let m = &self.meshes[mesh as usize];
@@ -162,11 +157,6 @@ impl ExactAccel {
             m.positions[t[1] as usize],
             m.positions[t[2] as usize],
         )
-    }
-
-    /// The obstruction grids (empty unless the hybrid or self-skip is on).
-    pub fn grids(&self) -> &[ObstructionGrid] {
-        self.hybrid.as_ref().map_or(&[], |h| h.grids())
     }
 
     /// A secondary ray against the patch it leaves from: the §5 grid walk
