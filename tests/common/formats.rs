@@ -1,0 +1,309 @@
+//! Builders of small scene files for the format tests (`tests/format_*.rs`):
+//! patch-file (.bpt) text, glTF documents with patchtrace extras, and sample
+//! scenes full of awkward numbers for the writers' round trips.
+#![allow(dead_code)]
+
+use glam::{DMat4, DQuat, DVec3};
+use patchtrace::scene::{load_scene, LoadError, LoadOptions, Scene};
+use patchtrace_converters::data::IDENTITY;
+use patchtrace_converters::{
+    CameraData, LightData, LightKind, MaterialData, MeshData, NurbsData, ObjectData, PatchData,
+    SceneData, SurfaceData,
+};
+use serde_json::{json, Value};
+use std::path::{Path, PathBuf};
+
+// ---------------------------------------------------------------------------
+// Files
+// ---------------------------------------------------------------------------
+
+/// A fresh empty directory for one test.
+pub fn tmp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("patchtrace-formats-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Write `v` as pretty JSON to `dir/name`; returns the path.
+pub fn write_json(dir: &Path, name: &str, v: &Value) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, serde_json::to_vec_pretty(v).unwrap()).unwrap();
+    p
+}
+
+/// Load a scene with the default options (no files outside its folder).
+pub fn load(p: &Path) -> Result<Scene, LoadError> {
+    load_scene(p, &LoadOptions::default())
+}
+
+// ---------------------------------------------------------------------------
+// Patch files (.bpt)
+// ---------------------------------------------------------------------------
+
+/// A bilinear patch record, optionally edited.
+pub fn bilinear_lines() -> Vec<String> {
+    ["1 1", "0 0 0", "1 0 0", "0 1 0", "1 1 0"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect()
+}
+
+/// A patch file of one bilinear patch (the count line, then the record),
+/// its lines edited by `edit` first.
+pub fn one_patch_file(edit: impl FnOnce(&mut Vec<String>)) -> String {
+    let mut l = vec!["1".to_string()];
+    l.extend(bilinear_lines());
+    edit(&mut l);
+    l.join("\n") + "\n"
+}
+
+/// A NURBS record: degree (1, 2), 3 × 3 points, one interior u knot.
+pub fn nurbs_file(edit: impl FnOnce(&mut Vec<String>)) -> String {
+    let mut l = vec![
+        "1".to_string(),
+        "nurbs 1 2 3 3".into(),
+        "0 0 0.5 1 1".into(),
+        "0 0 0 1 1 1".into(),
+    ];
+    for j in 0..3 {
+        for i in 0..3 {
+            l.push(format!("{i} {j} {} 1", (i * j) as f64 * 0.1));
+        }
+    }
+    edit(&mut l);
+    l.join("\n") + "\n"
+}
+
+/// The unit square in the plane `z`, as a bilinear Bézier surface.
+pub fn bezier_square(z: f64) -> SurfaceData {
+    SurfaceData::Bezier(PatchData {
+        degree: (1, 1),
+        points: vec![
+            [0.0, 0.0, z, 1.0],
+            [1.0, 0.0, z, 1.0],
+            [0.0, 1.0, z, 1.0],
+            [1.0, 1.0, z, 1.0],
+        ],
+    })
+}
+
+// ---------------------------------------------------------------------------
+// glTF documents
+// ---------------------------------------------------------------------------
+
+/// A one-triangle buffer (3 f32 positions, then 3 u16 indices) as a data URI.
+pub fn triangle_buffer() -> (Value, Vec<Value>, Vec<Value>) {
+    let mut bytes = Vec::new();
+    for p in [[0.0f32, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]] {
+        for c in p {
+            bytes.extend_from_slice(&c.to_le_bytes());
+        }
+    }
+    for n in [[0.0f32, 0.0, 1.0]; 3] {
+        for c in n {
+            bytes.extend_from_slice(&c.to_le_bytes());
+        }
+    }
+    for i in [0u16, 1, 2] {
+        bytes.extend_from_slice(&i.to_le_bytes());
+    }
+    use base64::Engine as _;
+    let uri = format!(
+        "data:application/octet-stream;base64,{}",
+        base64::engine::general_purpose::STANDARD.encode(&bytes)
+    );
+    let buffer = json!({"byteLength": bytes.len(), "uri": uri});
+    let views = vec![
+        json!({"buffer": 0, "byteOffset": 0, "byteLength": 36}),
+        json!({"buffer": 0, "byteOffset": 36, "byteLength": 36}),
+        json!({"buffer": 0, "byteOffset": 72, "byteLength": 6}),
+    ];
+    let accessors = vec![
+        json!({"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
+               "min": [0.0, 0.0, 0.0], "max": [1.0, 1.0, 0.0]}),
+        json!({"bufferView": 1, "componentType": 5126, "count": 3, "type": "VEC3"}),
+        json!({"bufferView": 2, "componentType": 5123, "count": 3, "type": "SCALAR"}),
+    ];
+    (buffer, views, accessors)
+}
+
+/// A document whose one node has a mesh with one primitive per entry of
+/// `extras` (`Value::Null`: an ordinary triangle, no extras).
+pub fn doc_with_primitives(extras: &[Value]) -> Value {
+    let (buffer, views, accessors) = triangle_buffer();
+    let primitives: Vec<Value> = extras
+        .iter()
+        .map(|e| {
+            let mut p = json!({"attributes": {"POSITION": 0, "NORMAL": 1}, "indices": 2});
+            if !e.is_null() {
+                p["extras"] = e.clone();
+            }
+            p
+        })
+        .collect();
+    json!({
+        "asset": {"version": "2.0"},
+        "scene": 0,
+        "scenes": [{"nodes": [0]}],
+        "nodes": [{"name": "thing", "mesh": 0}],
+        "meshes": [{"primitives": primitives}],
+        "buffers": [buffer],
+        "bufferViews": views,
+        "accessors": accessors,
+    })
+}
+
+/// A weighted bilinear Bézier surface as it appears in the extras.
+pub fn bilinear_json() -> Value {
+    json!({"type": "bezier", "degree": [1, 1],
+           "points": [[0, 0, 0], [1, 0, 0, 1], [0, 1, 0], [1, 1, 0.5, 2]]})
+}
+
+/// A NURBS surface in the extras: degree (1, 2), 3 × 3 points, weights ≠ 1.
+pub fn nurbs_json() -> Value {
+    let mut points = Vec::new();
+    for j in 0..3 {
+        for i in 0..3 {
+            points.push(json!([i, j, 0.1 * (i * j) as f64, 1.0 + 0.25 * i as f64]));
+        }
+    }
+    json!({"type": "nurbs", "degree": [1, 2], "count": [3, 3],
+           "knots_u": [0, 0, 0.5, 1, 1], "knots_v": [0, 0, 0, 2, 2, 2], "points": points})
+}
+
+/// The `patchtrace` extras object holding `surfaces`.
+pub fn patchtrace(surfaces: Value) -> Value {
+    json!({"patchtrace": {"version": 1, "surfaces": surfaces}})
+}
+
+pub const P0: &str = "meshes[0].primitives[0].extras.patchtrace";
+
+/// A document with one primitive whose single surface is `s`.
+pub fn doc_with_surface(s: Value) -> Value {
+    doc_with_primitives(&[patchtrace(json!([s]))])
+}
+
+/// A document with one primitive whose surfaces are the array `list`.
+pub fn doc_with_surface_list(list: Value) -> Value {
+    doc_with_primitives(&[patchtrace(list)])
+}
+
+// ---------------------------------------------------------------------------
+// Sample scenes for the writers
+// ---------------------------------------------------------------------------
+
+/// Awkward numbers: thirds, tiny, huge, negative zero.
+pub fn awkward_surfaces() -> Vec<SurfaceData> {
+    let mut points = Vec::new();
+    for j in 0..3 {
+        for i in 0..4 {
+            let x = (i as f64) / 3.0;
+            let y = (j as f64) * 1e-300 - 0.0;
+            let z = if (i + j) % 2 == 0 {
+                -0.0
+            } else {
+                12345678.901234567 * (i + j) as f64
+            };
+            let w = 1.0 + (i * j) as f64 / 7.0;
+            points.push([x, y, z, w]);
+        }
+    }
+    let bezier = SurfaceData::Bezier(PatchData {
+        degree: (3, 2),
+        points: points.clone(),
+    });
+    let polynomial = bezier_square(0.1 + 0.2);
+    let nurbs = SurfaceData::Nurbs(NurbsData {
+        degree: (2, 1),
+        count: (4, 3),
+        knots_u: vec![0.0, 0.0, 0.0, 1.0 / 3.0, 1.0, 1.0, 1.0],
+        knots_v: vec![-1.5, -1.5, 0.1, 2.0, 2.0],
+        points,
+    });
+    vec![bezier, polynomial, nurbs]
+}
+
+/// A column-major transform: non-uniform scale, two rotations, a translation.
+pub fn rot_scale_translate() -> [f64; 16] {
+    let m = DMat4::from_scale_rotation_translation(
+        DVec3::new(0.5, 2.0, 1.25),
+        DQuat::from_rotation_y(0.3) * DQuat::from_rotation_x(-1.1),
+        DVec3::new(1.0 / 3.0, -2.0, 7.5),
+    );
+    m.to_cols_array()
+}
+
+/// A scene of every kind of content the writers handle: Bézier and NURBS
+/// objects (one transformed), a mesh, three materials, a camera and three lights.
+pub fn sample_scene() -> SceneData {
+    SceneData {
+        objects: vec![
+            ObjectData {
+                name: "awkward".into(),
+                surfaces: awkward_surfaces(),
+                material: 1,
+                transform: rot_scale_translate(),
+            },
+            ObjectData {
+                name: "plain".into(),
+                surfaces: vec![bezier_square(-1.0)],
+                material: 0,
+                transform: IDENTITY,
+            },
+        ],
+        meshes: vec![MeshData {
+            name: "floor".into(),
+            positions: vec![
+                [-5.0, 0.0, -5.0],
+                [5.0, 0.0, -5.0],
+                [5.0, 0.0, 5.0],
+                [-5.0, 0.0, 5.0],
+            ],
+            normals: vec![[0.0, 1.0, 0.0]; 4],
+            triangles: vec![[0, 2, 1], [0, 3, 2]],
+            material: 2,
+        }],
+        materials: vec![
+            MaterialData::diffuse("plastic", [0.1, 0.2, 0.3], 0.45),
+            MaterialData::glass("glass", 1.33),
+            MaterialData::mirror("mirror", [0.9, 0.8, 0.7]),
+        ],
+        camera: Some(CameraData {
+            eye: [3.0, 2.0, 6.0],
+            target: [0.0, 0.5, 0.0],
+            up: [0.0, 1.0, 0.0],
+            yfov: 0.6,
+            aspect: 1.5,
+        }),
+        lights: vec![
+            LightData {
+                name: "p".into(),
+                kind: LightKind::Point {
+                    position: [1.0, 4.0, 2.0],
+                },
+                color: [1.0, 0.9, 0.8],
+                intensity: 20.0,
+            },
+            LightData {
+                name: "d".into(),
+                kind: LightKind::Directional {
+                    direction: [0.0, -1.0, -1.0],
+                },
+                color: [1.0; 3],
+                intensity: 2.0,
+            },
+            LightData {
+                name: "s".into(),
+                kind: LightKind::Spot {
+                    position: [0.0, 3.0, 0.0],
+                    direction: [0.0, -1.0, 0.0],
+                    inner_cone: 0.2,
+                    outer_cone: 0.4,
+                },
+                color: [0.5; 3],
+                intensity: 9.0,
+            },
+        ],
+    }
+}
