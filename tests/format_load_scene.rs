@@ -5,6 +5,7 @@
 
 mod common;
 use common::formats::*;
+use common::rng::Rng;
 use glam::DVec3;
 use patchtrace::scene::{bpt_to_string, gltf_to_bytes, load_scene, LoadErrorKind, LoadOptions};
 use serde_json::{json, Value};
@@ -76,21 +77,6 @@ fn docs_examples_load_as_described() {
 // Robustness: mutated valid files give errors or scenes, never panics
 // ---------------------------------------------------------------------------
 
-/// Small deterministic generator (xorshift), so failures reproduce.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        self.0
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next() % n.max(1) as u64) as usize
-    }
-}
-
 /// JSON pointers of every value in `v`.
 fn pointers(v: &Value, at: String, out: &mut Vec<String>) {
     match v {
@@ -154,7 +140,7 @@ fn mutated_inputs_never_panic() {
                 1 => {
                     for _ in 0..1 + rng.below(4) {
                         let i = rng.below(b.len());
-                        b[i] = rng.next() as u8;
+                        b[i] = rng.next_u64() as u8;
                     }
                 }
                 _ => {

@@ -14,6 +14,10 @@ impl Rng {
         self.0 ^= self.0 << 17;
         self.0
     }
+    /// An index in `0..n` (0 when `n` is 0), by the remainder of `next_u64`.
+    pub fn below(&mut self, n: usize) -> usize {
+        (self.next_u64() % n.max(1) as u64) as usize
+    }
     /// Uniform in [0, 1).
     pub fn next(&mut self) -> f64 {
         (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
