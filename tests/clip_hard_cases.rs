@@ -4,9 +4,12 @@
 //! method; tangency measured by the exact signed distance at its critical
 //! points), or the brute-force quadtree finder (`tests/common/brute.rs`), its
 //! root taken to ulps by an independent 3×3 Newton. Nothing expected comes
-//! from the code under test. Every ray goes through both `ExactAccel`
-//! (Method::Clip: `closest_hit`, `occluded`, `interaction`) and `clip_patch`
-//! on every patch (Query::Closest and Query::Any); see `tests/common/hard.rs`.
+//! from the code under test. Each case is three tests, one per method
+//! (`case::clip`, `case::hybrid_full`, `case::hybrid_simple`; see
+//! `hard_case!`). Every ray goes through both `ExactAccel` with that method
+//! (`closest_hit`, `occluded`, `interaction`; for the hybrid also
+//! `closest_hits` along scanlines) and `clip_patch` on every patch
+//! (Query::Closest and Query::Any); see `tests/common/hard.rs`.
 //!
 //! # The rules (what "correct" means)
 //!
@@ -36,7 +39,8 @@
 //! - Brute-force references: a root with incidence |cos| < 1e-4 is tangent
 //!   within tolerance (as in `clip_vs_bruteforce.rs`).
 //!
-//! Figures (max errors, leak counts, timings) are printed with
+//! Figures (max errors, leak counts, timings, and per test the scanline
+//! Newton counters) are printed with
 //! `cargo test --test clip_hard_cases -- --nocapture`.
 
 mod common;
@@ -51,29 +55,60 @@ use patchtrace_converters::PatchData;
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 use std::time::Instant;
 
+/// `hard_case!(name)` makes the module `name` of three tests, one per
+/// method, each running `fn name(method: &MethodUnderTest)` with its method:
+/// `name::clip` (Method::Clip), `name::hybrid_full` and `name::hybrid_simple`
+/// (Method::Hybrid with full or simple Newton). A failure thus names its
+/// method, `cargo test --test clip_hard_cases name` runs all three, and
+/// `cargo test --test clip_hard_cases hybrid_simple` runs one method on
+/// every case. (The module lives in the type namespace, the function in the
+/// value namespace, so they can share the name.)
+macro_rules! hard_case {
+    ($name:ident) => {
+        mod $name {
+            use super::common::hard::{run_hard_case, Variant};
+
+            #[test]
+            fn clip() {
+                run_hard_case(stringify!($name), Variant::Clip, super::$name);
+            }
+
+            #[test]
+            fn hybrid_full() {
+                run_hard_case(stringify!($name), Variant::HybridFull, super::$name);
+            }
+
+            #[test]
+            fn hybrid_simple() {
+                run_hard_case(stringify!($name), Variant::HybridSimple, super::$name);
+            }
+        }
+    };
+}
+
 /// The paper's Cv, the library default.
 const TOL: f64 = 1e-4;
 const BIG: f64 = 1.0;
 const SMALL: f64 = 0.4;
 
-fn sphere_setup(s: f64, c: DVec3, tol: f64) -> (Engine, Sphere) {
+fn sphere_setup(method: &MethodUnderTest, s: f64, c: DVec3, tol: f64) -> (Engine, Sphere) {
     let scene = scene_of(&sphere_patches(1.0), |p| c + s * p);
     let sph = Sphere { c, r: s };
-    let mut e = Engine::new(&scene, tol, s);
+    let mut e = Engine::new(method, &scene, tol, s);
     e.dist = Some(Box::new(move |p: DVec3| {
         ((p - sph.c).length() - sph.r).abs()
     }));
     (e, sph)
 }
 
-fn torus_setup(s: f64, c: DVec3, tol: f64) -> (Engine, Torus) {
+fn torus_setup(method: &MethodUnderTest, s: f64, c: DVec3, tol: f64) -> (Engine, Torus) {
     let scene = scene_of(&torus_patches(BIG, SMALL), |p| c + s * p);
     let tor = Torus {
         c,
         big: s * BIG,
         r: s * SMALL,
     };
-    let mut e = Engine::new(&scene, tol, s * (BIG + SMALL));
+    let mut e = Engine::new(method, &scene, tol, s * (BIG + SMALL));
     e.dist = Some(Box::new(move |p: DVec3| tor.sdf(p).abs()));
     (e, tor)
 }
@@ -92,9 +127,9 @@ fn grazing_ray(p: DVec3, n: DVec3, tg: DVec3, alpha: f64, l: f64, k: f64) -> Ray
 }
 
 /// Print every tally, then assert them all (so one failure shows the rest).
-fn assert_all(all: &[(String, Tally)]) {
+fn assert_all(variant: Variant, all: &[(String, Tally)]) {
     for (label, t) in all {
-        let r = std::panic::catch_unwind(|| t.assert_clean(label));
+        let r = std::panic::catch_unwind(|| t.assert_clean(variant, label));
         if r.is_err() {
             for (l, t) in all {
                 eprintln!(
@@ -142,16 +177,13 @@ fn flush(e: &mut Engine, acc: &mut Tally) {
 // 1. Grazing rays
 // ---------------------------------------------------------------------------
 
-#[test]
-fn grazing_rays_on_sphere_and_torus() {
-    for_each_method(grazing_rays_on_sphere_and_torus_body);
-}
+hard_case!(grazing_rays_on_sphere_and_torus);
 
-fn grazing_rays_on_sphere_and_torus_body() {
+fn grazing_rays_on_sphere_and_torus(method: &MethodUnderTest) {
     let start = Instant::now();
     let mut rng = Rng(0x9e3779b97f4a7c15);
-    let (mut es, sph) = sphere_setup(1.0, DVec3::ZERO, TOL);
-    let (mut et, tor) = torus_setup(1.0, DVec3::ZERO, TOL);
+    let (mut es, sph) = sphere_setup(method, 1.0, DVec3::ZERO, TOL);
+    let (mut et, tor) = torus_setup(method, 1.0, DVec3::ZERO, TOL);
     let mut all = Vec::new();
     for e in 1..=8 {
         let alpha = 10f64.powi(-e);
@@ -191,23 +223,20 @@ fn grazing_rays_on_sphere_and_torus_body() {
         all.push((format!("grazing torus α=1e-{e}"), tt));
     }
     eprintln!("grazing: {:.2?}", start.elapsed());
-    assert_all(&all);
+    assert_all(method.variant, &all);
 }
 
 // ---------------------------------------------------------------------------
 // 2. Silhouettes
 // ---------------------------------------------------------------------------
 
-#[test]
-fn silhouette_scanlines_and_near_tangent_rays() {
-    for_each_method(silhouette_scanlines_and_near_tangent_rays_body);
-}
+hard_case!(silhouette_scanlines_and_near_tangent_rays);
 
-fn silhouette_scanlines_and_near_tangent_rays_body() {
+fn silhouette_scanlines_and_near_tangent_rays(method: &MethodUnderTest) {
     let start = Instant::now();
     let mut rng = Rng(0x5851f42d4c957f2d);
-    let (mut es, sph) = sphere_setup(1.0, DVec3::ZERO, TOL);
-    let (mut et, tor) = torus_setup(1.0, DVec3::ZERO, TOL);
+    let (mut es, sph) = sphere_setup(method, 1.0, DVec3::ZERO, TOL);
+    let (mut et, tor) = torus_setup(method, 1.0, DVec3::ZERO, TOL);
     let mut all = Vec::new();
 
     // Sphere: scanlines of 2000 parallel rays whose distance from the centre
@@ -349,7 +378,7 @@ fn silhouette_scanlines_and_near_tangent_rays_body() {
         all.push((format!("torus silhouettes (1±1e-{e})"), t));
     }
     eprintln!("silhouettes: {:.2?}", start.elapsed());
-    assert_all(&all);
+    assert_all(method.variant, &all);
 }
 
 // ---------------------------------------------------------------------------
@@ -427,16 +456,13 @@ fn shoot_at_pole(
     (max_p, max_n)
 }
 
-#[test]
-fn poles_and_collapsed_edges() {
-    for_each_method(poles_and_collapsed_edges_body);
-}
+hard_case!(poles_and_collapsed_edges);
 
-fn poles_and_collapsed_edges_body() {
+fn poles_and_collapsed_edges(method: &MethodUnderTest) {
     let start = Instant::now();
     let mut rng = Rng(0x2545f4914f6cdd1d);
     let mut all = Vec::new();
-    let (mut es, sph) = sphere_setup(1.0, DVec3::ZERO, TOL);
+    let (mut es, sph) = sphere_setup(method, 1.0, DVec3::ZERO, TOL);
     for (pole, n, name) in [
         (DVec3::Z, DVec3::Z, "north"),
         (-DVec3::Z, -DVec3::Z, "south"),
@@ -460,7 +486,7 @@ fn poles_and_collapsed_edges_body() {
 
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/teapot.bpt");
     let scene = load_scene(&path, &LoadOptions::default()).unwrap();
-    let mut e = Engine::new(&scene, TOL, 3.5);
+    let mut e = Engine::new(method, &scene, TOL, 3.5);
     for (pole, n, name) in [
         (DVec3::new(0.0, 0.0, 3.15), DVec3::Z, "teapot knob top"),
         (DVec3::ZERO, -DVec3::Z, "teapot bottom centre"),
@@ -480,7 +506,7 @@ fn poles_and_collapsed_edges_body() {
         all.push((name.to_string(), t));
     }
     eprintln!("poles: {:.2?}", start.elapsed());
-    assert_all(&all);
+    assert_all(method.variant, &all);
 }
 
 // ---------------------------------------------------------------------------
@@ -492,16 +518,13 @@ fn nudge(p: DVec3, dir: DVec3, k: i32) -> DVec3 {
     p + (k as f64 * EPS * p.length().max(1e-300)) * dir
 }
 
-#[test]
-fn sphere_and_torus_seams_have_no_cracks() {
-    for_each_method(sphere_and_torus_seams_have_no_cracks_body);
-}
+hard_case!(sphere_and_torus_seams_have_no_cracks);
 
-fn sphere_and_torus_seams_have_no_cracks_body() {
+fn sphere_and_torus_seams_have_no_cracks(method: &MethodUnderTest) {
     let start = Instant::now();
     let mut rng = Rng(0x94d049bb133111eb);
     let mut all = Vec::new();
-    let (mut es, sph) = sphere_setup(1.0, DVec3::ZERO, TOL);
+    let (mut es, sph) = sphere_setup(method, 1.0, DVec3::ZERO, TOL);
     let rs = sph.r;
     // Sphere seams: 4 meridians (y = 0 or x = 0 exactly), the equator (z = 0)
     // and the 4 equator corners where 4 patches meet; each point nudged by
@@ -544,7 +567,7 @@ fn sphere_and_torus_seams_have_no_cracks_body() {
 
     // Torus seams: u-seams at 0°, 120°, 240°; v-seams at tube angles 0°,
     // 90°, 180°, 270°; and their 12 corners; 20 000 rays from outside.
-    let (mut et, tor) = torus_setup(1.0, DVec3::ZERO, TOL);
+    let (mut et, tor) = torus_setup(method, 1.0, DVec3::ZERO, TOL);
     let us = [0.0, TAU / 3.0, 2.0 * TAU / 3.0];
     let vs = [0.0, FRAC_PI_2, PI, 3.0 * FRAC_PI_2];
     let mut t = Tally::default();
@@ -631,7 +654,7 @@ fn sphere_and_torus_seams_have_no_cracks_body() {
     flush(&mut et, &mut t_in);
     all.push(("through/from centre".to_string(), t_in));
     eprintln!("sphere/torus seams: {:.2?}", start.elapsed());
-    assert_all(&all);
+    assert_all(method.variant, &all);
 }
 
 /// Shared boundary curves and corners of the teapot's closed parts (rim,
@@ -669,12 +692,9 @@ fn unit_normal(nets: &[(usize, usize, Vec<[f64; 4]>)], k: usize, u: f64, v: f64)
     (c.length() > 1e-9).then(|| c.normalize())
 }
 
-#[test]
-fn teapot_seams_have_no_cracks() {
-    for_each_method(teapot_seams_have_no_cracks_body);
-}
+hard_case!(teapot_seams_have_no_cracks);
 
-fn teapot_seams_have_no_cracks_body() {
+fn teapot_seams_have_no_cracks(method: &MethodUnderTest) {
     let start = Instant::now();
     let mut rng = Rng(0xbf58476d1ce4e5b9);
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/teapot.bpt");
@@ -729,7 +749,7 @@ fn teapot_seams_have_no_cracks_body() {
     );
     assert!(seams.len() >= 30 && corners.len() >= 8);
 
-    let mut e = Engine::new(&scene, TOL, 3.5);
+    let mut e = Engine::new(method, &scene, TOL, 3.5);
     let mut t = Tally::default();
     let mut made = 0;
     while made < 3000 {
@@ -770,24 +790,21 @@ fn teapot_seams_have_no_cracks_body() {
     }
     eprintln!("teapot seams: {:.2?}", start.elapsed());
     flush(&mut e, &mut t);
-    assert_all(&[("teapot seams/corners".to_string(), t)]);
+    assert_all(method.variant, &[("teapot seams/corners".to_string(), t)]);
 }
 
 // ---------------------------------------------------------------------------
 // 5. Double roots and folds
 // ---------------------------------------------------------------------------
 
-#[test]
-fn tangent_rays_and_close_root_pairs() {
-    for_each_method(tangent_rays_and_close_root_pairs_body);
-}
+hard_case!(tangent_rays_and_close_root_pairs);
 
-fn tangent_rays_and_close_root_pairs_body() {
+fn tangent_rays_and_close_root_pairs(method: &MethodUnderTest) {
     let start = Instant::now();
     let mut rng = Rng(0xd6e8feb86659fd93);
     let mut all = Vec::new();
-    let (mut es, sph) = sphere_setup(1.0, DVec3::ZERO, TOL);
-    let (mut et, tor) = torus_setup(1.0, DVec3::ZERO, TOL);
+    let (mut es, sph) = sphere_setup(method, 1.0, DVec3::ZERO, TOL);
+    let (mut et, tor) = torus_setup(method, 1.0, DVec3::ZERO, TOL);
     // Exactly tangent rays (tangent within tolerance: a hit, if any, must be
     // at the contact) at the sphere's pole (a collapsed edge), at an equator
     // corner and at random points; and the same lines moved inwards by
@@ -865,7 +882,7 @@ fn tangent_rays_and_close_root_pairs_body() {
     flush(&mut et, &mut t_tor);
     all.push(("torus tangent/near-tangent".to_string(), t_tor));
     eprintln!("tangents: {:.2?}", start.elapsed());
-    assert_all(&all);
+    assert_all(method.variant, &all);
 }
 
 /// A bicubic rational patch whose control net folds over itself twice along
@@ -892,12 +909,9 @@ fn folded_patch(rng: &mut Rng) -> PatchData {
     }
 }
 
-#[test]
-fn folded_patch_closest_root_matches_brute_force() {
-    for_each_method(folded_patch_closest_root_matches_brute_force_body);
-}
+hard_case!(folded_patch_closest_root_matches_brute_force);
 
-fn folded_patch_closest_root_matches_brute_force_body() {
+fn folded_patch_closest_root_matches_brute_force(method: &MethodUnderTest) {
     let start = Instant::now();
     let mut rng = Rng(0xa0761d6478bd642f);
     let mut t = Tally::default();
@@ -906,7 +920,7 @@ fn folded_patch_closest_root_matches_brute_force_body() {
         let pd = folded_patch(&mut rng);
         let scene = scene_of(&[pd], |p| p);
         let nets = euclid_nets(&scene);
-        let mut e = Engine::new(&scene, TOL, 3.0);
+        let mut e = Engine::new(method, &scene, TOL, 3.0);
         for k in 0..150 {
             let x0 = rng.range(-0.8, 0.8);
             let y0 = rng.range(-0.9, 0.9);
@@ -944,7 +958,7 @@ fn folded_patch_closest_root_matches_brute_force_body() {
         layers3 > 50,
         "the fold must be pierced three times often ({layers3})"
     );
-    assert_all(&[("folded patch".to_string(), t)]);
+    assert_all(method.variant, &[("folded patch".to_string(), t)]);
 }
 
 // ---------------------------------------------------------------------------
@@ -1019,12 +1033,9 @@ fn ray_set(rng: &mut Rng, torus: bool, count: usize) -> Vec<Ray> {
     rays
 }
 
-#[test]
-fn any_hit_agrees_with_closest_hit_on_ray_windows() {
-    for_each_method(any_hit_agrees_with_closest_hit_on_ray_windows_body);
-}
+hard_case!(any_hit_agrees_with_closest_hit_on_ray_windows);
 
-fn any_hit_agrees_with_closest_hit_on_ray_windows_body() {
+fn any_hit_agrees_with_closest_hit_on_ray_windows(method: &MethodUnderTest) {
     // Every ray of the mixed set through (0, ∞) (checked by the harness), and
     // again through windows that end just before the first root, start just
     // after it, or end just after it: occluded / Query::Any must exist exactly
@@ -1035,10 +1046,10 @@ fn any_hit_agrees_with_closest_hit_on_ray_windows_body() {
     let mut all = Vec::new();
     for torus in [false, true] {
         let (mut e, want_of): (Engine, Box<dyn Fn(&Ray) -> Answer>) = if torus {
-            let (e, t) = torus_setup(1.0, DVec3::ZERO, TOL);
+            let (e, t) = torus_setup(method, 1.0, DVec3::ZERO, TOL);
             (e, Box::new(move |r: &Ray| t.answer(r)))
         } else {
-            let (e, s) = sphere_setup(1.0, DVec3::ZERO, TOL);
+            let (e, s) = sphere_setup(method, 1.0, DVec3::ZERO, TOL);
             (e, Box::new(move |r: &Ray| s.answer(r)))
         };
         let mut t = Tally::default();
@@ -1083,7 +1094,7 @@ fn any_hit_agrees_with_closest_hit_on_ray_windows_body() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/teapot.bpt");
     let scene = load_scene(&path, &LoadOptions::default()).unwrap();
     let nets = euclid_nets(&scene);
-    let mut e = Engine::new(&scene, TOL, 3.5);
+    let mut e = Engine::new(method, &scene, TOL, 3.5);
     let mut t = Tally::default();
     for _ in 0..300 {
         let target = DVec3::new(
@@ -1109,19 +1120,16 @@ fn any_hit_agrees_with_closest_hit_on_ray_windows_body() {
     flush(&mut e, &mut t);
     all.push(("any-hit teapot".to_string(), t));
     eprintln!("any-hit windows: {:.2?}", start.elapsed());
-    assert_all(&all);
+    assert_all(method.variant, &all);
 }
 
 // ---------------------------------------------------------------------------
 // 7. Scale invariance
 // ---------------------------------------------------------------------------
 
-#[test]
-fn answers_are_scale_and_translation_invariant() {
-    for_each_method(answers_are_scale_and_translation_invariant_body);
-}
+hard_case!(answers_are_scale_and_translation_invariant);
 
-fn answers_are_scale_and_translation_invariant_body() {
+fn answers_are_scale_and_translation_invariant(method: &MethodUnderTest) {
     // The same rays (in units of the object) against the sphere and the torus
     // scaled by 1e-4, 1 and 1e5, each also moved 1e3×scale from the origin:
     // hit/miss must be identical in all six and every t within the same
@@ -1142,10 +1150,10 @@ fn answers_are_scale_and_translation_invariant_body() {
                     if torus { "torus" } else { "sphere" }
                 );
                 let (mut e, want_of): (Engine, Box<dyn Fn(&Ray) -> Answer>) = if torus {
-                    let (e, t) = torus_setup(s, c, TOL);
+                    let (e, t) = torus_setup(method, s, c, TOL);
                     (e, Box::new(move |r: &Ray| t.answer(r)))
                 } else {
-                    let (e, sp) = sphere_setup(s, c, TOL);
+                    let (e, sp) = sphere_setup(method, s, c, TOL);
                     (e, Box::new(move |r: &Ray| sp.answer(r)))
                 };
                 let mut t = Tally::default();
@@ -1185,19 +1193,16 @@ fn answers_are_scale_and_translation_invariant_body() {
         }
     }
     eprintln!("scale invariance: {:.2?}", start.elapsed());
-    assert_all(&all);
+    assert_all(method.variant, &all);
 }
 
 // ---------------------------------------------------------------------------
 // 8. Tight tolerance: hit points on the analytic surface to ulps
 // ---------------------------------------------------------------------------
 
-#[test]
-fn tight_tolerance_hits_lie_on_the_analytic_surface() {
-    for_each_method(tight_tolerance_hits_lie_on_the_analytic_surface_body);
-}
+hard_case!(tight_tolerance_hits_lie_on_the_analytic_surface);
 
-fn tight_tolerance_hits_lie_on_the_analytic_surface_body() {
+fn tight_tolerance_hits_lie_on_the_analytic_surface(method: &MethodUnderTest) {
     // At Cv = 1e-10, transversal rays (incidence ≥ 0.05) from outside: the
     // hit point (interaction().p) must lie on the analytic sphere/torus to
     // 16 ulps of its size. The ray's own point o + t·d is a root only up to
@@ -1208,8 +1213,8 @@ fn tight_tolerance_hits_lie_on_the_analytic_surface_body() {
     let mut rng = Rng(0x8cb92ba72f3d8dd7);
     let mut all = Vec::new();
     for s in [1.0, 1e-4, 1e5] {
-        let (mut es, sph) = sphere_setup(s, DVec3::ZERO, 1e-10);
-        let (mut et, tor) = torus_setup(s, DVec3::ZERO, 1e-10);
+        let (mut es, sph) = sphere_setup(method, s, DVec3::ZERO, 1e-10);
+        let (mut et, tor) = torus_setup(method, s, DVec3::ZERO, 1e-10);
         let (mut ts, mut tt) = (Tally::default(), Tally::default());
         let (mut sp, mut sq, mut tp, mut tq) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
         let (mut sq_r, mut tq_r) = (0.0f64, 0.0f64);
@@ -1272,7 +1277,7 @@ fn tight_tolerance_hits_lie_on_the_analytic_surface_body() {
         all.push((format!("tight torus ×{s:e}"), tt));
     }
     eprintln!("tight tolerance: {:.2?}", start.elapsed());
-    assert_all(&all);
+    assert_all(method.variant, &all);
 }
 
 // ---------------------------------------------------------------------------
@@ -1408,12 +1413,9 @@ fn saddle_answer(r: &Ray) -> Answer {
     a
 }
 
-#[test]
-fn planar_and_bilinear_patches() {
-    for_each_method(planar_and_bilinear_patches_body);
-}
+hard_case!(planar_and_bilinear_patches);
 
-fn planar_and_bilinear_patches_body() {
+fn planar_and_bilinear_patches(method: &MethodUnderTest) {
     let start = Instant::now();
     let mut rng = Rng(0x3c6ef372fe94f82b);
     let mut all = Vec::new();
@@ -1425,7 +1427,7 @@ fn planar_and_bilinear_patches_body() {
     );
     let pd = patchtrace_converters::generate::flat_patch(p0.into(), eu.into(), ev.into());
     let scene = scene_of(&[pd], |p| p);
-    let mut e = Engine::new(&scene, TOL, eu.length().max(ev.length()));
+    let mut e = Engine::new(method, &scene, TOL, eu.length().max(ev.length()));
     let nrm = eu.cross(ev).normalize();
     e.dist = Some(Box::new(move |p: DVec3| (p - p0).dot(nrm).abs()));
     let mut t = Tally::default();
@@ -1471,7 +1473,7 @@ fn planar_and_bilinear_patches_body() {
         ],
     };
     let scene = scene_of(&[pd], |p| p);
-    let mut e = Engine::new(&scene, TOL, 1.5);
+    let mut e = Engine::new(method, &scene, TOL, 1.5);
     e.dist = Some(Box::new(|p: DVec3| {
         (p.x * p.y - p.z).abs() / DVec3::new(p.y, p.x, -1.0).length()
     }));
@@ -1518,7 +1520,7 @@ fn planar_and_bilinear_patches_body() {
     );
     all.push(("saddle (1,1)".to_string(), t));
     eprintln!("planar/bilinear: {:.2?}", start.elapsed());
-    assert_all(&all);
+    assert_all(method.variant, &all);
 }
 
 /// Raise the degree in u of a tensor net (homogeneous points, u fastest) by
@@ -1586,6 +1588,7 @@ fn elevate(pd: &PatchData, du: usize, dv: usize) -> PatchData {
 /// (0.99R … 1.01R), seam and corner rays nudged ±3 ulps, and rays from the
 /// centre (none may escape).
 fn unit_sphere_battery(
+    method: &MethodUnderTest,
     scene: &patchtrace::scene::Scene,
     name: &str,
     rng: &mut Rng,
@@ -1595,7 +1598,7 @@ fn unit_sphere_battery(
         c: DVec3::ZERO,
         r: 1.0,
     };
-    let mut e = Engine::new(scene, TOL, 1.0);
+    let mut e = Engine::new(method, scene, TOL, 1.0);
     e.dist = Some(Box::new(|p: DVec3| (p.length() - 1.0).abs()));
     let mut all = Vec::new();
     let mut t = Tally::default();
@@ -1705,12 +1708,9 @@ fn unit_sphere_battery(
     all
 }
 
-#[test]
-fn degree_15_sphere_by_exact_elevation() {
-    for_each_method(degree_15_sphere_by_exact_elevation_body);
-}
+hard_case!(degree_15_sphere_by_exact_elevation);
 
-fn degree_15_sphere_by_exact_elevation_body() {
+fn degree_15_sphere_by_exact_elevation(method: &MethodUnderTest) {
     let start = Instant::now();
     let mut rng = Rng(0xbb67ae8584caa73b);
     let mut all = Vec::new();
@@ -1735,6 +1735,7 @@ fn degree_15_sphere_by_exact_elevation_body() {
         }
         let s = Instant::now();
         all.extend(unit_sphere_battery(
+            method,
             &scene,
             &format!("sphere ({du},{dv})"),
             &mut rng,
@@ -1743,15 +1744,12 @@ fn degree_15_sphere_by_exact_elevation_body() {
         eprintln!("sphere ({du},{dv}): {:.2?}", s.elapsed());
     }
     eprintln!("degree 15: {:.2?}", start.elapsed());
-    assert_all(&all);
+    assert_all(method.variant, &all);
 }
 
-#[test]
-fn nurbs_sphere_with_double_interior_knots() {
-    for_each_method(nurbs_sphere_with_double_interior_knots_body);
-}
+hard_case!(nurbs_sphere_with_double_interior_knots);
 
-fn nurbs_sphere_with_double_interior_knots_body() {
+fn nurbs_sphere_with_double_interior_knots(method: &MethodUnderTest) {
     use patchtrace::surface::NurbsSurface;
     let start = Instant::now();
     let mut rng = Rng(0x510e527fade682d1);
@@ -1798,7 +1796,7 @@ fn nurbs_sphere_with_double_interior_knots_body() {
         patchtrace::scene::Scene::from_patches(pieces.iter().map(|p| p.patch.clone()).collect());
     // Rays aimed exactly at the interior-knot seams are in the battery (the
     // u knots are the meridians x = 0 / y = 0, the v knot the equator).
-    let all = unit_sphere_battery(&scene, "NURBS sphere", &mut rng, 2400);
+    let all = unit_sphere_battery(method, &scene, "NURBS sphere", &mut rng, 2400);
     eprintln!("NURBS sphere: {:.2?}", start.elapsed());
-    assert_all(&all);
+    assert_all(method.variant, &all);
 }

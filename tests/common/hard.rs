@@ -22,6 +22,7 @@ use patchtrace::scene::Scene;
 use patchtrace::surface::RationalBezierPatch;
 use patchtrace_converters::PatchData;
 use std::cell::Cell;
+use std::rc::Rc;
 
 pub const EPS: f64 = f64::EPSILON;
 
@@ -40,8 +41,6 @@ pub enum Variant {
     HybridSimple,
 }
 
-pub const VARIANTS: [Variant; 3] = [Variant::Clip, Variant::HybridFull, Variant::HybridSimple];
-
 impl Variant {
     pub fn name(self) -> &'static str {
         match self {
@@ -55,36 +54,64 @@ impl Variant {
     }
 }
 
-thread_local! {
-    /// The method `Engine::new` builds (set by `for_each_method`; each test
-    /// runs on its own thread).
-    static VARIANT: Cell<Variant> = const { Cell::new(Variant::Clip) };
-    /// Newton counters of the scanline passes: (calls, converged, proven
-    /// closest, not closest).
-    static NEWTON: Cell<[u64; 4]> = const { Cell::new([0; 4]) };
+/// Newton counters of the scanline passes (`closest_hits`, see
+/// `Engine::flush_scan`).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct NewtonCounts {
+    /// Newton runs started from a coherent seed.
+    pub calls: u64,
+    /// Runs that converged.
+    pub converged: u64,
+    /// Newton hits that obstruction detection proved closest on their patch.
+    pub closest: u64,
+    /// Newton hits that were not the closest (a closer root was clipped).
+    pub not_closest: u64,
 }
 
-/// The method currently under test on this thread.
-pub fn current_variant() -> Variant {
-    VARIANT.with(|v| v.get())
+/// The method one test runs: every `Engine` of the test builds `variant`
+/// and adds its scanline Newton counters to the test's own tally (shared by
+/// the test's engines only: tests run in parallel threads, each with its
+/// own `MethodUnderTest`).
+pub struct MethodUnderTest {
+    pub variant: Variant,
+    newton: Rc<Cell<NewtonCounts>>,
 }
 
-/// Run `body` once per method (Clip, Hybrid+Full, Hybrid+Simple); every
-/// `Engine::new` inside builds that method, every label names it.
-pub fn for_each_method(mut body: impl FnMut()) {
-    for v in VARIANTS {
-        VARIANT.with(|c| c.set(v));
-        NEWTON.with(|c| c.set([0; 4]));
-        let start = std::time::Instant::now();
-        body();
-        let [calls, conv, closest, not] = NEWTON.with(|c| c.get());
-        eprintln!(
-            "== method {}: {:.2?}; scanline Newton: {calls} runs, {conv} converged, {closest} proven closest, {not} not closest",
-            v.name(),
-            start.elapsed()
-        );
+impl MethodUnderTest {
+    pub fn new(variant: Variant) -> Self {
+        MethodUnderTest {
+            variant,
+            newton: Rc::new(Cell::new(NewtonCounts::default())),
+        }
     }
-    VARIANT.with(|c| c.set(Variant::Clip));
+
+    /// The scanline Newton counters of every engine built so far.
+    pub fn newton(&self) -> NewtonCounts {
+        self.newton.get()
+    }
+}
+
+/// Run the hard case `body` (called `name`) with the method `variant`, then
+/// print the case, the method, the time and the scanline Newton counters
+/// (also when the body fails, before its panic goes on).
+pub fn run_hard_case(name: &str, variant: Variant, body: fn(&MethodUnderTest)) {
+    let method = MethodUnderTest::new(variant);
+    let start = std::time::Instant::now();
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| body(&method)));
+    let NewtonCounts {
+        calls,
+        converged,
+        closest,
+        not_closest,
+    } = method.newton();
+    eprintln!(
+        "== {name}, method {}: {:.2?}; scanline Newton: {calls} runs, {converged} converged, {closest} proven closest, {not_closest} not closest",
+        variant.name(),
+        start.elapsed()
+    );
+    if let Err(panic) = result {
+        std::panic::resume_unwind(panic);
+    }
 }
 
 // ---------------------------------------------------------------------------
@@ -577,8 +604,9 @@ impl Tally {
     }
 
     /// Print the figures and assert that nothing went wrong.
-    pub fn assert_clean(&self, label: &str) {
-        let label = &format!("{} {label}", current_variant().name());
+    /// `variant` is the method the figures are of (it heads every label).
+    pub fn assert_clean(&self, variant: Variant, label: &str) {
+        let label = &format!("{} {label}", variant.name());
         eprintln!(
             "[{label}] rays {} (hits {}, misses {}, ambiguous {}, undecided {}): leaks {} false hits {} wrong t {} any-mismatch {} accel-mismatch {} nan {} tangent-alt {} amb-any {} amb-far {}; max rel Δt {:.3e} (sin≥1e-3) {:.3e} (all), max cond coeff {:.2}, tangent hits ≤ {:.2e}·size off",
             self.rays,
@@ -625,8 +653,8 @@ impl Tally {
     }
 }
 
-/// The engine under test, both ways: `ExactAccel` with the method of
-/// `current_variant()` (closest_hit / occluded; for the hybrid also
+/// The engine under test, both ways: `ExactAccel` with the method under
+/// test (closest_hit / occluded; for the hybrid also
 /// `closest_hits` over the rays buffered in `scan`, see `flush_scan`) and
 /// `clip_patch` on every patch directly (Closest / Any).
 pub struct Engine {
@@ -649,6 +677,8 @@ pub struct Engine {
     /// Largest coordinate magnitude of the scene (for rounding bounds).
     pub mag: f64,
     pub tally: Tally,
+    /// The test's scanline Newton counters (shared with `MethodUnderTest`).
+    newton: Rc<Cell<NewtonCounts>>,
 }
 
 /// Everything the engine said about one ray.
@@ -661,8 +691,11 @@ pub struct Outcome {
 }
 
 impl Engine {
-    pub fn new(scene: &Scene, tolerance: f64, size: f64) -> Self {
-        let variant = current_variant();
+    /// `method` chooses what `ExactAccel` runs and collects the Newton
+    /// counters; `size` is the object's size (for the tangency band).
+    pub fn new(method: &MethodUnderTest, scene: &Scene, tolerance: f64, size: f64) -> Self {
+        let variant = method.variant;
+        let newton_counts = Rc::clone(&method.newton);
         let (method, newton) = match variant {
             Variant::Clip => (Method::Clip, NewtonVariant::Full),
             Variant::HybridFull => (Method::Hybrid, NewtonVariant::Full),
@@ -693,6 +726,7 @@ impl Engine {
             dist: None,
             mag,
             tally: Tally::default(),
+            newton: newton_counts,
         }
     }
 
@@ -781,14 +815,12 @@ impl Engine {
             let before = self.ctx.stats.hybrid;
             self.accel.closest_hits(&rays, &mut hits, &mut self.ctx);
             let h = self.ctx.stats.hybrid;
-            NEWTON.with(|c| {
-                let mut n = c.get();
-                n[0] += h.newton_calls - before.newton_calls;
-                n[1] += h.newton_converged - before.newton_converged;
-                n[2] += h.closest - before.closest;
-                n[3] += h.not_closest - before.not_closest;
-                c.set(n);
-            });
+            let mut n = self.newton.get();
+            n.calls += h.newton_calls - before.newton_calls;
+            n.converged += h.newton_converged - before.newton_converged;
+            n.closest += h.closest - before.closest;
+            n.not_closest += h.not_closest - before.not_closest;
+            self.newton.set(n);
             for ((r, want, label, out), h) in scan.iter().zip(hits) {
                 let out = Outcome { accel: h, ..*out };
                 self.check_with(r, want, &format!("scanline {label}"), Some(out));
