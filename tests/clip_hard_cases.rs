@@ -1,15 +1,22 @@
-//! The hard cases of exact closest-hit tracing (prior-art notes, "Hard
-//! cases"), each against an independent answer: the ray/sphere quadratic, the
+//! The hard cases of exact closest-hit tracing: grazing rays and silhouettes;
+//! roots on patch boundaries, seams and corners; collapsed edges and poles;
+//! rational weights (the sphere, torus and NURBS sphere nets, random weights on
+//! the folded patch); double and near-double roots (tangent rays, close root
+//! pairs); Newton converging to a farther root (the hybrid traces every case
+//! again along scanlines, Newton seeded by the previous ray's hit; the folded
+//! patch stacks three layers); and self-intersection of secondary rays (windows
+//! starting just past the first root, rays from inside a closed surface). Each
+//! is checked against an independent answer: the ray/sphere quadratic, the
 //! ray/torus quartic (all real roots isolated by the recursive derivative
 //! method; tangency measured by the exact signed distance at its critical
 //! points), or the brute-force quadtree finder (`tests/common/brute.rs`), its
-//! root taken to ulps by an independent 3×3 Newton. Nothing expected comes
-//! from the code under test. Each case is three tests, one per method
-//! (`case::clip`, `case::hybrid_full`, `case::hybrid_simple`; see
-//! `hard_case!`). Every ray goes through both `ExactAccel` with that method
-//! (`closest_hit`, `occluded`, `interaction`; for the hybrid also
-//! `closest_hits` along scanlines) and `clip_patch` on every patch
-//! (Query::Closest and Query::Any); see `tests/common/hard.rs`.
+//! root taken to ulps by an independent 3×3 Newton. Nothing expected comes from
+//! the code under test. Each case is three tests, one per method (`case::clip`,
+//! `case::hybrid_full`, `case::hybrid_simple`; see `hard_case!`). Every ray
+//! goes through both `ExactAccel` with that method (`closest_hit`, `occluded`,
+//! `interaction`; for the hybrid also `closest_hits` along scanlines) and
+//! `clip_patch` on every patch (Query::Closest and Query::Any); see
+//! `tests/common/hard.rs`.
 //!
 //! # The rules (what "correct" means)
 //!
@@ -17,18 +24,18 @@
 //!   `AMB_REL = 1e-11` of the object's size from tangency (sphere: `|R −
 //!   distance of the line from the centre|`; torus: `|g|` at the quartic's
 //!   critical points before the first root, or the depth of the pair it
-//!   opens). That is 100× tighter than the issue's 1e-9 and 10× the clipper's
-//!   own singular-case tolerance (1e-12 of a patch). The issue's explicit
-//!   figures (scanlines from 0.99R to 1.01R, rays at R(1 ± 1e-7)) are covered
-//!   and also checked down to R(1 ± 1e-10).
+//!   opens). That is 100× tighter than a band of 1e-9 of the size and 10× the
+//!   clipper's own singular-case tolerance (1e-12 of a patch). Silhouette
+//!   scanlines from 0.99R to 1.01R and rays at R(1 ± 1e-7) are covered, and
+//!   rays are checked down to R(1 ± 1e-10).
 //! - Inside that band a ray is **tangent within tolerance** (e.g. grazing
 //!   rays at α ≤ 1e-6 on the unit sphere: the chord's depth α²R/2 is below
 //!   it): a hit or a miss are both right, but a reported hit must lie within
 //!   the band of the surface (independent distance of `o + t·d`).
 //! - **t**: `|Δt| ≤ 1e-9·t + 64·ε·scale / (sin α·|d|)`, α the grazing angle
 //!   at the reference root, `scale` the magnitude of the coordinates (|o| plus
-//!   the scene's). The first term is the issue's 1e-9 relative bar; the second
-//!   is the conditioning of the root itself: every coordinate is rounded by
+//!   the scene's). The first term is a 1e-9 relative bar; the second is
+//!   the conditioning of the root itself: every coordinate is rounded by
 //!   ~ε·scale and grazing incidence stretches that by 1/sin α along the ray,
 //!   so no method can do better. Every ray with sin α ≥ 1e-3 must also meet
 //!   1e-9 relative outright. The measured conditioning coefficient is printed
@@ -118,8 +125,8 @@ fn ray(o: DVec3, d: DVec3) -> Ray {
     Ray::new(o, d)
 }
 
-/// The issue's grazing ray: through surface point `p` (outward normal `n`)
-/// along tangent `tg`, tilted `alpha` into the surface; origin `l` before `p`;
+/// A grazing ray: through surface point `p` (outward normal `n`) along
+/// tangent `tg`, tilted `alpha` into the surface; origin `l` before `p`;
 /// direction length `k`.
 fn grazing_ray(p: DVec3, n: DVec3, tg: DVec3, alpha: f64, l: f64, k: f64) -> Ray {
     let d = alpha.cos() * tg - alpha.sin() * n;
@@ -254,8 +261,8 @@ fn silhouette_scanlines_and_near_tangent_rays(method: &MethodUnderTest) {
     flush(&mut es, &mut t_scan);
     all.push(("sphere scanlines".to_string(), t_scan));
 
-    // Sphere: rays at R(1 ± δ) for δ = 1e-7 (the issue's bar) down to 1e-10
-    // (10× outside the tangency band).
+    // Sphere: rays at R(1 ± δ) for δ = 1e-7 down to 1e-10 (10× outside the
+    // tangency band).
     for e in 7..=10 {
         let delta = 10f64.powi(-e);
         let mut t = Tally::default();

@@ -501,8 +501,8 @@ pub fn refine(
 // ---------------------------------------------------------------------------
 
 /// Hit/miss is only required when the ray is further than this (relative to
-/// the object's size) from tangency: 100× tighter than the 1e-9 and
-/// 10× the clipper's singular-case tolerance (1e-12 of a patch).
+/// the object's size) from tangency: 100× tighter than a band of 1e-9 of
+/// the size and 10× the clipper's singular-case tolerance (1e-12 of a patch).
 pub const AMB_REL: f64 = 1e-11;
 
 /// Brute-force answers: incidence below which a root is tangent within
