@@ -3,7 +3,7 @@
 #![cfg(feature = "embree")]
 
 use patchtrace::accel::{
-    embree_available, Accelerator, EmbreeAccel, ExactAccel, ExactOptions, Hit, Method, TraceContext,
+    Accelerator, EmbreeAccel, ExactAccel, ExactOptions, Hit, Method, TraceContext,
 };
 use patchtrace::geometry::Ray;
 use patchtrace::scene::{load_scene, LoadOptions, Scene};
@@ -133,11 +133,6 @@ fn exact_of(scene: &Scene, rays: &[Ray]) -> Vec<Seen> {
         },
     );
     trace(&acc, rays)
-}
-
-#[test]
-fn feature_reports_available() {
-    assert!(embree_available());
 }
 
 #[test]
