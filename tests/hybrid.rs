@@ -915,3 +915,36 @@ fn fans_find_what_single_rays_find() {
         }
     }
 }
+
+/// Grids built when a ray first needs them give the same hits, bit for bit,
+/// and the same counters, as grids built at setup, whatever order the
+/// patches are first met in: here the lazy accelerator traces the rows
+/// bottom first, in parallel, so other threads build other grids first.
+#[test]
+fn grids_built_on_first_use_equal_grids_built_at_setup() {
+    use patchtrace::accel::GridBuild;
+    for name in ["teapot.gltf", "rings.gltf", "mirrors.gltf", "gallery.gltf"] {
+        let scene = load(name);
+        let rows = camera_rows(&scene, 96, 72);
+        let with = |grids| {
+            ExactAccel::new(
+                &scene,
+                ExactOptions {
+                    grids,
+                    ..opts(Method::Hybrid, 1e-4, NewtonVariant::Full)
+                },
+            )
+        };
+        let eager = with(GridBuild::AtSetup);
+        let lazy = with(GridBuild::OnFirstUse);
+        assert_eq!(lazy.memory().grids_built, 0, "{name}: built before any ray");
+        let (want, want_stats) = trace_rows(&eager, &rows);
+        let reversed: Vec<Vec<Ray>> = rows.iter().rev().cloned().collect();
+        let (mut got, got_stats) = trace_rows(&lazy, &reversed);
+        got.reverse();
+        assert!(got == want, "{name}: lazy grids changed a hit");
+        assert_eq!(got_stats, want_stats, "{name}: lazy grids changed the work");
+        let built = lazy.memory().grids_built;
+        assert!(built > 0 && built <= scene.patches.len(), "{name}: {built} grids");
+    }
+}

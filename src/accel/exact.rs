@@ -47,6 +47,19 @@ pub struct ExactOptions {
     /// paper's bounding volume). On for rendering; the paper's Table 2 is
     /// reproduced with it off for both methods.
     pub tight_bounds: bool,
+    /// When the obstruction grids are built.
+    pub grids: GridBuild,
+}
+
+/// When the obstruction grids of the hybrid (and of §5 self-skip) are built.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GridBuild {
+    /// A patch's grid the first time a ray needs it: setup costs nothing,
+    /// and patches no ray reaches never get one.
+    OnFirstUse,
+    /// Every grid at setup, in parallel (the paper's preprocessing; for
+    /// timing the trace apart from the build).
+    AtSetup,
 }
 
 impl Default for ExactOptions {
@@ -62,6 +75,7 @@ impl Default for ExactOptions {
             max_iterations: 8,
             secondary_coherence: true,
             tight_bounds: true,
+            grids: GridBuild::OnFirstUse,
         }
     }
 }
@@ -129,7 +143,11 @@ impl ExactAccel {
                 max_iterations: opts.max_iterations,
                 tolerance: opts.tolerance,
             };
-            Hybrid::new(scene, newton, opts.method == Method::Hybrid)
+            let hybrid = Hybrid::new(scene, newton, opts.method == Method::Hybrid);
+            if opts.grids == GridBuild::AtSetup {
+                hybrid.build_all_grids(&scene.patches);
+            }
+            hybrid
         });
         ExactAccel {
             hybrid,
@@ -146,6 +164,57 @@ impl ExactAccel {
     /// The options in force.
     pub fn options(&self) -> &ExactOptions {
         &self.opts
+    }
+
+    /// Build every obstruction grid not built yet, in parallel (none when
+    /// neither the hybrid nor self-skip is on).
+    pub fn build_all_grids(&self) {
+        if let Some(h) = &self.hybrid {
+            h.build_all_grids(&self.patches);
+        }
+    }
+
+    /// What the accelerator holds, part by part.
+    pub fn memory(&self) -> MemoryReport {
+        use std::mem::size_of;
+        let patches = self
+            .patches
+            .iter()
+            .map(|p| size_of::<ScenePatch>() + p.patch.homogeneous_points().len() * 32)
+            .sum::<usize>()
+            + self.surface_material.len() * size_of::<usize>();
+        let meshes = self
+            .meshes
+            .iter()
+            .map(|m| {
+                size_of::<TriangleMesh>()
+                    + m.positions.len() * size_of::<DVec3>()
+                    + m.normals
+                        .as_ref()
+                        .map_or(0, |n| n.len() * size_of::<DVec3>())
+                    + m.triangles.len() * size_of::<[u32; 3]>()
+            })
+            .sum();
+        let bvh = self.prims.len() * size_of::<Prim>() + self.bvh.memory_bytes();
+        let (mut grids, mut built, mut pieces, mut voxels) = (0, 0, 0, 0);
+        if let Some(h) = &self.hybrid {
+            grids = h.memory_bytes();
+            for (_, g) in h.built_grids() {
+                built += 1;
+                pieces += g.sub_patch_count();
+                voxels += g.voxel_count();
+            }
+        }
+        MemoryReport {
+            patches,
+            meshes,
+            bvh,
+            grids,
+            patch_count: self.patches.len(),
+            grids_built: built,
+            pieces,
+            voxels,
+        }
     }
 
     #[inline(always)]
@@ -513,31 +582,46 @@ impl Accelerator for ExactAccel {
     }
 
     fn memory_bytes(&self) -> usize {
-        use std::mem::size_of;
-        let patches: usize = self
-            .patches
-            .iter()
-            .map(|p| size_of::<ScenePatch>() + p.patch.homogeneous_points().len() * 32)
-            .sum();
-        let meshes: usize = self
-            .meshes
-            .iter()
-            .map(|m| {
-                size_of::<TriangleMesh>()
-                    + m.positions.len() * size_of::<DVec3>()
-                    + m.normals
-                        .as_ref()
-                        .map_or(0, |n| n.len() * size_of::<DVec3>())
-                    + m.triangles.len() * size_of::<[u32; 3]>()
-            })
-            .sum();
-        let hybrid = self.hybrid.as_ref().map_or(0, |h| h.memory_bytes());
-        patches
-            + meshes
-            + hybrid
-            + self.surface_material.len() * size_of::<usize>()
-            + self.prims.len() * size_of::<Prim>()
-            + self.bvh.memory_bytes()
+        self.memory().total()
+    }
+}
+
+/// The bytes an [`ExactAccel`] holds, part by part, and what its grids hold.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct MemoryReport {
+    /// The Bézier pieces (control points and bookkeeping).
+    pub patches: usize,
+    /// Plain triangle meshes.
+    pub meshes: usize,
+    /// The BVH and its primitive list.
+    pub bvh: usize,
+    /// The hybrid's obstruction grids built so far, their slots, and the
+    /// per-patch gaps and edge matches.
+    pub grids: usize,
+    /// Bézier pieces in the accelerator.
+    pub patch_count: usize,
+    /// Grids built so far.
+    pub grids_built: usize,
+    /// Flat sub-patches in those grids.
+    pub pieces: usize,
+    /// Voxels in those grids.
+    pub voxels: usize,
+}
+
+impl MemoryReport {
+    /// All of it.
+    pub fn total(&self) -> usize {
+        self.patches + self.meshes + self.bvh + self.grids
+    }
+
+    /// Bytes per Bézier piece of everything but the plain meshes (0 for a
+    /// scene without patches).
+    pub fn per_patch(&self) -> f64 {
+        if self.patch_count == 0 {
+            0.0
+        } else {
+            (self.patches + self.bvh + self.grids) as f64 / self.patch_count as f64
+        }
     }
 }
 
@@ -577,13 +661,26 @@ mod tests {
         let with_normals = ExactAccel::new(&scene, clip).memory_bytes();
         assert_eq!(with_normals - bare, n * 24);
         let hybrid = ExactAccel::new(&scene, ExactOptions::default());
-        let h = hybrid.hybrid.as_ref().unwrap();
-        let grids: usize = h.grids().iter().map(|g| g.memory_bytes()).sum();
+        // Before any ray: the slots, one f64 gap and four optional edge
+        // matches per patch.
         let patches = scene.patches.len();
-        // Grids, one f64 gap and four optional edge matches per patch.
+        let slot = std::mem::size_of::<
+            std::sync::OnceLock<Box<crate::intersect::obstruction::ObstructionGrid>>,
+        >();
+        let per_patch = slot + 8 + std::mem::size_of::<crate::scene::topology::Neighbours>();
+        assert_eq!(hybrid.memory_bytes() - with_normals, patches * per_patch);
+        assert_eq!(hybrid.memory().grids_built, 0);
+        // Then every grid, as built on its own.
+        hybrid.build_all_grids();
+        let grids: usize = scene
+            .patches
+            .iter()
+            .map(|p| crate::intersect::obstruction::ObstructionGrid::build(&p.patch).memory_bytes())
+            .sum();
+        assert_eq!(hybrid.memory().grids_built, patches);
         assert_eq!(
             hybrid.memory_bytes() - with_normals,
-            grids + patches * (8 + std::mem::size_of::<crate::scene::topology::Neighbours>())
+            grids + patches * per_patch
         );
     }
 }

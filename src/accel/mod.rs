@@ -11,7 +11,7 @@ mod fan;
 
 pub use crate::intersect::HybridStats;
 pub use bvh::Bvh;
-pub use exact::{ExactAccel, ExactOptions, Method, FAN_RAYS};
+pub use exact::{ExactAccel, ExactOptions, GridBuild, MemoryReport, Method, FAN_RAYS};
 
 #[cfg(feature = "embree")]
 pub use embree::{EmbreeAccel, EmbreeError, HitSource, TESSELLATION_MESH};

@@ -4,7 +4,7 @@
 
 use anyhow::Context;
 use patchtrace::accel::{
-    Accelerator, ExactAccel, ExactOptions, Hit, Method, TraceContext, TraceStats,
+    Accelerator, ExactAccel, ExactOptions, GridBuild, Hit, Method, TraceContext, TraceStats,
 };
 use patchtrace::geometry::Ray;
 use patchtrace::intersect::NewtonVariant;
@@ -151,6 +151,7 @@ fn tables34(
                 tolerance: a.tolerance,
                 self_skip,
                 secondary_coherence,
+                grids: GridBuild::AtSetup,
                 ..ExactOptions::default()
             },
         )
@@ -343,6 +344,7 @@ fn table5(
                     method: Method::Hybrid,
                     tolerance: tol,
                     newton: v,
+                    grids: GridBuild::AtSetup,
                     ..ExactOptions::default()
                 };
                 (v, ExactAccel::new(scene, o))
@@ -413,11 +415,13 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
     // The paper's setup: both methods bound patches by their nets' min-max
     // boxes. The renderer's default (tight boxes of refined nets) is timed
     // too, for both methods.
+    // Grids at setup, as the paper preprocesses: the trace is timed apart.
     let opts = |method, tight_bounds| ExactOptions {
         method,
         tolerance: a.tolerance,
         newton: NewtonVariant::Full,
         tight_bounds,
+        grids: GridBuild::AtSetup,
         ..ExactOptions::default()
     };
     let t = Instant::now();

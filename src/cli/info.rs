@@ -1,11 +1,12 @@
 //! `patchtrace info SCENE`: what a scene holds, surface by surface.
 
 use anyhow::Result;
-use patchtrace::intersect::obstruction::ObstructionGrid;
+use patchtrace::accel::{ExactAccel, ExactOptions, GridBuild};
 use patchtrace::scene::{load_scene, LightKind, LoadOptions, Scene, SurfaceKind};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::PathBuf;
+use std::time::Instant;
 
 /// Arguments of `info`.
 #[derive(clap::Args)]
@@ -15,6 +16,10 @@ pub struct InfoArgs {
     /// Let the scene reference files outside its folder or by absolute path.
     #[arg(long)]
     pub allow_external_files: bool,
+    /// Also build the exact accelerator (the hybrid's BVH and every
+    /// obstruction grid, in parallel) and report its memory, part by part.
+    #[arg(long)]
+    pub accel: bool,
 }
 
 /// Print the scene summary.
@@ -24,7 +29,48 @@ pub fn run(a: InfoArgs) -> Result<()> {
     };
     let scene = load_scene(&a.scene, &opts)?;
     print!("{}", summary(&a.scene.display().to_string(), &scene));
+    if a.accel {
+        print!("{}", accel_summary(&scene));
+    }
     Ok(())
+}
+
+/// The exact accelerator with every grid built: its memory by part, what
+/// the grids hold, and how long the build took.
+fn accel_summary(scene: &Scene) -> String {
+    let t = Instant::now();
+    let accel = ExactAccel::new(
+        scene,
+        ExactOptions {
+            grids: GridBuild::AtSetup,
+            ..ExactOptions::default()
+        },
+    );
+    let seconds = t.elapsed().as_secs_f64();
+    let m = accel.memory();
+    let mib = |b: usize| b as f64 / (1024.0 * 1024.0);
+    let mut o = String::new();
+    let _ = writeln!(
+        o,
+        "exact accelerator (hybrid, all grids): {:.3} s to build, {:.2} MiB, {:.0} bytes per Bézier piece",
+        seconds,
+        mib(m.total()),
+        m.per_patch()
+    );
+    let _ = writeln!(
+        o,
+        "  patches {:.2} MiB, BVH {:.2} MiB, grids {:.2} MiB, meshes {:.2} MiB",
+        mib(m.patches),
+        mib(m.bvh),
+        mib(m.grids),
+        mib(m.meshes)
+    );
+    let _ = writeln!(
+        o,
+        "  obstruction grids: {} flat sub-patches, {} voxels",
+        m.pieces, m.voxels
+    );
+    o
 }
 
 /// The report, one line per surface, patch with collapsed edges, mesh, light
@@ -70,19 +116,6 @@ fn summary(name: &str, s: &Scene) -> String {
         } else {
             hist.join(", ")
         }
-    );
-    // What the hybrid builds in preprocessing (§3): flat sub-patches in grids.
-    let grids: Vec<ObstructionGrid> = s
-        .patches
-        .iter()
-        .map(|p| ObstructionGrid::build(&p.patch))
-        .collect();
-    let _ = writeln!(
-        o,
-        "obstruction grids: {} flat sub-patches, {} voxels, {} bytes",
-        grids.iter().map(|g| g.sub_patch_count()).sum::<usize>(),
-        grids.iter().map(|g| g.voxel_count()).sum::<usize>(),
-        grids.iter().map(|g| g.memory_bytes()).sum::<usize>()
     );
     let b = s.bounds();
     if b.is_empty() {

@@ -15,7 +15,7 @@ pub mod metrics;
 pub mod plot;
 pub mod report;
 
-use crate::accel::{Accelerator, ExactAccel, ExactOptions, Hit, Method, TraceContext};
+use crate::accel::{Accelerator, ExactAccel, ExactOptions, GridBuild, Hit, Method, TraceContext};
 use crate::geometry::Ray;
 use crate::render::{render, Film, RenderCamera, RenderOptions};
 use crate::scene::Scene;
@@ -278,6 +278,7 @@ pub fn compare(
                 ExactOptions {
                     method,
                     tolerance,
+                    grids: GridBuild::AtSetup,
                     ..ExactOptions::default()
                 },
             );

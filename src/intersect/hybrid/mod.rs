@@ -27,13 +27,18 @@ use crate::scene::topology::{shared_edges, Neighbours};
 use crate::scene::{Scene, ScenePatch};
 use crate::surface::RationalBezierPatch;
 use rayon::prelude::*;
+use std::sync::OnceLock;
 
 /// The hybrid's per-patch structures: an obstruction grid per patch, the
 /// gap left below a Newton root, and (for the hybrid proper) the patches
 /// sharing each edge.
+///
+/// A patch's grid is built the first time a ray needs it (or all at once by
+/// [`Hybrid::build_all_grids`]): a grid depends on its patch alone, so every
+/// answer is the same whichever thread builds it, in whatever order.
 pub struct Hybrid {
-    /// Obstruction grids, one per patch.
-    grids: Vec<ObstructionGrid>,
+    /// Obstruction grids, one per patch, each built on first use.
+    grids: Vec<OnceLock<Box<ObstructionGrid>>>,
     /// Per patch: the gap below a Newton root's `t` (times |d|) that
     /// obstruction detection leaves out, 1e-9 of the patch size, so the root
     /// itself is not found again.
@@ -101,15 +106,11 @@ impl HybridStats {
 }
 
 impl Hybrid {
-    /// Build the grids of every patch of `scene` (in parallel), and with
+    /// The hybrid for the patches of `scene`, their grids not built yet; with
     /// `neighbours` the shared edges Newton and seeds cross (the hybrid
     /// proper; §5 alone needs only the grids).
     pub fn new(scene: &Scene, newton: NewtonOptions, neighbours: bool) -> Self {
-        let grids = scene
-            .patches
-            .par_iter()
-            .map(|p| ObstructionGrid::build(&p.patch))
-            .collect();
+        let grids = (0..scene.patches.len()).map(|_| OnceLock::new()).collect();
         let neighbours = if neighbours {
             shared_edges(scene, 1e-12 * scene.bounds().diagonal())
         } else {
@@ -128,16 +129,38 @@ impl Hybrid {
         }
     }
 
-    /// The obstruction grids, one per patch.
-    pub fn grids(&self) -> &[ObstructionGrid] {
-        &self.grids
+    /// Build every grid not built yet, in parallel (`patches` are the ones
+    /// the hybrid was made for).
+    pub fn build_all_grids(&self, patches: &[ScenePatch]) {
+        self.grids.par_iter().zip(patches).for_each(|(g, sp)| {
+            g.get_or_init(|| Box::new(ObstructionGrid::build(&sp.patch)));
+        });
     }
 
-    /// Bytes held by the grids, gaps and neighbour lists.
+    /// The grids built so far, with their patch indices.
+    pub fn built_grids(&self) -> impl Iterator<Item = (usize, &ObstructionGrid)> {
+        self.grids
+            .iter()
+            .enumerate()
+            .filter_map(|(p, g)| g.get().map(|g| (p, &**g)))
+    }
+
+    /// Bytes held by the grids built so far, the grid slots, gaps and
+    /// neighbour lists.
     pub fn memory_bytes(&self) -> usize {
-        self.grids.iter().map(|g| g.memory_bytes()).sum::<usize>()
-            + self.gap.len() * std::mem::size_of::<f64>()
-            + self.neighbours.len() * std::mem::size_of::<Neighbours>()
+        use std::mem::size_of;
+        self.built_grids()
+            .map(|(_, g)| g.memory_bytes())
+            .sum::<usize>()
+            + self.grids.len() * size_of::<OnceLock<Box<ObstructionGrid>>>()
+            + self.gap.len() * size_of::<f64>()
+            + self.neighbours.len() * size_of::<Neighbours>()
+    }
+
+    /// Patch `p`'s grid, built now if no ray needed it before.
+    #[inline]
+    fn grid(&self, patch: &RationalBezierPatch, p: u32) -> &ObstructionGrid {
+        self.grids[p as usize].get_or_init(|| Box::new(build_grid(patch)))
     }
 
     /// The closest root on patch `p` of `ray` within `(ray.tmin, ray.tmax)`
@@ -163,7 +186,7 @@ impl Hybrid {
         let patch = &patches[p as usize].patch;
         // The surface's own box (tighter than the net's): a ray that misses it
         // needs neither a seed nor a walk.
-        let grid = &self.grids[p as usize];
+        let grid = self.grid(patch, p);
         br.interval(&grid.bounds(), ray.tmin, tmax)?;
         // A root Newton reached on this patch in this ray after crossing in
         // from a neighbour, else Newton from this patch's seed.
@@ -211,7 +234,7 @@ impl Hybrid {
             let end = (h.t - self.gap[p as usize] / ray.d.length()).min(tmax);
             let closer = if end > ray.tmin {
                 let seg = self.segment(patch, ray, br, end, Some((h.u, h.v)));
-                self.grids[p as usize].closest_on_segment(&seg, work)
+                grid.closest_on_segment(&seg, work)
             } else {
                 None
             };
@@ -233,7 +256,7 @@ impl Hybrid {
         // slab boxes the ray enters (the grid finds them; a ray that enters
         // the patch's box but none of them costs no clipping at all).
         let seg = self.segment(patch, ray, br, walk_end, None);
-        let h = self.grids[p as usize].closest_on_segment(&seg, work)?;
+        let h = grid.closest_on_segment(&seg, work)?;
         stats.clip_hits += 1;
         coherence.push_seed(p, &h, None);
         Some(h)
@@ -254,8 +277,9 @@ impl Hybrid {
         br: &BoxRay,
         work: &mut WalkScratch,
     ) -> Option<PatchHit> {
-        let seg = self.segment(&patches[p as usize].patch, ray, br, ray.tmax, Some(own));
-        self.grids[p as usize].closest_on_segment(&seg, work)
+        let patch = &patches[p as usize].patch;
+        let seg = self.segment(patch, ray, br, ray.tmax, Some(own));
+        self.grid(patch, p).closest_on_segment(&seg, work)
     }
 
     /// The segment `(ray.tmin, t1)` of `ray` on `patch`, searched from the
@@ -279,4 +303,11 @@ impl Hybrid {
             tolerance: self.newton.tolerance,
         }
     }
+}
+
+/// A grid built out of line: the build is long and rare, the lookup hot.
+#[inline(never)]
+#[cold]
+fn build_grid(patch: &RationalBezierPatch) -> ObstructionGrid {
+    ObstructionGrid::build(patch)
 }
