@@ -290,7 +290,6 @@ impl ExactAccel {
         match self.prims[i] {
             Prim::Patch(p) => {
                 ctx.stats.patch_tests += 1;
-                let r = Ray { tmax, ..*ray };
                 match &self.hybrid {
                     Some(hybrid)
                         if self.opts.method == Method::Hybrid && traced.query == Query::Closest =>
@@ -304,11 +303,12 @@ impl ExactAccel {
                             },
                             stats: &mut ctx.stats.hybrid,
                         };
-                        hybrid.closest_on_patch(&self.patches, p, &r, &traced.br, &mut scratch)
+                        let br = &traced.br;
+                        hybrid.closest_on_patch(&self.patches, p, ray, br, tmax, &mut scratch)
                     }
                     _ => clip_patch(
                         &self.patches[p as usize].patch,
-                        &r,
+                        &Ray { tmax, ..*ray },
                         self.opts.tolerance,
                         traced.query,
                         &mut ctx.clip,

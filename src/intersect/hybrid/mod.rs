@@ -163,18 +163,21 @@ impl Hybrid {
         self.grids[p as usize].get_or_init(|| Box::new(build_grid(patch)))
     }
 
-    /// The closest root on patch `p` of `ray` within `(ray.tmin, ray.tmax)`
-    /// by the paper's hybrid (§4): Newton from the previous ray's root on
-    /// this patch, verified by obstruction detection; Bézier clipping of the
+    /// The closest root on patch `p` of `ray` within `(ray.tmin, tmax)` by
+    /// the paper's hybrid (§4): Newton from the previous ray's root on this
+    /// patch, verified by obstruction detection; Bézier clipping of the
     /// pieces the ray enters when there is no seed or Newton fails. Records
     /// this ray's root as the next ray's seed. `br` is `ray` prepared for box
-    /// tests.
+    /// tests; `tmax` (the closest hit so far) is passed apart from the ray,
+    /// which is shared by every patch test of the traversal.
+    #[inline]
     pub fn closest_on_patch(
         &self,
         patches: &[ScenePatch],
         p: u32,
         ray: &Ray,
         br: &BoxRay,
+        tmax: f64,
         scratch: &mut HybridScratch,
     ) -> Option<PatchHit> {
         let HybridScratch {
@@ -182,7 +185,6 @@ impl Hybrid {
             walk: work,
             stats,
         } = scratch;
-        let tmax = ray.tmax;
         let patch = &patches[p as usize].patch;
         // The surface's own box (tighter than the net's): a ray that misses it
         // needs neither a seed nor a walk.

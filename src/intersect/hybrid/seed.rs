@@ -87,6 +87,7 @@ impl Hybrid {
     /// paper, a seed that left a neighbour across an edge it shares with `p`
     /// continues on `p`, mapped through the shared edge, so the chain of
     /// coherent rays survives the crossing instead of restarting by clipping.
+    #[inline]
     pub(super) fn seed_for(&self, p: u32, coherence: &Coherence) -> Option<Seed> {
         let inside = |(x, y): (f64, f64)| (0.0..=1.0).contains(&x) && (0.0..=1.0).contains(&y);
         if let Some(s) = coherence.prev.iter().find(|s| s.0 == p) {
