@@ -5,6 +5,11 @@
 //! combined with coherent Newton iteration and obstruction detection).
 #![deny(missing_docs)]
 
+/// The plain scene data the writers take and the patch-file reader gives
+/// (crate `patchtrace-model`), re-exported so callers name the very types
+/// this crate's API uses.
+pub use patchtrace_model as model;
+
 pub mod accel;
 pub mod compare;
 pub mod geometry;

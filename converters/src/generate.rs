@@ -3,13 +3,13 @@
 //! Everything here is deterministic (no randomness at all), so files written
 //! from these scenes are byte-identical from run to run.
 //!
-//! Conventions: patches follow [`crate::data`] (Euclidean `[x, y, z, w]`,
+//! Conventions: patches follow [`patchtrace_model::PatchData`] (Euclidean `[x, y, z, w]`,
 //! control point `(i, j)` at `j * (n + 1) + i`) and are oriented so that
 //! ∂P/∂u × ∂P/∂v points outward. Scenes are y-up (glTF) in metre-ish units,
 //! with a floor at y = 0; Newell's z-up teapot is turned y-up by its object
 //! transform.
 
-use crate::data::{
+use patchtrace_model::{
     CameraData, LightData, LightKind, MaterialData, MeshData, NurbsData, ObjectData, PatchData,
     SceneData, SurfaceData, IDENTITY,
 };

@@ -1,16 +1,22 @@
 //! Format converters and scene generators for patchtrace.
 //!
 //! This crate turns foreign data (Newell's teaset format) and procedural
-//! descriptions (the paper's test scenes) into *plain patch data*: the types in
-//! [`data`]. It depends on nothing of the renderer, so the renderer crate can
-//! depend on it and write the data out as `.bpt` or glTF.
+//! descriptions (the paper's test scenes) into plain scene data, the types of
+//! the `patchtrace-model` crate. It depends on nothing of the renderer, so the
+//! renderer crate can depend on it and write the data out as `.bpt` or glTF.
 #![deny(missing_docs)]
 
-pub mod data;
 pub mod generate;
 pub mod newell;
 
-pub use data::{
+/// The model's types under their old paths, until the tests name the model
+/// crate (temporary: removed with the tests' imports).
+#[doc(hidden)]
+pub mod data {
+    pub use patchtrace_model::*;
+}
+#[doc(hidden)]
+pub use patchtrace_model::{
     CameraData, LightData, LightKind, MaterialData, MeshData, NurbsData, ObjectData, PatchData,
     SceneData, SurfaceData,
 };

@@ -17,7 +17,7 @@
 //! count, so a file that claims 10¹² patches but holds three lines fails with
 //! a "truncated" error instead of exhausting memory.
 
-use crate::data::PatchData;
+use patchtrace_model::PatchData;
 
 /// Longest token quoted verbatim in an error message (longer ones are cut).
 const MAX_QUOTED: usize = 40;

@@ -3,7 +3,8 @@
 
 use anyhow::{bail, Context, Result};
 use patchtrace::scene::{read_bpt, scene_data_from_surfaces, write_bpt, write_gltf, Z_UP_TO_Y_UP};
-use patchtrace_converters::{data::IDENTITY, generate, newell, PatchData, SurfaceData};
+use patchtrace_converters::{generate, newell};
+use patchtrace_model::{PatchData, SurfaceData, IDENTITY};
 use std::path::{Path, PathBuf};
 
 /// What to convert.

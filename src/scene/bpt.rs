@@ -24,7 +24,7 @@ use super::atomic::write_atomically;
 use super::build::surface_pieces;
 use super::error::{LoadError, LoadErrorKind, WriteError};
 use crate::surface::{SurfaceError, MAX_DEGREE};
-use patchtrace_converters::{NurbsData, PatchData, SurfaceData};
+use patchtrace_model::{NurbsData, PatchData, SurfaceData};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -35,7 +35,7 @@ const MAX_QUOTED: usize = 40;
 ///
 /// ```
 /// use patchtrace::scene::parse_bpt;
-/// use patchtrace_converters::SurfaceData;
+/// use patchtrace_model::SurfaceData;
 /// let text = "1  # one bilinear patch\n1 1\n0 0 0\n1 0 0\n0 1 0\n1 1 0 2\n";
 /// let s = parse_bpt(text, "square.bpt").unwrap();
 /// let SurfaceData::Bezier(p) = &s[0] else { panic!() };
@@ -356,7 +356,7 @@ fn number(s: &str) -> Result<f64, LoadErrorKind> {
 ///
 /// ```
 /// use patchtrace::scene::{bpt_to_string, parse_bpt};
-/// use patchtrace_converters::{PatchData, SurfaceData};
+/// use patchtrace_model::{PatchData, SurfaceData};
 /// let s = vec![SurfaceData::Bezier(PatchData {
 ///     degree: (1, 1),
 ///     points: vec![[0.0, 0.0, 0.0, 1.0], [1.0, 0.0, 0.0, 1.0],

@@ -6,7 +6,7 @@
 use super::types::{Scene, ScenePatch, SurfaceInfo, SurfaceKind};
 use crate::surface::{BezierPiece, NurbsSurface, RationalBezierPatch, SurfaceError};
 use glam::DMat4;
-use patchtrace_converters::SurfaceData;
+use patchtrace_model::SurfaceData;
 
 /// A surface validated and split into Bézier pieces (object space).
 pub(crate) struct Pieces {

@@ -4,7 +4,7 @@ use super::build::SceneBuilder;
 use super::error::WriteError;
 use super::types::{Camera, Material};
 use glam::{DMat4, DVec3};
-use patchtrace_converters::{
+use patchtrace_model::{
     CameraData, LightData, LightKind, MaterialData, ObjectData, SceneData, SurfaceData,
 };
 
@@ -25,7 +25,7 @@ const FRAMING_YFOV: f64 = 0.7;
 ///
 /// ```
 /// use patchtrace::scene::{scene_data_from_surfaces, Z_UP_TO_Y_UP};
-/// use patchtrace_converters::{PatchData, SurfaceData};
+/// use patchtrace_model::{PatchData, SurfaceData};
 /// let s = SurfaceData::Bezier(PatchData {
 ///     degree: (1, 1),
 ///     points: vec![[0.0, 0.0, 0.0, 1.0], [1.0, 0.0, 0.0, 1.0], [0.0, 1.0, 0.0, 1.0], [1.0, 1.0, 0.0, 1.0]],

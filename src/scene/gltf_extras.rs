@@ -15,7 +15,7 @@
 use super::build::surface_pieces;
 use super::error::LoadErrorKind;
 use crate::surface::{SurfaceError, MAX_DEGREE};
-use patchtrace_converters::{NurbsData, PatchData, SurfaceData};
+use patchtrace_model::{NurbsData, PatchData, SurfaceData};
 use serde_json::Value;
 
 /// The extras version this reader understands.

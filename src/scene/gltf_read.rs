@@ -30,7 +30,7 @@ use super::types::{Camera, Light, LightKind, Material, TriangleMesh};
 use super::{bpt, LoadOptions, Scene};
 use glam::{DMat3, DMat4, DQuat, DVec3};
 use gltf::mesh::Mode;
-use patchtrace_converters::SurfaceData;
+use patchtrace_model::SurfaceData;
 use serde_json::Value;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};

@@ -22,7 +22,7 @@ use super::json_fmt;
 use crate::tessellate::{resolution_for_tolerance, tessellate_patch};
 use base64::Engine as _;
 use glam::{DMat4, DVec3};
-use patchtrace_converters::{
+use patchtrace_model::{
     CameraData, LightData, LightKind, MaterialData, MeshData, ObjectData, SceneData, SurfaceData,
 };
 use serde_json::{json, Map, Value};
@@ -69,7 +69,7 @@ pub fn write_gltf(path: &Path, scene: &SceneData) -> Result<(), WriteError> {
 ///
 /// ```
 /// use patchtrace::scene::gltf_to_bytes;
-/// use patchtrace_converters::{ObjectData, PatchData, SceneData, SurfaceData, MaterialData, data::IDENTITY};
+/// use patchtrace_model::{ObjectData, PatchData, SceneData, SurfaceData, MaterialData, IDENTITY};
 /// let square = SurfaceData::Bezier(PatchData {
 ///     degree: (1, 1),
 ///     points: vec![[0.0, 0.0, 0.0, 1.0], [1.0, 0.0, 0.0, 1.0], [0.0, 1.0, 0.0, 1.0], [1.0, 1.0, 0.0, 1.0]],
@@ -218,7 +218,7 @@ impl Writer {
         }
         let mut node = Map::new();
         put_name(&mut node, &o.name);
-        if o.transform != patchtrace_converters::data::IDENTITY {
+        if o.transform != patchtrace_model::IDENTITY {
             node.insert("matrix".into(), nums(&o.transform));
         }
         if !o.surfaces.is_empty() {

@@ -324,7 +324,7 @@ mod tests {
     use crate::scene::{load_scene, LoadOptions, Material, ScenePatch, SurfaceInfo, SurfaceKind};
     use crate::surface::RationalBezierPatch;
     use patchtrace_converters::generate::{sphere_patches, torus_patches};
-    use patchtrace_converters::PatchData;
+    use patchtrace_model::PatchData;
     use std::collections::HashMap;
 
     fn scene_of(patches: Vec<PatchData>) -> Scene {

@@ -1,4 +1,5 @@
-//! Plain scene data: what converters and generators produce.
+//! The plain scene types: what converters and generators produce and what the
+//! renderer's writers take and its patch-file reader gives.
 //!
 //! Coordinates are Euclidean (`[x, y, z, w]` means the point `(x, y, z)` with
 //! weight `w`, *not* premultiplied), in the same order as the patch file format:
