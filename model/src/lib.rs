@@ -4,8 +4,11 @@
 //! objects, triangle meshes, a camera and punctual lights: what the format
 //! converters and scene generators (crate `patchtrace-converters`) produce,
 //! what the renderer (crate `patchtrace`) writes as a patch file or glTF and
-//! reads back from a patch file. The types carry no invariants of their own;
-//! they are plain data, with public fields.
+//! reads back from a patch file. The types are plain data with public fields;
+//! what makes a surface valid is defined once, in [`check`], and the
+//! `validate` methods ([`SurfaceData::validate`]) apply it without building
+//! or splitting anything. The renderer's surface constructors use the same
+//! checks, so data that validates builds.
 //!
 //! ```
 //! use patchtrace_model::{ObjectData, PatchData, SceneData, SurfaceData, IDENTITY};
@@ -25,11 +28,14 @@
 //!     ..SceneData::default()
 //! };
 //! assert_eq!(scene.objects[0].surfaces.len(), 1);
+//! assert_eq!(scene.objects[0].surfaces[0].validate(), Ok(()));
 //! ```
 #![deny(missing_docs)]
 
+pub mod check;
 mod data;
 
+pub use check::{SurfaceError, MAX_DEGREE};
 pub use data::{
     CameraData, LightData, LightKind, MaterialData, MeshData, NurbsData, ObjectData, PatchData,
     SceneData, SurfaceData, IDENTITY,

@@ -5,8 +5,7 @@
 
 use glam::DVec4;
 
-/// Highest supported degree in either parameter direction.
-pub const MAX_DEGREE: usize = 15;
+pub use patchtrace_model::MAX_DEGREE;
 
 /// `MAX_DEGREE + 1`: the size of a basis array.
 pub const MAX_ORDER: usize = MAX_DEGREE + 1;

@@ -1,9 +1,10 @@
 //! Rational tensor-product Bézier patches.
 
-use super::bernstein::{restrict_strided, split_strided, BernsteinBasis, MAX_DEGREE, MAX_ORDER};
+use super::bernstein::{restrict_strided, split_strided, BernsteinBasis, MAX_ORDER};
 use super::SurfaceError;
 use crate::geometry::Aabb;
 use glam::{DVec3, DVec4};
+use patchtrace_model::check;
 
 /// A rational tensor-product Bézier patch of degree `(n, m)`, `1 ≤ n, m ≤ 15`.
 ///
@@ -77,8 +78,8 @@ impl RationalBezierPatch {
         degree_v: usize,
         homogeneous: Vec<DVec4>,
     ) -> Result<Self, SurfaceError> {
-        check_degree(degree_u)?;
-        check_degree(degree_v)?;
+        check::degree(degree_u)?;
+        check::degree(degree_v)?;
         let want = (degree_u + 1) * (degree_v + 1);
         if homogeneous.len() != want {
             return Err(SurfaceError::PointCount {
@@ -554,12 +555,4 @@ fn tensor_sums<const OU: usize, const OV: usize, const L: usize>(
         }
     }
     (h, hu, hv)
-}
-
-fn check_degree(d: usize) -> Result<(), SurfaceError> {
-    if (1..=MAX_DEGREE).contains(&d) {
-        Ok(())
-    } else {
-        Err(SurfaceError::Degree { degree: d })
-    }
 }

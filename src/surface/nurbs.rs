@@ -1,8 +1,8 @@
 //! NURBS surfaces and their exact split into rational Bézier pieces.
 
-use super::bernstein::MAX_DEGREE;
 use super::{RationalBezierPatch, SurfaceError};
 use glam::DVec4;
+use patchtrace_model::check;
 
 /// A NURBS surface of degree `(p, q)` over `count = (nu, nv)` control points.
 ///
@@ -50,13 +50,10 @@ impl NurbsSurface {
     ) -> Result<Self, SurfaceError> {
         let (p, q) = degree;
         let (nu, nv) = count;
-        for d in [p, q] {
-            if !(1..=MAX_DEGREE).contains(&d) {
-                return Err(SurfaceError::Degree { degree: d });
-            }
-        }
-        check_knots("u", &knots_u, p, nu)?;
-        check_knots("v", &knots_v, q, nv)?;
+        check::degree(p)?;
+        check::degree(q)?;
+        check::knots("u", &knots_u, p, nu)?;
+        check::knots("v", &knots_v, q, nv)?;
         let want = nu.checked_mul(nv).unwrap_or(usize::MAX);
         if homogeneous.len() != want {
             return Err(SurfaceError::PointCount {
@@ -185,44 +182,6 @@ impl NurbsSurface {
         self.count = (grid.nu, grid.nv);
         self.pts = grid.pts;
     }
-}
-
-fn check_knots(dir: &'static str, k: &[f64], deg: usize, n: usize) -> Result<(), SurfaceError> {
-    let err = |what: String| Err(SurfaceError::Knots { dir, what });
-    if n < deg + 1 {
-        return err(format!(
-            "{n} control points is too few for degree {deg} (need at least {})",
-            deg + 1
-        ));
-    }
-    if k.len() != n + deg + 1 {
-        return err(format!(
-            "has {} knots; {n} control points of degree {deg} need {}",
-            k.len(),
-            n + deg + 1
-        ));
-    }
-    if let Some(i) = k.iter().position(|x| !x.is_finite()) {
-        return err(format!("knot {i} is not finite"));
-    }
-    if let Some(i) = (1..k.len()).find(|&i| k[i] < k[i - 1]) {
-        return err(format!("decreases at knot {i} ({} < {})", k[i], k[i - 1]));
-    }
-    let mut run = 1;
-    for i in 1..k.len() {
-        run = if k[i] == k[i - 1] { run + 1 } else { 1 };
-        if run > deg + 1 {
-            return err(format!(
-                "knot {} has multiplicity above degree + 1 = {}",
-                k[i],
-                deg + 1
-            ));
-        }
-    }
-    if !(k[deg] < k[n]) {
-        return err(format!("the domain [{}, {}] is empty", k[deg], k[n]));
-    }
-    Ok(())
 }
 
 /// Control points of a surface as rows of `nu` points, one row per v index;
