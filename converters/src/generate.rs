@@ -9,9 +9,10 @@
 //! with a floor at y = 0; Newell's z-up teapot is turned y-up by its object
 //! transform.
 
+use glam::{DMat4, DVec3};
 use patchtrace_model::{
     CameraData, LightData, LightKind, MaterialData, MeshData, NurbsData, ObjectData, PatchData,
-    SceneData, SurfaceData, IDENTITY,
+    SceneData, SurfaceData, Z_UP_TO_Y_UP,
 };
 use std::f64::consts::FRAC_1_SQRT_2;
 
@@ -154,67 +155,11 @@ pub fn flat_patch(origin: [f64; 3], edge_u: [f64; 3], edge_v: [f64; 3]) -> Patch
 }
 
 // ---------------------------------------------------------------------------
-// Column-major 4×4 transforms (element (row, col) at col * 4 + row)
+// Transforms (glam's column-major f64 matrices)
 // ---------------------------------------------------------------------------
 
-/// Turns Newell's z-up data y-up: (x, y, z) → (x, z, -y), a rotation of -90°
-/// about x, written exactly (no cos(π/2) rounding).
-const Z_UP_TO_Y_UP: [f64; 16] = [
-    1.0, 0.0, 0.0, 0.0, // image of x
-    0.0, 0.0, -1.0, 0.0, // image of y
-    0.0, 1.0, 0.0, 0.0, // image of z
-    0.0, 0.0, 0.0, 1.0,
-];
-
-fn mat_mul(a: &[f64; 16], b: &[f64; 16]) -> [f64; 16] {
-    let mut m = [0.0; 16];
-    for col in 0..4 {
-        for row in 0..4 {
-            m[col * 4 + row] = (0..4).map(|k| a[k * 4 + row] * b[col * 4 + k]).sum();
-        }
-    }
-    m
-}
-
-/// Product of transforms, applied right to left (the last one first).
-fn compose(ms: &[[f64; 16]]) -> [f64; 16] {
-    ms.iter().fold(IDENTITY, |acc, m| mat_mul(&acc, m))
-}
-
-fn translation(t: [f64; 3]) -> [f64; 16] {
-    let mut m = IDENTITY;
-    m[12] = t[0];
-    m[13] = t[1];
-    m[14] = t[2];
-    m
-}
-
-fn scaling(s: f64) -> [f64; 16] {
-    let mut m = IDENTITY;
-    m[0] = s;
-    m[5] = s;
-    m[10] = s;
-    m
-}
-
-/// Rotation about +y by `angle` radians (right-handed: z turns towards x).
-fn rotation_y(angle: f64) -> [f64; 16] {
-    let (s, c) = angle.sin_cos();
-    [
-        c, 0.0, -s, 0.0, //
-        0.0, 1.0, 0.0, 0.0, //
-        s, 0.0, c, 0.0, //
-        0.0, 0.0, 0.0, 1.0,
-    ]
-}
-
-fn transform_point(m: &[f64; 16], p: [f64; 3]) -> [f64; 3] {
-    let mut out = [0.0; 3];
-    for (row, o) in out.iter_mut().enumerate() {
-        *o = m[row] * p[0] + m[4 + row] * p[1] + m[8 + row] * p[2] + m[12 + row];
-    }
-    out
-}
+/// Turns Newell's z-up data y-up: (x, y, z) → (x, z, −y).
+const Z_UP: DMat4 = DMat4::from_cols_array(&Z_UP_TO_Y_UP);
 
 // ---------------------------------------------------------------------------
 // Scene building blocks
@@ -228,101 +173,6 @@ const TEAPOT_SCALE: f64 = 0.25;
 /// tangent (or inside another) after rounding.
 const GAP: f64 = 0.002;
 
-fn camera(eye: [f64; 3], target: [f64; 3], yfov: f64, aspect: f64) -> CameraData {
-    CameraData {
-        eye,
-        target,
-        up: [0.0, 1.0, 0.0],
-        yfov,
-        aspect,
-    }
-}
-
-/// A camera looking at `target` from the direction `towards_eye` (unit), just
-/// far enough for all `points` to be in view with `margin` (> 1) to spare.
-///
-/// A point at offset q from the target, at depth `d − q·e` from an eye at
-/// distance d, is in view iff |q·right| ≤ tan(hfov/2)·depth and
-/// |q·up| ≤ tan(yfov/2)·depth; this takes the smallest d meeting both for
-/// every point (non-finite points are ignored). Fitting control points frames
-/// the surfaces too: they lie in the points' convex hull and the view frustum
-/// is convex.
-fn fit_camera(
-    points: &[[f64; 3]],
-    target: [f64; 3],
-    towards_eye: [f64; 3],
-    yfov: f64,
-    aspect: f64,
-    margin: f64,
-) -> CameraData {
-    let e = towards_eye;
-    // right = (−e) × up, up' = right × (−e), for up = +y.
-    let right = {
-        let r = [e[2], 0.0, -e[0]];
-        let l = (r[0] * r[0] + r[2] * r[2]).sqrt().max(1e-12);
-        [r[0] / l, 0.0, r[2] / l]
-    };
-    let up = [
-        -(right[1] * e[2] - right[2] * e[1]),
-        -(right[2] * e[0] - right[0] * e[2]),
-        -(right[0] * e[1] - right[1] * e[0]),
-    ];
-    let ty = (0.5 * yfov).tan();
-    let tx = ty * aspect;
-    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-    let mut target = target;
-    let mut dist: f64 = 1e-3;
-    // Fit the distance, then slide the target sideways to centre the image of
-    // the points (perspective makes it lopsided) and fit again.
-    for round in 0..4 {
-        dist = 1e-3;
-        for &p in points {
-            let q = [p[0] - target[0], p[1] - target[1], p[2] - target[2]];
-            let need = dot(q, e) + margin * (dot(q, right).abs() / tx).max(dot(q, up).abs() / ty);
-            if need.is_finite() {
-                dist = dist.max(need);
-            }
-        }
-        if round == 3 {
-            break;
-        }
-        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-        for &p in points {
-            let q = [p[0] - target[0], p[1] - target[1], p[2] - target[2]];
-            let depth = dist - dot(q, e);
-            let image = [dot(q, right) / depth, dot(q, up) / depth];
-            if image.iter().all(|c| c.is_finite()) {
-                for k in 0..2 {
-                    lo[k] = lo[k].min(image[k]);
-                    hi[k] = hi[k].max(image[k]);
-                }
-            }
-        }
-        if lo[0] > hi[0] {
-            break;
-        }
-        // Image offsets at the target's depth are world offsets times 1/dist.
-        let (sx, sy) = (0.5 * (lo[0] + hi[0]) * dist, 0.5 * (lo[1] + hi[1]) * dist);
-        for k in 0..3 {
-            target[k] += sx * right[k] + sy * up[k];
-        }
-    }
-    camera(
-        [
-            target[0] + dist * e[0],
-            target[1] + dist * e[1],
-            target[2] + dist * e[2],
-        ],
-        target,
-        yfov,
-        aspect,
-    )
-}
-
-fn distance(a: [f64; 3], b: [f64; 3]) -> f64 {
-    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
-}
-
 /// A white point light giving an illuminance of about 2 lux at `aim`
 /// (intensity = 2 × distance², in candela), times `strength`.
 fn point_light(name: &str, position: [f64; 3], aim: [f64; 3], strength: f64) -> LightData {
@@ -330,7 +180,11 @@ fn point_light(name: &str, position: [f64; 3], aim: [f64; 3], strength: f64) -> 
         name: name.to_string(),
         kind: LightKind::Point { position },
         color: [1.0, 1.0, 1.0],
-        intensity: 2.0 * strength * distance(position, aim).powi(2),
+        intensity: 2.0
+            * strength
+            * DVec3::from_array(position)
+                .distance(DVec3::from_array(aim))
+                .powi(2),
     }
 }
 
@@ -355,25 +209,23 @@ fn bezier_object(
     name: &str,
     patches: Vec<PatchData>,
     material: usize,
-    transform: [f64; 16],
+    transform: DMat4,
 ) -> ObjectData {
     ObjectData {
         name: name.to_string(),
         surfaces: patches.into_iter().map(SurfaceData::Bezier).collect(),
         material,
-        transform,
+        transform: transform.to_cols_array(),
     }
 }
 
 /// The teapot transform: z-up data scaled by [`TEAPOT_SCALE`], turned y-up,
 /// turned by `yaw` about the vertical and its base (data z = 0) put at `base`.
-fn teapot_transform(base: [f64; 3], yaw: f64) -> [f64; 16] {
-    compose(&[
-        translation(base),
-        rotation_y(yaw),
-        scaling(TEAPOT_SCALE),
-        Z_UP_TO_Y_UP,
-    ])
+fn teapot_transform(base: [f64; 3], yaw: f64) -> DMat4 {
+    DMat4::from_translation(DVec3::from_array(base))
+        * DMat4::from_rotation_y(yaw)
+        * DMat4::from_scale(DVec3::splat(TEAPOT_SCALE))
+        * Z_UP
 }
 
 /// Glazed ceramic for the teapots.
@@ -400,7 +252,7 @@ struct Ring {
     /// World position of the torus centre.
     centre: [f64; 3],
     /// Rotation taking the object's z axis to the ring's axis.
-    rotation: [f64; 16],
+    rotation: DMat4,
     material: usize,
 }
 
@@ -411,7 +263,7 @@ impl Ring {
             major,
             minor,
             centre: [x, y + minor + GAP, z],
-            rotation: Z_UP_TO_Y_UP,
+            rotation: Z_UP,
             material,
         }
     }
@@ -423,13 +275,13 @@ impl Ring {
             major,
             minor,
             centre: [x, major + minor + GAP, z],
-            rotation: rotation_y(yaw),
+            rotation: DMat4::from_rotation_y(yaw),
             material,
         }
     }
 
-    fn transform(&self) -> [f64; 16] {
-        mat_mul(&translation(self.centre), &self.rotation)
+    fn transform(&self) -> DMat4 {
+        DMat4::from_translation(DVec3::from_array(self.centre)) * self.rotation
     }
 
     fn object(&self, name: &str) -> ObjectData {
@@ -476,7 +328,7 @@ fn chain(
                     major: big,
                     minor: r,
                     centre: [x, flat_y, z],
-                    rotation: mat_mul(&rotation_y(yaw), &Z_UP_TO_Y_UP),
+                    rotation: DMat4::from_rotation_y(yaw) * Z_UP,
                     material: materials[0],
                 }
             }
@@ -517,9 +369,9 @@ fn tower(majors: &[f64], minor: f64, x: f64, z: f64, materials: &[usize]) -> Vec
 fn gimbal(majors: [f64; 3], minor: f64, x: f64, z: f64, yaw: f64, material: usize) -> Vec<Ring> {
     let centre = [x, majors[0] + minor + GAP, z];
     let rotations = [
-        rotation_y(yaw),                              // vertical
-        rotation_y(yaw + 0.5 * std::f64::consts::PI), // vertical, perpendicular
-        mat_mul(&rotation_y(yaw), &Z_UP_TO_Y_UP),     // horizontal
+        DMat4::from_rotation_y(yaw),                              // vertical
+        DMat4::from_rotation_y(yaw + 0.5 * std::f64::consts::PI), // vertical, perpendicular
+        DMat4::from_rotation_y(yaw) * Z_UP,                       // horizontal
     ];
     majors
         .iter()
@@ -600,11 +452,13 @@ fn rings_layout() -> Vec<Ring> {
 /// Axis-aligned bounds of the transformed control points (the convex hull
 /// property makes them bounds of the surfaces); `None` if there are no finite
 /// points.
-fn world_bounds(patches: &[PatchData], transform: &[f64; 16]) -> Option<([f64; 3], [f64; 3])> {
+fn world_bounds(patches: &[PatchData], transform: &DMat4) -> Option<([f64; 3], [f64; 3])> {
     let mut lo = [f64::INFINITY; 3];
     let mut hi = [f64::NEG_INFINITY; 3];
     for q in patches.iter().flat_map(|p| &p.points) {
-        let p = transform_point(transform, [q[0], q[1], q[2]]);
+        let p = transform
+            .transform_point3(DVec3::new(q[0], q[1], q[2]))
+            .to_array();
         if p.iter().all(|c| c.is_finite()) {
             for k in 0..3 {
                 lo[k] = lo[k].min(p[k]);
@@ -629,24 +483,31 @@ pub fn teapot_scene(patches: Vec<PatchData>) -> SceneData {
     let (lo, hi) = world_bounds(&patches, &unplaced).unwrap_or(([-1.0; 3], [1.0; 3]));
     // Centre the footprint on the origin and stand the lowest point on y = 0.
     let shift = [-0.5 * (lo[0] + hi[0]), -lo[1], -0.5 * (lo[2] + hi[2])];
-    let transform = mat_mul(&translation(shift), &unplaced);
+    let transform = DMat4::from_translation(DVec3::from_array(shift)) * unplaced;
     let size = [hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]];
     let radius = 0.5 * (size[0].powi(2) + size[1].powi(2) + size[2].powi(2)).sqrt();
     let centre = [0.0, 0.5 * size[1], 0.0];
 
     let yfov: f64 = 0.6;
     let (azimuth, elevation) = (35f64.to_radians(), 25f64.to_radians());
-    let towards_eye = [
+    let towards_eye = DVec3::new(
         -azimuth.sin() * elevation.cos(),
         elevation.sin(),
         azimuth.cos() * elevation.cos(),
-    ];
-    let placed: Vec<[f64; 3]> = patches
+    );
+    let placed: Vec<DVec3> = patches
         .iter()
         .flat_map(|p| &p.points)
-        .map(|q| transform_point(&transform, [q[0], q[1], q[2]]))
+        .map(|q| transform.transform_point3(DVec3::new(q[0], q[1], q[2])))
         .collect();
-    let view = fit_camera(&placed, centre, towards_eye, yfov, 1.0, 1.1);
+    let view = CameraData::fit(
+        &placed,
+        DVec3::from_array(centre),
+        towards_eye,
+        yfov,
+        1.0,
+        1.1,
+    );
     let key = [
         centre[0] + 1.2 * radius,
         centre[1] + 2.5 * radius,
@@ -701,7 +562,12 @@ pub fn rings_scene() -> SceneData {
             MaterialData::diffuse("red lacquer", [0.6, 0.05, 0.04], 0.2),
             MaterialData::diffuse("blue lacquer", [0.05, 0.12, 0.5], 0.2),
         ],
-        camera: Some(camera([0.3, 1.9, 3.1], [0.0, 0.15, -0.05], 0.6, 4.0 / 3.0)),
+        camera: Some(CameraData::y_up(
+            [0.3, 1.9, 3.1],
+            [0.0, 0.15, -0.05],
+            0.6,
+            4.0 / 3.0,
+        )),
         lights: vec![
             point_light("key", [1.6, 3.0, 2.2], target, 1.0),
             point_light("fill", [-2.6, 2.0, 1.2], target, 0.5),
@@ -736,7 +602,7 @@ pub fn mirrors_scene(teapot: Vec<PatchData>) -> SceneData {
                 [0.0, height, 0.0],
             )],
             MIRROR,
-            IDENTITY,
+            DMat4::IDENTITY,
         ),
         // Plane z = wall, front +z: edge_u = +x, edge_v = +y, x × y = +z.
         bezier_object(
@@ -747,7 +613,7 @@ pub fn mirrors_scene(teapot: Vec<PatchData>) -> SceneData {
                 [0.0, height, 0.0],
             )],
             MIRROR,
-            IDENTITY,
+            DMat4::IDENTITY,
         ),
         bezier_object(
             "teapot",
@@ -780,7 +646,12 @@ pub fn mirrors_scene(teapot: Vec<PatchData>) -> SceneData {
             silver(),
             copper(),
         ],
-        camera: Some(camera([2.9, 1.9, 3.1], [-0.25, 0.35, -0.3], 0.6, 4.0 / 3.0)),
+        camera: Some(CameraData::y_up(
+            [2.9, 1.9, 3.1],
+            [-0.25, 0.35, -0.3],
+            0.6,
+            4.0 / 3.0,
+        )),
         lights: vec![
             point_light("key", [1.8, 2.8, 1.2], target, 1.0),
             point_light("fill", [-0.3, 2.2, 2.6], target, 0.5),
@@ -856,7 +727,9 @@ pub fn gallery_scene(teapot: Vec<PatchData>) -> SceneData {
                 name: format!("mirror{}", row * 7 + col),
                 surfaces: vec![SurfaceData::Nurbs(panel.clone())],
                 material: MIRROR,
-                transform: mat_mul(&translation(base), &rotation_y(-alpha)),
+                transform: (DMat4::from_translation(DVec3::from_array(base))
+                    * DMat4::from_rotation_y(-alpha))
+                .to_cols_array(),
             });
         }
     }
@@ -871,7 +744,7 @@ pub fn gallery_scene(teapot: Vec<PatchData>) -> SceneData {
         "glass sphere",
         sphere_patches(sphere_radius),
         GLASS,
-        translation([-0.95, sphere_radius + GAP, 0.35]),
+        DMat4::from_translation(DVec3::new(-0.95, sphere_radius + GAP, 0.35)),
     ));
     let rings = [
         Ring::standing(0.2, 0.035, 0.95, 0.4, -0.5, GOLD),
@@ -897,7 +770,12 @@ pub fn gallery_scene(teapot: Vec<PatchData>) -> SceneData {
             silver(),
             copper(),
         ],
-        camera: Some(camera([0.0, 1.6, 3.9], [0.0, 0.55, -0.6], 0.6, 4.0 / 3.0)),
+        camera: Some(CameraData::y_up(
+            [0.0, 1.6, 3.9],
+            [0.0, 0.55, -0.6],
+            0.6,
+            4.0 / 3.0,
+        )),
         lights: vec![
             point_light("key", [1.2, 2.7, 2.3], target, 1.0),
             point_light("fill", [-1.8, 2.0, 1.6], target, 0.5),
@@ -998,6 +876,9 @@ mod tests {
         }
     }
 
+    fn distance(a: [f64; 3], b: [f64; 3]) -> f64 {
+        ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+    }
     fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
         [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
     }
@@ -1222,11 +1103,14 @@ mod tests {
     #[test]
     fn z_up_to_y_up_is_the_stated_rotation() {
         assert_eq!(apply(&Z_UP_TO_Y_UP, [1.0, 2.0, 3.0]), [1.0, 3.0, -2.0]);
-        let m = teapot_transform([1.0, 0.0, 0.0], 0.0);
+        let m = teapot_transform([1.0, 0.0, 0.0], 0.0).to_cols_array();
         let q = apply(&m, [4.0, 0.0, 8.0]);
         assert!(norm(sub(q, [2.0, 2.0, 0.0])) < 1e-12);
         // A quarter turn about y takes +x to -z.
-        let q = apply(&rotation_y(0.5 * PI), [1.0, 0.0, 0.0]);
+        let q = apply(
+            &DMat4::from_rotation_y(0.5 * PI).to_cols_array(),
+            [1.0, 0.0, 0.0],
+        );
         assert!(norm(sub(q, [0.0, 0.0, -1.0])) < 1e-12);
     }
 
@@ -1404,7 +1288,7 @@ mod tests {
 
     /// World points of a ring's tube centre circle.
     fn centre_circle(ring: &Ring, n: usize) -> Vec<[f64; 3]> {
-        let m = ring.transform();
+        let m = ring.transform().to_cols_array();
         (0..n)
             .map(|k| {
                 let t = 2.0 * PI * k as f64 / n as f64;
@@ -1422,7 +1306,7 @@ mod tests {
         assert_eq!(layout.len(), 24);
         for (o, ring) in scene.objects.iter().zip(&layout) {
             assert_eq!(o.surfaces.len(), 12);
-            assert_eq!(o.transform, ring.transform());
+            assert_eq!(o.transform, ring.transform().to_cols_array());
             // The object's surface is the ring's torus placed by the transform.
             let m = &o.transform;
             for p in samples(o, 5) {
@@ -1485,7 +1369,7 @@ mod tests {
         let links = &rings_layout()[..9];
         for pair in links.windows(2) {
             for (disc, other) in [(&pair[0], &pair[1]), (&pair[1], &pair[0])] {
-                let m = disc.transform();
+                let m = disc.transform().to_cols_array();
                 let axis = apply_dir(&m, [0.0, 0.0, 1.0]);
                 let circle = centre_circle(other, 4096);
                 let mut crossings = 0;

@@ -199,3 +199,13 @@ pub struct SceneData {
 pub const IDENTITY: [f64; 16] = [
     1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0,
 ];
+
+/// Column-major transform from z-up data (Newell's teapot) to glTF's y-up:
+/// `(x, y, z) ↦ (x, z, −y)`, a rotation by −90° about x, written exactly (no
+/// cos(π/2) rounding).
+pub const Z_UP_TO_Y_UP: [f64; 16] = [
+    1.0, 0.0, 0.0, 0.0, // image of x
+    0.0, 0.0, -1.0, 0.0, // image of y
+    0.0, 1.0, 0.0, 0.0, // image of z
+    0.0, 0.0, 0.0, 1.0,
+];

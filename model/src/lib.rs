@@ -10,6 +10,10 @@
 //! or splitting anything. The renderer's surface constructors use the same
 //! checks, so data that validates builds.
 //!
+//! Camera placement lives here too, as pure geometry ([`ViewFrame`],
+//! [`framing_eye`], [`CameraData::fit`]), so the renderer and the generators
+//! share one implementation of each.
+//!
 //! ```
 //! use patchtrace_model::{ObjectData, PatchData, SceneData, SurfaceData, IDENTITY};
 //! // The unit square in the z = 0 plane, as a bilinear patch, u fastest.
@@ -32,11 +36,13 @@
 //! ```
 #![deny(missing_docs)]
 
+mod camera;
 pub mod check;
 mod data;
 
+pub use camera::{framing_eye, ViewFrame};
 pub use check::{SurfaceError, MAX_DEGREE};
 pub use data::{
     CameraData, LightData, LightKind, MaterialData, MeshData, NurbsData, ObjectData, PatchData,
-    SceneData, SurfaceData, IDENTITY,
+    SceneData, SurfaceData, IDENTITY, Z_UP_TO_Y_UP,
 };

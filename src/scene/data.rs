@@ -8,11 +8,7 @@ use patchtrace_model::{
     CameraData, LightData, LightKind, MaterialData, ObjectData, SceneData, SurfaceData,
 };
 
-/// Column-major transform from z-up data (Newell's teapot) to glTF's y-up:
-/// `(x, y, z) ↦ (x, z, −y)`, a rotation by −90° about x.
-pub const Z_UP_TO_Y_UP: [f64; 16] = [
-    1.0, 0.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0,
-];
+pub use patchtrace_model::Z_UP_TO_Y_UP;
 
 /// Vertical field of view of the framing camera, radians.
 const FRAMING_YFOV: f64 = 0.7;

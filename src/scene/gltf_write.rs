@@ -24,6 +24,7 @@ use base64::Engine as _;
 use glam::{DMat4, DVec3};
 use patchtrace_model::{
     CameraData, LightData, LightKind, MaterialData, MeshData, ObjectData, SceneData, SurfaceData,
+    ViewFrame,
 };
 use serde_json::{json, Map, Value};
 use std::collections::BTreeSet;
@@ -381,16 +382,12 @@ impl Writer {
                 "camera: eye and target coincide".into(),
             ));
         }
-        let mut r = f.cross(up).normalize_or_zero();
-        if r == DVec3::ZERO {
-            r = f.any_orthonormal_vector();
-        }
-        let u = r.cross(f);
+        let v = ViewFrame::new(f, up);
         // glTF cameras look down their local −Z with +Y up.
         let m = DMat4::from_cols(
-            r.extend(0.0),
-            u.extend(0.0),
-            (-f).extend(0.0),
+            v.right.extend(0.0),
+            v.up.extend(0.0),
+            (-v.forward).extend(0.0),
             eye.extend(1.0),
         );
         // A near plane small against the scene, rounded to a power of ten.

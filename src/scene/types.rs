@@ -3,6 +3,7 @@
 use crate::geometry::Aabb;
 use crate::surface::RationalBezierPatch;
 use glam::DVec3;
+use patchtrace_model::{framing_eye, ViewFrame};
 
 /// Whether an input surface was a single Bézier patch or a NURBS surface.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -127,31 +128,26 @@ impl Camera {
     /// A camera at `eye` looking at `target`.
     ///
     /// `up` need not be orthogonal to the view direction; it must not be
-    /// parallel to it (then another up is chosen).
+    /// parallel to it (then another up is chosen: [`ViewFrame::new`]). `eye`
+    /// and `target` must differ.
     pub fn look_at(eye: DVec3, target: DVec3, up: DVec3, yfov: f64) -> Self {
-        let forward = (target - eye).normalize();
-        let mut right = forward.cross(up);
-        if right.length_squared() < 1e-20 {
-            right = forward.any_orthonormal_vector();
-        }
-        let right = right.normalize();
+        let frame = ViewFrame::new((target - eye).normalize(), up);
         Camera {
             position: eye,
-            forward,
-            up: right.cross(forward),
+            forward: frame.forward,
+            up: frame.up,
             yfov,
             aspect: None,
         }
     }
 
     /// A camera that frames `bounds` from the front-left-above, the whole box
-    /// in view, with y up (glTF convention).
+    /// (its circumscribed ball) in view, with y up (glTF convention):
+    /// [`framing_eye`] looking at the box's centre.
     pub fn framing(bounds: &Aabb, yfov: f64) -> Self {
         let c = bounds.center();
-        let r = (0.5 * bounds.diagonal()).max(f64::MIN_POSITIVE);
-        let dir = DVec3::new(-0.55, 0.45, 1.0).normalize();
-        let dist = r / (0.5 * yfov).sin() * 1.05;
-        Self::look_at(c + dist * dir, c, DVec3::Y, yfov)
+        let eye = framing_eye(c, 0.5 * bounds.diagonal(), yfov);
+        Self::look_at(eye, c, DVec3::Y, yfov)
     }
 
     /// Unit direction of the ray through image-plane point `(x, y)` in
