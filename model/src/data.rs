@@ -141,28 +141,33 @@ pub struct CameraData {
     pub aspect: f64,
 }
 
-/// The kind of a punctual light (KHR_lights_punctual).
+/// Where and how a punctual light shines (KHR_lights_punctual), in world
+/// space: the one type for the data written ([`LightData::kind`]) and the
+/// renderer's scene read back (`patchtrace::scene::Light::kind`).
+///
+/// Directions need not be unit in data (a writer normalises them, a reader
+/// gives unit ones); a zero direction is invalid.
 #[derive(Clone, Debug, PartialEq)]
 pub enum LightKind {
-    /// A point light at a position.
+    /// Shines from a point in every direction.
     Point {
         /// World position.
         position: [f64; 3],
     },
-    /// A directional light shining along a direction.
+    /// Parallel light from infinitely far away.
     Directional {
         /// Direction the light travels in.
         direction: [f64; 3],
     },
-    /// A spot light.
+    /// A point light restricted to a cone.
     Spot {
         /// World position.
         position: [f64; 3],
-        /// Direction the light travels in.
+        /// Direction of the cone's axis, the way the light travels.
         direction: [f64; 3],
-        /// Inner cone angle, radians.
+        /// Full intensity inside this angle from the axis (radians).
         inner_cone: f64,
-        /// Outer cone angle, radians.
+        /// No light outside this angle from the axis (radians).
         outer_cone: f64,
     },
 }

@@ -185,9 +185,9 @@ fn summary(name: &str, s: &Scene) -> String {
     let _ = writeln!(o, "lights: {}", s.lights.len());
     for (k, l) in s.lights.iter().enumerate() {
         let place = match &l.kind {
-            LightKind::Point { position } => format!("point at {}", v3(*position)),
+            LightKind::Point { position } => format!("point at {}", v3(from(position))),
             LightKind::Directional { direction } => {
-                format!("directional towards {}", v3(*direction))
+                format!("directional towards {}", v3(from(direction)))
             }
             LightKind::Spot {
                 position,
@@ -196,8 +196,8 @@ fn summary(name: &str, s: &Scene) -> String {
                 outer_cone,
             } => format!(
                 "spot at {} towards {} cone {}..{} rad",
-                v3(*position),
-                v3(*direction),
+                v3(from(position)),
+                v3(from(direction)),
                 g(*inner_cone),
                 g(*outer_cone)
             ),
@@ -247,6 +247,10 @@ fn g(x: f64) -> String {
     } else {
         s
     }
+}
+
+fn from(a: &[f64; 3]) -> glam::DVec3 {
+    glam::DVec3::from_array(*a)
 }
 
 fn v3(v: glam::DVec3) -> String {

@@ -35,14 +35,15 @@ pub fn sample_light(light: &Light, p: DVec3) -> Option<LightSample> {
     let power = light.color.max(DVec3::ZERO) * light.intensity;
     let (wi, position, irradiance) = match &light.kind {
         LightKind::Directional { direction } => {
-            let wi = (-*direction).try_normalize()?;
+            let wi = (-DVec3::from_array(*direction)).try_normalize()?;
             (wi, None, power)
         }
         LightKind::Point { position } => {
-            let to = *position - p;
+            let position = DVec3::from_array(*position);
+            let to = position - p;
             let r2 = to.length_squared();
             let wi = to.try_normalize()?;
-            (wi, Some(*position), power / r2)
+            (wi, Some(position), power / r2)
         }
         LightKind::Spot {
             position,
@@ -50,15 +51,16 @@ pub fn sample_light(light: &Light, p: DVec3) -> Option<LightSample> {
             inner_cone,
             outer_cone,
         } => {
-            let to = *position - p;
+            let position = DVec3::from_array(*position);
+            let to = position - p;
             let r2 = to.length_squared();
             let wi = to.try_normalize()?;
-            let axis = direction.try_normalize()?;
+            let axis = DVec3::from_array(*direction).try_normalize()?;
             let falloff = spot_falloff(axis.dot(-wi), *inner_cone, *outer_cone);
             if falloff <= 0.0 {
                 return None;
             }
-            (wi, Some(*position), power * (falloff / r2))
+            (wi, Some(position), power * (falloff / r2))
         }
     };
     irradiance.is_finite().then_some(LightSample {
@@ -80,7 +82,9 @@ pub fn headlight(camera: &Camera) -> Light {
     let direction = (-towards_light).try_normalize().unwrap_or(-DVec3::Y);
     Light {
         name: "headlight".into(),
-        kind: LightKind::Directional { direction },
+        kind: LightKind::Directional {
+            direction: direction.to_array(),
+        },
         color: DVec3::ONE,
         intensity: HEADLIGHT_LUX,
     }
@@ -111,7 +115,7 @@ mod tests {
     fn point_light_inverse_square() {
         let l = light(
             LightKind::Point {
-                position: DVec3::new(0.0, 2.0, 0.0),
+                position: [0.0, 2.0, 0.0],
             },
             8.0,
         );
@@ -126,7 +130,7 @@ mod tests {
     fn directional_and_spot() {
         let d = light(
             LightKind::Directional {
-                direction: DVec3::new(0.0, -2.0, 0.0),
+                direction: [0.0, -2.0, 0.0],
             },
             3.0,
         );
@@ -137,8 +141,8 @@ mod tests {
         );
         let spot = light(
             LightKind::Spot {
-                position: DVec3::new(0.0, 1.0, 0.0),
-                direction: -DVec3::Y,
+                position: [0.0, 1.0, 0.0],
+                direction: [0.0, -1.0, 0.0],
                 inner_cone: 0.2,
                 outer_cone: 0.4,
             },

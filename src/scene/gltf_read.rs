@@ -26,11 +26,11 @@ use super::error::{LoadError, LoadErrorKind, Location};
 use super::glb;
 use super::gltf_buffers::{self, Context};
 use super::gltf_extras::{self, ExtraSurface};
-use super::types::{Camera, Light, LightKind, Material, TriangleMesh};
+use super::types::{Camera, Light, Material, TriangleMesh};
 use super::{bpt, LoadOptions, Scene};
 use glam::{DMat3, DMat4, DQuat, DVec3};
 use gltf::mesh::Mode;
-use patchtrace_model::SurfaceData;
+use patchtrace_model::{LightKind, SurfaceData};
 use serde_json::Value;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -414,6 +414,7 @@ impl Reader<'_> {
                 "the light's transform is degenerate",
             ));
         }
+        let (position, direction) = (position.to_array(), direction.to_array());
         let kind = match kind {
             Kind::Point => LightKind::Point { position },
             Kind::Directional => LightKind::Directional { direction },

@@ -39,8 +39,11 @@ pub use bpt::{bpt_to_string, parse_bpt, read_bpt, write_bpt};
 pub use data::{scene_data_from_surfaces, Z_UP_TO_Y_UP};
 pub use error::{LoadError, LoadErrorKind, Location, WriteError};
 pub use gltf_write::{gltf_to_bytes, write_gltf};
+/// Where and how a punctual light shines: one type for the data written and
+/// the scene read ([`Light::kind`]).
+pub use patchtrace_model::LightKind;
 pub use types::{
-    Camera, Light, LightKind, Material, Scene, ScenePatch, SurfaceInfo, SurfaceKind, TriangleMesh,
+    Camera, Light, Material, Scene, ScenePatch, SurfaceInfo, SurfaceKind, TriangleMesh,
 };
 
 use std::path::Path;

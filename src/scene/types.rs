@@ -3,7 +3,7 @@
 use crate::geometry::Aabb;
 use crate::surface::RationalBezierPatch;
 use glam::DVec3;
-use patchtrace_model::{framing_eye, ViewFrame};
+use patchtrace_model::{framing_eye, LightKind, ViewFrame};
 
 /// Whether an input surface was a single Bézier patch or a NURBS surface.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -160,38 +160,13 @@ impl Camera {
     }
 }
 
-/// Where and how a punctual light shines (KHR_lights_punctual).
-#[derive(Clone, Debug, PartialEq)]
-pub enum LightKind {
-    /// Shines from a point in every direction.
-    Point {
-        /// World position.
-        position: DVec3,
-    },
-    /// Parallel light from infinitely far away.
-    Directional {
-        /// Unit direction the light travels in.
-        direction: DVec3,
-    },
-    /// A point light restricted to a cone.
-    Spot {
-        /// World position.
-        position: DVec3,
-        /// Unit direction of the cone's axis.
-        direction: DVec3,
-        /// Full intensity inside this angle (radians).
-        inner_cone: f64,
-        /// No light outside this angle (radians).
-        outer_cone: f64,
-    },
-}
-
 /// A punctual light.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Light {
     /// Name (may be empty).
     pub name: String,
-    /// Kind and placement.
+    /// Kind and placement in world space, the model's [`LightKind`] (the
+    /// glTF reader gives unit directions).
     pub kind: LightKind,
     /// Linear RGB colour.
     pub color: DVec3,
