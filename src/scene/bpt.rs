@@ -21,7 +21,6 @@
 //! "truncated" error at the end of the text it actually has.
 
 use super::atomic::write_atomically;
-use super::build::surface_pieces;
 use super::error::{LoadError, LoadErrorKind, WriteError};
 use crate::surface::{SurfaceError, MAX_DEGREE};
 use patchtrace_model::{NurbsData, PatchData, SurfaceData};
@@ -46,7 +45,9 @@ const MAX_QUOTED: usize = 40;
 /// A [`LoadError`] naming `file`, the 1-based line and what is wrong: a
 /// truncated file, a malformed or non-numeric token, a non-finite number, a
 /// weight ≤ 0, a degree outside `1..=15`, too few control points for a NURBS
-/// degree, knot vectors of the wrong length or decreasing, and data after the
+/// degree, knot vectors of the wrong length or decreasing (every rule of
+/// [`SurfaceData::validate`]: each surface is validated as it is read), a
+/// point that overflows when premultiplied by its weight, and data after the
 /// last declared surface.
 pub fn parse_bpt(text: &str, file: impl AsRef<Path>) -> Result<Vec<SurfaceData>, LoadError> {
     Parser {
@@ -189,16 +190,24 @@ impl<'a> Parser<'a> {
         let (n, m) = (self.degree(line, n)?, self.degree(line, m)?);
         let total = (n + 1) * (m + 1);
         let mut points = Vec::with_capacity(total);
+        let mut first_point_line = 0;
         for i in 0..total {
-            points.push(
-                self.point(|| format!("control point {} of {total} of {of}", i + 1))?
-                    .1,
-            );
+            let (line, pt) =
+                self.point(|| format!("control point {} of {total} of {of}", i + 1))?;
+            if i == 0 {
+                first_point_line = line;
+            }
+            points.push(pt);
         }
-        Ok(SurfaceData::Bezier(PatchData {
+        let data = PatchData {
             degree: (n, m),
             points,
-        }))
+        };
+        // The per-token checks above leave only a point whose premultiplied
+        // form overflows.
+        data.validate()
+            .map_err(|e| self.err(first_point_line, LoadErrorKind::Surface(e)))?;
+        Ok(SurfaceData::Bezier(data))
     }
 
     fn nurbs(
@@ -251,8 +260,9 @@ impl<'a> Parser<'a> {
             knots_v,
             points,
         };
-        // Per-token checks above leave knot-vector shape to the surface code.
-        if let Err(e) = surface_pieces_check(&data) {
+        // Per-token checks above leave knot-vector shape (and premultiplied
+        // overflow) to the model's validation.
+        if let Err(e) = data.validate() {
             let line = match &e {
                 SurfaceError::Knots { dir: "u", .. } => lu,
                 SurfaceError::Knots { .. } => lv,
@@ -308,11 +318,6 @@ impl<'a> Parser<'a> {
             Err(self.err(line, LoadErrorKind::Degree(d)))
         }
     }
-}
-
-fn surface_pieces_check(n: &NurbsData) -> Result<(), SurfaceError> {
-    // Only the constructor's validation is wanted; the split is cheap enough.
-    surface_pieces(&SurfaceData::Nurbs(n.clone())).map(|_| ())
 }
 
 fn syntax(expected: &str, found: String) -> LoadErrorKind {
@@ -378,7 +383,7 @@ pub fn bpt_to_string(surfaces: &[SurfaceData]) -> Result<String, WriteError> {
     out.push_str("# NURBS: `nurbs p q nu nv`, u knots, v knots, then nu·nv lines `x y z [w]`.\n");
     let _ = writeln!(out, "{}", surfaces.len());
     for (k, s) in surfaces.iter().enumerate() {
-        surface_pieces(s).map_err(|source| WriteError::Surface {
+        s.validate().map_err(|source| WriteError::Surface {
             what: format!("surface {k}"),
             source,
         })?;
@@ -454,5 +459,45 @@ mod tests {
         }
         assert_eq!(fmt_f64(3.0), "3");
         assert_eq!(fmt_f64(1e-300), "1e-300");
+    }
+
+    /// Every token is fine, but `w·x` overflows: the reader's validation
+    /// catches it, at the record's first point line, before any builder.
+    #[test]
+    fn premultiplied_overflow_is_a_located_read_error() {
+        let text = "1\n1 1\n0 0 0\n1e300 0 0 1e10\n0 1 0\n1 1 0\n";
+        let e = parse_bpt(text, "o.bpt").unwrap_err();
+        assert_eq!(e.location, super::super::Location::Line(3));
+        assert_eq!(
+            e.kind,
+            LoadErrorKind::Surface(SurfaceError::NonFinite { index: 1 })
+        );
+        assert_eq!(
+            e.to_string(),
+            "o.bpt:3: control point 1 has a NaN or infinite coordinate"
+        );
+        let nurbs = "1\nnurbs 1 1 2 2\n0 0 1 1\n0 0 1 1\n0 0 0\n1 0 0\n0 1 0\n1 1 -1e300 1e300\n";
+        let e = parse_bpt(nurbs, "n.bpt").unwrap_err();
+        assert_eq!(e.location, super::super::Location::Line(5));
+        assert_eq!(
+            e.kind,
+            LoadErrorKind::Surface(SurfaceError::NonFinite { index: 3 })
+        );
+        // Without the overflow both read.
+        assert!(parse_bpt(&text.replace("1e10", "1"), "o.bpt").is_ok());
+        assert!(parse_bpt(&nurbs.replace("1e300\n", "1\n"), "n.bpt").is_ok());
+    }
+
+    #[test]
+    fn the_writer_refuses_what_does_not_validate() {
+        let bad = SurfaceData::Bezier(PatchData {
+            degree: (1, 1),
+            points: vec![[0.0, 0.0, 0.0, 1.0]; 3],
+        });
+        let e = bpt_to_string(&[bad]).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "surface 0: expected 4 control points, found 3"
+        );
     }
 }

@@ -2,6 +2,14 @@
 //!
 //! Both readers go through [`SceneBuilder`], so the `.bpt` and glTF paths
 //! number surfaces, split NURBS and bake transforms the same way.
+//!
+//! Validation and splitting each happen once: the readers check every
+//! surface with the model's [`SurfaceData::validate`] as they parse it (no
+//! splitting), and the builder builds and splits it, once. The surface
+//! constructors apply the same checks as `validate`, so for data from a
+//! reader the only errors left are those validation cannot foresee: a
+//! transform that overflows or, being projective, makes a weight ≤ 0. The
+//! glTF writer builds and splits each surface once too, for its fallback mesh.
 
 use super::types::{Scene, ScenePatch, SurfaceInfo, SurfaceKind};
 use crate::surface::{BezierPiece, NurbsSurface, RationalBezierPatch, SurfaceError};
@@ -16,8 +24,11 @@ pub(crate) struct Pieces {
     pub pieces: Vec<BezierPiece>,
 }
 
-/// Validate `s` and split it into rational Bézier pieces over `[0, 1]²`, each
+/// Build `s` and split it into rational Bézier pieces over `[0, 1]²`, each
 /// with its parameter rectangle in the surface's own domain.
+///
+/// The constructors check what [`SurfaceData::validate`] checks, so this
+/// fails, with the same error, exactly when `s` does not validate.
 pub(crate) fn surface_pieces(s: &SurfaceData) -> Result<Pieces, SurfaceError> {
     match s {
         SurfaceData::Bezier(b) => {
@@ -67,9 +78,12 @@ impl SceneBuilder {
         }
     }
 
-    /// Append surface `s`, mapped to world space by `m`, as the next surface.
+    /// Append surface `s`, mapped to world space by `m`, as the next surface:
+    /// built and split once.
     ///
-    /// On error nothing is appended.
+    /// On error nothing is appended: `s` does not validate (data that no
+    /// reader checked, like [`super::scene_data_from_surfaces`]'s), or `m`
+    /// makes a point non-finite or a weight ≤ 0.
     pub fn add_surface(
         &mut self,
         s: &SurfaceData,

@@ -9,10 +9,10 @@
 //! ```
 //!
 //! Points are Euclidean `[x, y, z]` or `[x, y, z, w]`, u fastest. Unknown keys
-//! are ignored (room for later versions); everything else is checked, and
-//! every error carries the JSON path of the offending value.
+//! are ignored (room for later versions); everything else is checked (every
+//! inline surface with the model's `SurfaceData::validate`, nothing split),
+//! and every error carries the JSON path of the offending value.
 
-use super::build::surface_pieces;
 use super::error::LoadErrorKind;
 use crate::surface::{SurfaceError, MAX_DEGREE};
 use patchtrace_model::{NurbsData, PatchData, SurfaceData};
@@ -83,10 +83,14 @@ fn surface(s: &Value, path: &str) -> Result<ExtraSurface, PathError> {
                 &format!("{path}.points"),
                 want as u64,
             )?;
-            Ok(ExtraSurface::Inline(SurfaceData::Bezier(PatchData {
+            let data = PatchData {
                 degree: (n, m),
                 points,
-            })))
+            };
+            // The checks above leave only a point whose premultiplied form
+            // overflows.
+            data.validate().map_err(|e| surface_error(path, e))?;
+            Ok(ExtraSurface::Inline(SurfaceData::Bezier(data)))
         }
         "nurbs" => nurbs(o, path),
         "file" => {
@@ -148,18 +152,22 @@ fn nurbs(o: &serde_json::Map<String, Value>, path: &str) -> Result<ExtraSurface,
         knots_v,
         points,
     };
-    if let Err(e) = surface_pieces(&SurfaceData::Nurbs(data.clone())) {
-        let at = match &e {
-            SurfaceError::Knots { dir, .. } => format!("{path}.knots_{dir}"),
-            SurfaceError::NonFinite { index } | SurfaceError::Weight { index, .. } => {
-                format!("{path}.points[{index}]")
-            }
-            SurfaceError::Degree { .. } => format!("{path}.degree"),
-            SurfaceError::PointCount { .. } => format!("{path}.points"),
-        };
-        return Err((at, LoadErrorKind::Surface(e)));
-    }
+    data.validate().map_err(|e| surface_error(path, e))?;
     Ok(ExtraSurface::Inline(SurfaceData::Nurbs(data)))
+}
+
+/// A validation error of the surface at `path`, at the JSON path of what is
+/// wrong.
+fn surface_error(path: &str, e: SurfaceError) -> PathError {
+    let at = match &e {
+        SurfaceError::Knots { dir, .. } => format!("{path}.knots_{dir}"),
+        SurfaceError::NonFinite { index } | SurfaceError::Weight { index, .. } => {
+            format!("{path}.points[{index}]")
+        }
+        SurfaceError::Degree { .. } => format!("{path}.degree"),
+        SurfaceError::PointCount { .. } => format!("{path}.points"),
+    };
+    (at, LoadErrorKind::Surface(e))
 }
 
 fn knots(
@@ -290,4 +298,47 @@ fn wrong(path: String, expected: &str, v: &Value) -> PathError {
             found,
         },
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    fn error(surface: Value) -> PathError {
+        let extras = json!({"patchtrace": {"version": 1, "surfaces": [surface]}});
+        match parse(&extras, "x") {
+            Err(e) => e,
+            Ok(_) => panic!("must fail"),
+        }
+    }
+
+    /// Every number is fine, but `w·x` overflows: the model's validation
+    /// names the point.
+    #[test]
+    fn premultiplied_overflow_is_located_at_its_point() {
+        let (at, kind) = error(json!({"type": "bezier", "degree": [1, 1],
+            "points": [[0, 0, 0], [1e300, 0, 0, 1e10], [0, 1, 0], [1, 1, 0]]}));
+        assert_eq!(at, "x.patchtrace.surfaces[0].points[1]");
+        assert_eq!(
+            kind,
+            LoadErrorKind::Surface(SurfaceError::NonFinite { index: 1 })
+        );
+        let (at, _) = error(json!({"type": "nurbs", "degree": [1, 1], "count": [2, 2],
+            "knots_u": [0, 0, 1, 1], "knots_v": [0, 0, 1, 1],
+            "points": [[0, 0, 0], [1, 0, 0], [0, 1, -1e300, 1e300], [1, 1, 0]]}));
+        assert_eq!(at, "x.patchtrace.surfaces[0].points[2]");
+    }
+
+    #[test]
+    fn knot_errors_are_located_at_their_vector() {
+        let (at, kind) = error(json!({"type": "nurbs", "degree": [1, 1], "count": [2, 2],
+            "knots_u": [0, 0, 1, 1], "knots_v": [0, 1, 0, 1],
+            "points": [[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]]}));
+        assert_eq!(at, "x.patchtrace.surfaces[0].knots_v");
+        assert!(matches!(
+            kind,
+            LoadErrorKind::Surface(SurfaceError::Knots { dir: "v", .. })
+        ));
+    }
 }

@@ -19,6 +19,7 @@ use super::build::surface_pieces;
 use super::error::WriteError;
 use super::gltf_extras::VERSION;
 use super::json_fmt;
+use crate::geometry::Aabb;
 use crate::tessellate::{resolution_for_tolerance, tessellate_patch};
 use base64::Engine as _;
 use glam::{DMat4, DVec3};
@@ -98,7 +99,7 @@ pub fn gltf_to_bytes(scene: &SceneData, binary: bool) -> Result<Vec<u8>, WriteEr
         w.mesh(k, m, scene.materials.len())?;
     }
     if let Some(c) = &scene.camera {
-        w.camera(c, scene_diagonal(scene)?)?;
+        w.camera(c, scene_diagonal(w.surface_bounds, &scene.meshes))?;
     }
     for (k, l) in scene.lights.iter().enumerate() {
         w.light(k, l)?;
@@ -178,6 +179,8 @@ struct Writer {
     views: Vec<Value>,
     bin: Vec<u8>,
     used: BTreeSet<&'static str>,
+    /// World bounds of the objects' pieces' boxes, for the camera.
+    surface_bounds: Aabb,
 }
 
 impl Writer {
@@ -191,6 +194,8 @@ impl Writer {
         let mut surfaces = Vec::with_capacity(o.surfaces.len());
         let mut all = Vec::with_capacity(o.surfaces.len());
         for (s, surface) in o.surfaces.iter().enumerate() {
+            // Validated and split once: the pieces make the fallback mesh
+            // and bound the object for the camera.
             let pieces = surface_pieces(surface).map_err(|source| WriteError::Surface {
                 what: format!("{what}.surfaces[{s}]"),
                 source,
@@ -198,12 +203,22 @@ impl Writer {
             all.push(pieces);
             surfaces.push(surface_json(surface));
         }
+        let m = DMat4::from_cols_array(&o.transform);
+        for p in all.iter().flat_map(|p| &p.pieces) {
+            let bb = p.patch.bounds();
+            for c in 0..8 {
+                let corner = DVec3::new(
+                    if c & 1 == 0 { bb.min.x } else { bb.max.x },
+                    if c & 2 == 0 { bb.min.y } else { bb.max.y },
+                    if c & 4 == 0 { bb.min.z } else { bb.max.z },
+                );
+                self.surface_bounds = self.surface_bounds.including(m.transform_point3(corner));
+            }
+        }
         let size = all
             .iter()
             .flat_map(|p| &p.pieces)
-            .fold(crate::geometry::Aabb::EMPTY, |b, p| {
-                b.union(p.patch.bounds())
-            })
+            .fold(Aabb::EMPTY, |b, p| b.union(p.patch.bounds()))
             .diagonal();
         for pieces in &all {
             for piece in &pieces.pieces {
@@ -529,37 +544,21 @@ fn aim(what: &str, position: DVec3, direction: &[f64; 3]) -> Result<DMat4, Write
     ))
 }
 
-/// Diagonal of the bounds of all control points (world space) and mesh
-/// vertices; it scales the camera's near plane.
-fn scene_diagonal(scene: &SceneData) -> Result<f64, WriteError> {
-    let mut b = crate::geometry::Aabb::EMPTY;
-    for (k, o) in scene.objects.iter().enumerate() {
-        let m = DMat4::from_cols_array(&o.transform);
-        for (s, surface) in o.surfaces.iter().enumerate() {
-            let pieces = surface_pieces(surface).map_err(|source| WriteError::Surface {
-                what: format!("objects[{k}].surfaces[{s}]"),
-                source,
-            })?;
-            for p in pieces.pieces {
-                let bb = p.patch.bounds();
-                for c in 0..8 {
-                    let corner = DVec3::new(
-                        if c & 1 == 0 { bb.min.x } else { bb.max.x },
-                        if c & 2 == 0 { bb.min.y } else { bb.max.y },
-                        if c & 4 == 0 { bb.min.z } else { bb.max.z },
-                    );
-                    b = b.including(m.transform_point3(corner));
-                }
-            }
-        }
-    }
-    for m in &scene.meshes {
+/// Diagonal of `surface_bounds` (the objects' pieces' boxes, world space)
+/// grown by the mesh vertices; it scales the camera's near plane.
+fn scene_diagonal(surface_bounds: Aabb, meshes: &[MeshData]) -> f64 {
+    let mut b = surface_bounds;
+    for m in meshes {
         for &p in &m.positions {
             b = b.including(DVec3::from_array(p));
         }
     }
     let d = b.diagonal();
-    Ok(if d.is_finite() && d > 0.0 { d } else { 1.0 })
+    if d.is_finite() && d > 0.0 {
+        d
+    } else {
+        1.0
+    }
 }
 
 fn check_material(what: &str, material: usize, n: usize) -> Result<(), WriteError> {

@@ -91,7 +91,8 @@ pub fn load_scene(path: &Path, opts: &LoadOptions) -> Result<Scene, LoadError> {
             for (k, s) in surfaces.iter().enumerate() {
                 b.add_surface(s, &glam::DMat4::IDENTITY, 0, name)
                     .map_err(|e| {
-                        // The parser checks what the builder checks; kept for safety.
+                        // The parser validated every surface and the identity
+                        // cannot overflow; kept so that nothing can panic.
                         LoadError::new(
                             path,
                             Location::File,
