@@ -58,7 +58,7 @@ use patchtrace::accel::Accelerator;
 use patchtrace::geometry::Ray;
 use patchtrace::scene::{load_scene, LoadOptions};
 use patchtrace_converters::generate::{sphere_patches, torus_patches};
-use patchtrace_converters::PatchData;
+use patchtrace_model::PatchData;
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 use std::time::Instant;
 

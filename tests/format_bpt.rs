@@ -7,7 +7,7 @@ mod common;
 use common::formats::*;
 use patchtrace::scene::{parse_bpt, read_bpt, LoadError, LoadErrorKind, Location};
 use patchtrace::surface::SurfaceError;
-use patchtrace_converters::{PatchData, SurfaceData};
+use patchtrace_model::{PatchData, SurfaceData};
 
 // ---------------------------------------------------------------------------
 // Helpers

@@ -6,7 +6,7 @@
 mod common;
 use common::formats::*;
 use glam::DVec3;
-use patchtrace::scene::{LightKind as SceneLight, Location};
+use patchtrace::scene::{LightKind, Location};
 use serde_json::{json, Value};
 
 #[test]
@@ -112,7 +112,7 @@ fn gltf_camera_and_lights_follow_their_nodes() {
     assert!((c.up - DVec3::Y).length() < 1e-12);
     assert_eq!((c.yfov, c.aspect), (0.5, None));
     assert_eq!(s.lights.len(), 2);
-    let SceneLight::Spot {
+    let LightKind::Spot {
         position,
         direction,
         inner_cone,
@@ -121,17 +121,18 @@ fn gltf_camera_and_lights_follow_their_nodes() {
     else {
         panic!("{:?}", s.lights[0])
     };
-    assert_eq!(*position, DVec3::new(1.0, 2.0, 3.0));
-    assert!((*direction - -DVec3::X).length() < 1e-12);
+    assert_eq!(*position, [1.0, 2.0, 3.0]);
+    assert!((DVec3::from_array(*direction) - -DVec3::X).length() < 1e-12);
     assert_eq!(
         (*inner_cone, *outer_cone, s.lights[0].intensity),
         (0.0, 0.5, 7.0)
     );
     // +90° about x turns −Z into +Y.
-    let SceneLight::Directional { direction } = &s.lights[1].kind else {
+    let LightKind::Directional { direction } = &s.lights[1].kind else {
         panic!()
     };
-    assert!((*direction - DVec3::Y).length() < 1e-12, "{direction}");
+    let direction = DVec3::from_array(*direction);
+    assert!((direction - DVec3::Y).length() < 1e-12, "{direction}");
     assert_eq!(s.lights[1].color, DVec3::new(1.0, 0.5, 0.25));
 }
 

@@ -6,12 +6,9 @@
 mod common;
 use common::formats::*;
 use glam::{DMat4, DVec3, DVec4};
-use patchtrace::scene::{
-    bpt_to_string, gltf_to_bytes, read_bpt, write_bpt, write_gltf, LightKind as SceneLight,
-};
+use patchtrace::scene::{bpt_to_string, gltf_to_bytes, read_bpt, write_bpt, write_gltf};
 use patchtrace::surface::{NurbsSurface, RationalBezierPatch};
-use patchtrace_converters::data::IDENTITY;
-use patchtrace_converters::{MaterialData, ObjectData, SceneData, SurfaceData};
+use patchtrace_model::{LightKind, MaterialData, ObjectData, SceneData, SurfaceData, IDENTITY};
 use serde_json::Value;
 use std::path::Path;
 
@@ -117,17 +114,19 @@ fn check_round_trip(file: &Path, data: &SceneData) {
     assert!(c.up.dot(c.forward).abs() < 1e-15 && c.up.y > 0.9);
     assert_eq!((c.yfov, c.aspect), (0.6, Some(1.5)));
     assert_eq!(s.lights.len(), 3);
+    // The data's light kind, read back in world space with unit directions.
     assert_eq!(
         s.lights[0].kind,
-        SceneLight::Point {
-            position: DVec3::new(1.0, 4.0, 2.0)
+        LightKind::Point {
+            position: [1.0, 4.0, 2.0]
         }
     );
-    let SceneLight::Directional { direction } = s.lights[1].kind else {
+    let LightKind::Directional { direction } = s.lights[1].kind else {
         panic!()
     };
+    let direction = DVec3::from_array(direction);
     assert!((direction - DVec3::new(0.0, -1.0, -1.0).normalize()).length() < 1e-15);
-    let SceneLight::Spot {
+    let LightKind::Spot {
         position,
         direction,
         inner_cone,
@@ -138,9 +137,9 @@ fn check_round_trip(file: &Path, data: &SceneData) {
     };
     assert_eq!(
         (position, inner_cone, outer_cone),
-        (DVec3::new(0.0, 3.0, 0.0), 0.2, 0.4)
+        ([0.0, 3.0, 0.0], 0.2, 0.4)
     );
-    assert!((direction + DVec3::Y).length() < 1e-15);
+    assert!((DVec3::from_array(direction) + DVec3::Y).length() < 1e-15);
     assert_eq!(
         (s.lights[2].color, s.lights[2].intensity),
         (DVec3::splat(0.5), 9.0)

@@ -13,7 +13,7 @@ use patchtrace::scene::{
 };
 use patchtrace::surface::RationalBezierPatch;
 use patchtrace_converters::generate::{sphere_patches, torus_patches};
-use patchtrace_converters::PatchData;
+use patchtrace_model::PatchData;
 use rayon::prelude::*;
 use std::path::Path;
 
@@ -945,6 +945,9 @@ fn grids_built_on_first_use_equal_grids_built_at_setup() {
         assert!(got == want, "{name}: lazy grids changed a hit");
         assert_eq!(got_stats, want_stats, "{name}: lazy grids changed the work");
         let built = lazy.memory().grids_built;
-        assert!(built > 0 && built <= scene.patches.len(), "{name}: {built} grids");
+        assert!(
+            built > 0 && built <= scene.patches.len(),
+            "{name}: {built} grids"
+        );
     }
 }

@@ -117,7 +117,9 @@ fn diffuse(name: &str, c: [f64; 3]) -> Material {
 fn point_light(p: DVec3, intensity: f64) -> Light {
     Light {
         name: "key".into(),
-        kind: LightKind::Point { position: p },
+        kind: LightKind::Point {
+            position: p.to_array(),
+        },
         color: DVec3::ONE,
         intensity,
     }
@@ -493,7 +495,9 @@ fn teapot_handle_shadows_the_body_without_acne() {
     let wl = DVec3::new(-1.0, 0.35, -0.45).normalize();
     s.lights = vec![Light {
         name: "sun".into(),
-        kind: LightKind::Directional { direction: -wl },
+        kind: LightKind::Directional {
+            direction: (-wl).to_array(),
+        },
         color: DVec3::ONE,
         intensity: 3.0,
     }];

@@ -3,7 +3,8 @@
 
 use glam::{DMat4, DVec3};
 use patchtrace::scene::{bpt_to_string, gltf_to_bytes, load_scene, read_bpt, LoadOptions, Scene};
-use patchtrace_converters::{generate, newell, PatchData, SurfaceData};
+use patchtrace_converters::{generate, newell};
+use patchtrace_model::{PatchData, SurfaceData};
 use std::path::{Path, PathBuf};
 
 fn repo(rel: &str) -> PathBuf {

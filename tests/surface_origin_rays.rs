@@ -15,7 +15,7 @@ use patchtrace_converters::generate::{sphere_patches, torus_patches};
 
 use common::rng::Rng;
 
-fn scene_of(patches: Vec<patchtrace_converters::PatchData>) -> Scene {
+fn scene_of(patches: Vec<patchtrace_model::PatchData>) -> Scene {
     Scene::from_patches(
         patches
             .iter()

@@ -8,15 +8,3 @@
 
 pub mod generate;
 pub mod newell;
-
-/// The model's types under their old paths, until the tests name the model
-/// crate (temporary: removed with the tests' imports).
-#[doc(hidden)]
-pub mod data {
-    pub use patchtrace_model::*;
-}
-#[doc(hidden)]
-pub use patchtrace_model::{
-    CameraData, LightData, LightKind, MaterialData, MeshData, NurbsData, ObjectData, PatchData,
-    SceneData, SurfaceData,
-};

@@ -5,10 +5,9 @@
 
 use glam::{DMat4, DQuat, DVec3};
 use patchtrace::scene::{load_scene, LoadError, LoadOptions, Scene};
-use patchtrace_converters::data::IDENTITY;
-use patchtrace_converters::{
+use patchtrace_model::{
     CameraData, LightData, LightKind, MaterialData, MeshData, NurbsData, ObjectData, PatchData,
-    SceneData, SurfaceData,
+    SceneData, SurfaceData, IDENTITY,
 };
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};

@@ -20,7 +20,7 @@ use patchtrace::geometry::Ray;
 use patchtrace::intersect::{clip_patch, ClipScratch, ClipStats, NewtonVariant, PatchHit, Query};
 use patchtrace::scene::Scene;
 use patchtrace::surface::RationalBezierPatch;
-use patchtrace_converters::PatchData;
+use patchtrace_model::PatchData;
 use std::cell::Cell;
 use std::rc::Rc;
 
