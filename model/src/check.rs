@@ -78,7 +78,8 @@ pub fn euclidean_point(index: usize, p: &[f64; 4]) -> Result<(), SurfaceError> {
     if !p.iter().all(|c| c.is_finite()) {
         return Err(SurfaceError::NonFinite { index });
     }
-    if !(p[3] > 0.0) {
+    // Finite, so this also holds for what is not > 0.
+    if p[3] <= 0.0 {
         return Err(SurfaceError::Weight {
             index,
             weight: p[3],
@@ -97,7 +98,8 @@ pub fn homogeneous_point(index: usize, h: DVec4) -> Result<(), SurfaceError> {
     if !h.is_finite() {
         return Err(SurfaceError::NonFinite { index });
     }
-    if !(h.w > 0.0) {
+    // Finite, so this also holds for what is not > 0.
+    if h.w <= 0.0 {
         return Err(SurfaceError::Weight { index, weight: h.w });
     }
     Ok(())
@@ -156,7 +158,8 @@ pub fn knots(
             ));
         }
     }
-    if !(k[deg] < k[n]) {
+    // Finite (checked above), so this is "not k[deg] < k[n]".
+    if k[deg] >= k[n] {
         return err(format!("the domain [{}, {}] is empty", k[deg], k[n]));
     }
     Ok(())
@@ -249,7 +252,7 @@ impl crate::NurbsData {
         degree(q)?;
         knots("u", &self.knots_u, p, nu)?;
         knots("v", &self.knots_v, q, nv)?;
-        point_count(nu.checked_mul(nv).unwrap_or(usize::MAX), self.points.len())?;
+        point_count(nu.saturating_mul(nv), self.points.len())?;
         premultiplied_points(&self.points)
     }
 }

@@ -54,7 +54,7 @@ impl NurbsSurface {
         check::degree(q)?;
         check::knots("u", &knots_u, p, nu)?;
         check::knots("v", &knots_v, q, nv)?;
-        let want = nu.checked_mul(nv).unwrap_or(usize::MAX);
+        let want = nu.saturating_mul(nv);
         if homogeneous.len() != want {
             return Err(SurfaceError::PointCount {
                 expected: want,
