@@ -13,7 +13,7 @@ use patchtrace::scene::{
 };
 use patchtrace::surface::RationalBezierPatch;
 use patchtrace_converters::generate::{sphere_patches, torus_patches};
-use patchtrace_converters::PatchData;
+use patchtrace_model::PatchData;
 use rayon::prelude::*;
 use std::path::Path;
 

@@ -1,4 +1,5 @@
-//! Plain scene data: what converters and generators produce.
+//! The plain scene types: what converters and generators produce and what the
+//! renderer's writers take and its patch-file reader gives.
 //!
 //! Coordinates are Euclidean (`[x, y, z, w]` means the point `(x, y, z)` with
 //! weight `w`, *not* premultiplied), in the same order as the patch file format:
@@ -140,28 +141,33 @@ pub struct CameraData {
     pub aspect: f64,
 }
 
-/// The kind of a punctual light (KHR_lights_punctual).
+/// Where and how a punctual light shines (KHR_lights_punctual), in world
+/// space: the one type for the data written ([`LightData::kind`]) and the
+/// renderer's scene read back (`patchtrace::scene::Light::kind`).
+///
+/// Directions need not be unit in data (a writer normalises them, a reader
+/// gives unit ones); a zero direction is invalid.
 #[derive(Clone, Debug, PartialEq)]
 pub enum LightKind {
-    /// A point light at a position.
+    /// Shines from a point in every direction.
     Point {
         /// World position.
         position: [f64; 3],
     },
-    /// A directional light shining along a direction.
+    /// Parallel light from infinitely far away.
     Directional {
         /// Direction the light travels in.
         direction: [f64; 3],
     },
-    /// A spot light.
+    /// A point light restricted to a cone.
     Spot {
         /// World position.
         position: [f64; 3],
-        /// Direction the light travels in.
+        /// Direction of the cone's axis, the way the light travels.
         direction: [f64; 3],
-        /// Inner cone angle, radians.
+        /// Full intensity inside this angle from the axis (radians).
         inner_cone: f64,
-        /// Outer cone angle, radians.
+        /// No light outside this angle from the axis (radians).
         outer_cone: f64,
     },
 }
@@ -197,4 +203,14 @@ pub struct SceneData {
 /// The identity transform, column-major.
 pub const IDENTITY: [f64; 16] = [
     1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0,
+];
+
+/// Column-major transform from z-up data (Newell's teapot) to glTF's y-up:
+/// `(x, y, z) ↦ (x, z, −y)`, a rotation by −90° about x, written exactly (no
+/// cos(π/2) rounding).
+pub const Z_UP_TO_Y_UP: [f64; 16] = [
+    1.0, 0.0, 0.0, 0.0, // image of x
+    0.0, 0.0, -1.0, 0.0, // image of y
+    0.0, 1.0, 0.0, 0.0, // image of z
+    0.0, 0.0, 0.0, 1.0,
 ];
