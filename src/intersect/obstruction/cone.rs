@@ -2,6 +2,7 @@
 //! the directions of `∂P/∂u × ∂P/∂v` over a piece; a ray its axis admits
 //! crosses the piece at most once. Stored in 8 bytes of fixed point.
 
+use super::build::Net;
 use crate::geometry::min_num;
 use crate::surface::RationalBezierPatch;
 use glam::DVec3;
@@ -34,12 +35,13 @@ pub struct CrossingCone {
 impl CrossingCone {
     /// The cone of a net's derivative cross products.
     pub fn of_patch(p: &RationalBezierPatch) -> Self {
-        Self::of_patch_with(p, &mut ConeScratch::default())
+        Self::of_net(&Net::of(p), &mut ConeScratch::default())
     }
 
-    /// [`CrossingCone::of_patch`] with working buffers from the caller.
-    pub(super) fn of_patch_with(p: &RationalBezierPatch, scratch: &mut ConeScratch) -> Self {
-        let (n, m) = p.degree();
+    /// [`CrossingCone::of_patch`] for the control net `net`, with working
+    /// buffers from the caller.
+    pub(super) fn of_net(net: &Net, scratch: &mut ConeScratch) -> Self {
+        let (n, m) = (net.n, net.m);
         // The Euclidean points, once (each costs a division).
         let ConeScratch {
             points,
@@ -48,20 +50,17 @@ impl CrossingCone {
             crosses,
         } = scratch;
         points.clear();
-        points.extend(p.homogeneous_points().iter().map(|h| h.truncate() / h.w));
+        points.extend(net.pts.iter().map(|h| h.truncate() / h.w));
         let points = &*points;
         let c = |i: usize, j: usize| points[j * (n + 1) + i];
-        let w0 = p.control_point(0, 0).w;
-        let polynomial = p
-            .homogeneous_points()
-            .iter()
-            .all(|h| (h.w - w0).abs() <= 1e-12 * w0.abs());
+        let w0 = net.at(0, 0).w;
+        let polynomial = net.pts.iter().all(|h| (h.w - w0).abs() <= 1e-12 * w0.abs());
         // Rational nets: every pair i < k along a direction. With separable
         // weights (w_ij = a_i b_j: surfaces of revolution, tori, spheres) the
         // u-curve at any v has control points that mix each column with the
         // same coefficients, so pairs stay in one row j; otherwise any two
         // rows mix (and likewise along v).
-        let w = |i: usize, j: usize| p.control_point(i, j).w;
+        let w = |i: usize, j: usize| net.at(i, j).w;
         let separable = !polynomial
             && (0..=n).all(|i| {
                 (0..=m).all(|j| {
@@ -79,31 +78,53 @@ impl CrossingCone {
         // A zero generator adds nothing to a positive combination.
         gu.retain(|a| *a != DVec3::ZERO);
         gv.retain(|b| *b != DVec3::ZERO);
-        crosses.clear();
-        let mut sum = DVec3::ZERO;
-        for a in gu.iter() {
-            for b in gv.iter() {
-                let x = a.cross(*b);
-                let len = x.length();
-                if !(len > 0.0) {
-                    // Parallel generators: no strict sign for any direction.
-                    return CrossingCone::NONE;
-                }
-                let u = x / len;
-                sum += u;
-                crosses.push(u);
+        if gu.is_empty() || gv.is_empty() {
+            return CrossingCone::NONE;
+        }
+        // Every cross product, normalised, lane by lane (the u generators
+        // side by side, so the loop runs on vector registers).
+        let (ux, uy, uz) = soa(gu, &mut crosses.ux, &mut crosses.uy, &mut crosses.uz);
+        let nu = ux.len();
+        let total = nu * gv.len();
+        let SoaCrosses { x, y, z, .. } = &mut crosses.out;
+        x.resize(total, 0.0);
+        y.resize(total, 0.0);
+        z.resize(total, 0.0);
+        let mut degenerate = false;
+        for (k, b) in gv.iter().enumerate() {
+            let (x, y, z) = (
+                &mut x[k * nu..(k + 1) * nu],
+                &mut y[k * nu..(k + 1) * nu],
+                &mut z[k * nu..(k + 1) * nu],
+            );
+            for i in 0..nu {
+                let cx = uy[i] * b.z - uz[i] * b.y;
+                let cy = uz[i] * b.x - ux[i] * b.z;
+                let cz = ux[i] * b.y - uy[i] * b.x;
+                let len = (cx * cx + cy * cy + cz * cz).sqrt();
+                // Parallel generators (len 0) have no strict sign for any
+                // direction; NaN neither.
+                degenerate |= !(len > 0.0);
+                let inv = 1.0 / len;
+                x[i] = cx * inv;
+                y[i] = cy * inv;
+                z[i] = cz * inv;
             }
         }
-        // No generator pair (an empty sum) or cancelling ones: no axis.
+        if degenerate {
+            return CrossingCone::NONE;
+        }
+        let sum = DVec3::new(x.iter().sum(), y.iter().sum(), z.iter().sum());
+        // No axis when the unit products cancel.
         let Some(axis) = sum.try_normalize() else {
             return CrossingCone::NONE;
         };
-        // Half-angle from the widest generator; its sine, or beyond 1 when
-        // the cone opens past a hemisphere.
-        let cos_min = crosses
-            .iter()
-            .map(|u| u.dot(axis))
-            .fold(f64::INFINITY, min_num);
+        // Half-angle from the widest product; its sine, or beyond 1 when the
+        // cone opens past a hemisphere.
+        let mut cos_min = f64::INFINITY;
+        for i in 0..total {
+            cos_min = min_num(cos_min, x[i] * axis.x + y[i] * axis.y + z[i] * axis.z);
+        }
         let sin_half = if cos_min <= 0.0 {
             2.0
         } else {
@@ -149,7 +170,42 @@ pub(super) struct ConeScratch {
     points: Vec<DVec3>,
     gu: Vec<DVec3>,
     gv: Vec<DVec3>,
-    crosses: Vec<DVec3>,
+    crosses: CrossBuffers,
+}
+
+/// The u generators and the unit cross products, component by component.
+#[derive(Default)]
+struct CrossBuffers {
+    ux: Vec<f64>,
+    uy: Vec<f64>,
+    uz: Vec<f64>,
+    out: SoaCrosses,
+}
+
+/// Unit cross products, component by component.
+#[derive(Default)]
+struct SoaCrosses {
+    x: Vec<f64>,
+    y: Vec<f64>,
+    z: Vec<f64>,
+}
+
+/// `v`'s components into `x`, `y`, `z` (cleared first).
+fn soa<'a>(
+    v: &[DVec3],
+    x: &'a mut Vec<f64>,
+    y: &'a mut Vec<f64>,
+    z: &'a mut Vec<f64>,
+) -> (&'a [f64], &'a [f64], &'a [f64]) {
+    x.clear();
+    y.clear();
+    z.clear();
+    for a in v {
+        x.push(a.x);
+        y.push(a.y);
+        z.push(a.z);
+    }
+    (x, y, z)
 }
 
 /// The generators of the derivative along a direction with `along + 1`

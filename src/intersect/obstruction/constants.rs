@@ -18,8 +18,13 @@ pub(super) const FLATNESS: f64 = 0.2;
 /// 226M for 0.63 / 1.31 / 3.55 MB.
 pub(super) const MAX_CONE_SINE: f64 = 0.3;
 
-/// Slab ends are measured on the nets of a `REFINE × REFINE` split.
-pub(super) const REFINE: usize = 4;
+/// Slab ends are measured on the nets of a `REFINE × REFINE` split (even:
+/// a child's refined nets are halves of its parent's). Measured by
+/// instructions per 192×192 frame of primary rays (callgrind, paper setup):
+/// teapot 122.5M / 123.6M and rings 129.2M / 129.3M at 4 / 2, for a grid
+/// build twice as fast at 2.
+pub(super) const REFINE: usize = 2;
+const _: () = assert!(REFINE % 2 == 0, "REFINE must be even");
 
 /// Never split a patch into more than `2^MAX_SPLIT_DEPTH` sub-patches per
 /// direction (parameter boxes are then multiples of 1/64, stored as bytes).
@@ -43,3 +48,10 @@ pub(super) const NEWTON_ON_PIECE_ITERATIONS: u32 = 6;
 /// Depth in the subdivision tree of the nodes whose slab boxes cut each
 /// walk's segment first (up to 2^depth of them).
 pub(super) const COARSE_DEPTH: u32 = 2;
+
+/// Roots of a piece closer than this, relative to the patch's size along the
+/// ray, count as one root: a piece whose surface lies in a slab this thin
+/// (up to a factor for the ray's slope) is crossed once, whatever its
+/// weights (see the build's planar rule). The clipper's own singular-case
+/// tolerance is the same 1e-12 of a patch.
+pub(super) const SAME_ROOT: f64 = 1e-12;

@@ -2,7 +2,7 @@
 //! exact box of a piece, its compact stored form (f32 normals, ends rounded
 //! outwards) and the ray/slab interval of Eq. 11–12.
 
-use super::build::refined_points;
+use super::build::{refined_points, Net};
 use super::constants::SLOPE_SAFETY;
 use crate::geometry::{max_num, min_num, Ray};
 use crate::surface::RationalBezierPatch;
@@ -23,17 +23,19 @@ pub struct SlabBox {
 }
 
 impl SlabBox {
-    /// The slab box of a patch's control net.
+    /// The slab box of a patch: normals from its control net's corners,
+    /// ends from the points of its refined nets.
     pub fn of_patch(p: &RationalBezierPatch) -> Self {
         let mut pts = Vec::new();
         refined_points(p, &mut pts);
-        Self::of_patch_with(p, &pts)
+        Self::of_net(&Net::of(p), &pts)
     }
 
-    /// [`SlabBox::of_patch`] given the points of `p`'s refined nets.
-    pub(super) fn of_patch_with(p: &RationalBezierPatch, refined: &[DVec3]) -> Self {
-        let (n, m) = p.degree();
-        let c = |i, j| p.euclidean_point(i, j);
+    /// [`SlabBox::of_patch`] for the piece with control net `net`, given the
+    /// points of its refined nets.
+    pub(super) fn of_net(net: &Net, refined: &[DVec3]) -> Self {
+        let (n, m) = (net.n, net.m);
+        let c = |i, j| net.euclid(i, j);
         // Fig. 3: n1 from the net's mean normal, u from the u-edges, then
         // n2 = n1 × u and n3 = n2 × n1.
         let du = (c(n, 0) - c(0, 0)) + (c(n, m) - c(0, m));
@@ -70,7 +72,7 @@ impl SlabBox {
             }
         }
         // Widen by rounding of the dot products so the box contains the net.
-        let mag = p.bounds().max_abs();
+        let mag = net.max_abs();
         let pad = 8.0 * f64::EPSILON * mag;
         for k in 0..3 {
             lo[k] -= pad;

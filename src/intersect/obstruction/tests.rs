@@ -215,3 +215,58 @@ fn stored_cones_are_conservative() {
     // Rejected despite a clear margin: quantisation must cost < 1e-3 rad.
     assert_eq!(clear, 0, "{clear} directions rejected with a clear margin");
 }
+
+/// A flat rational patch is flat whatever its weights: the weights change
+/// the parametrisation, not the surface, so a bilinear square with one
+/// weight of 2 (or 1.01) needs no more flat pieces than the unweighted one,
+/// and a ray through it, in any direction off its plane, crosses it once.
+#[test]
+fn weighted_flat_patches_are_as_flat_as_unweighted_ones() {
+    let square = |w: f64| {
+        RationalBezierPatch::from_euclidean(
+            1,
+            1,
+            &[
+                [0.0, 0.0, 0.0, w],
+                [1.0, 0.0, 0.0, 1.0],
+                [0.0, 1.0, 0.0, 1.0],
+                [1.0, 1.0, 0.0, 1.0],
+            ],
+        )
+        .unwrap()
+    };
+    let plain = ObstructionGrid::build(&square(1.0));
+    assert_eq!(plain.sub_patch_count(), 1);
+    for w in [1.01, 2.0, 50.0, 0.02] {
+        let g = ObstructionGrid::build(&square(w));
+        assert_eq!(g.sub_patch_count(), plain.sub_patch_count(), "weight {w}");
+        // The whole patch is proven single-crossing for steep and shallow
+        // rays alike (not for rays in its plane).
+        for d in [
+            DVec3::Z,
+            DVec3::new(1.0, 2.0, 0.05),
+            DVec3::new(-3.0, 0.1, -0.2),
+        ] {
+            assert_eq!(
+                g.single_crossing_range(0.3, 0.6, d),
+                Some((0, 1)),
+                "weight {w}, direction {d}"
+            );
+        }
+        assert_eq!(g.single_crossing_range(0.3, 0.6, DVec3::X), None);
+    }
+    // A bent patch is not flat, weights or not: the rule measures the
+    // surface.
+    let bent = RationalBezierPatch::from_euclidean(
+        1,
+        1,
+        &[
+            [0.0, 0.0, 0.0, 2.0],
+            [1.0, 0.0, 0.0, 1.0],
+            [0.0, 1.0, 0.0, 1.0],
+            [1.0, 1.0, 0.5, 1.0],
+        ],
+    )
+    .unwrap();
+    assert!(ObstructionGrid::build(&bent).sub_patch_count() > 1);
+}
