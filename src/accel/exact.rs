@@ -3,7 +3,7 @@
 
 use super::fan::RayFan;
 use super::{Accelerator, Bvh, Hit, Prim, SurfaceInteraction, TraceContext};
-use crate::geometry::{Aabb, BoxRay, Ray};
+use crate::geometry::{Aabb, BoxRay, CameraView, Ray};
 use crate::intersect::obstruction::{refined_bounds, WalkScratch};
 use crate::intersect::{
     clip_patch, triangle::intersect_triangle, Hybrid, HybridScratch, NewtonOptions, NewtonVariant,
@@ -49,6 +49,10 @@ pub struct ExactOptions {
     pub tight_bounds: bool,
     /// When the obstruction grids are built.
     pub grids: GridBuild,
+    /// Which patches get grids when the backend is told a view
+    /// ([`Accelerator::plan_view`]): those about this many camera rays will
+    /// meet (0: every patch, as without a view).
+    pub grid_min_rays: f64,
 }
 
 /// When the obstruction grids of the hybrid (and of §5 self-skip) are built.
@@ -76,6 +80,7 @@ impl Default for ExactOptions {
             secondary_coherence: true,
             tight_bounds: true,
             grids: GridBuild::OnFirstUse,
+            grid_min_rays: GRID_MIN_RAYS,
         }
     }
 }
@@ -97,6 +102,14 @@ pub struct ExactAccel {
 /// Rays of a scanline that walk the BVH together as one fan: more share a
 /// walk, but each then tests the boxes of more leaves it may not enter.
 pub const FAN_RAYS: usize = 32;
+
+/// A patch's obstruction grid pays for its build once about this many
+/// camera rays (as [`CameraView::expected_rays`] counts them from its box)
+/// meet the patch; fewer, and clipping each ray is cheaper (see
+/// [`Accelerator::plan_view`]). Measured on a field of 1,000 teapots (1024²,
+/// 1 spp: fastest with no grid at all) and on the paper's scenes (512²,
+/// 4 spp, depth 3: as fast as with every grid up to 2,048).
+pub const GRID_MIN_RAYS: f64 = 1024.0;
 
 /// Patch tests cost about this many box tests (for the SAH).
 const PATCH_COST: f64 = 40.0;
@@ -242,7 +255,7 @@ impl ExactAccel {
     ) -> Option<Hit> {
         ctx.stats.self_calls += 1;
         match &self.hybrid {
-            Some(hybrid) if self.opts.self_skip => {
+            Some(hybrid) if self.opts.self_skip && hybrid.grid_allowed(p) => {
                 ctx.stats.patch_tests += 1;
                 let before = ctx.stats.grid.sub_clips;
                 let mut work = WalkScratch {
@@ -292,7 +305,9 @@ impl ExactAccel {
                 ctx.stats.patch_tests += 1;
                 match &self.hybrid {
                     Some(hybrid)
-                        if self.opts.method == Method::Hybrid && traced.query == Query::Closest =>
+                        if self.opts.method == Method::Hybrid
+                            && traced.query == Query::Closest
+                            && hybrid.grid_allowed(p) =>
                     {
                         let mut scratch = HybridScratch {
                             coherence: &mut ctx.coherence,
@@ -525,6 +540,18 @@ impl Accelerator for ExactAccel {
         })
     }
 
+    /// Grids only for patches about [`ExactOptions::grid_min_rays`] camera
+    /// rays or more will meet; the others are clipped (both for the hybrid
+    /// and for the §5 self-test).
+    fn plan_view(&self, view: &CameraView) {
+        let min = self.opts.grid_min_rays;
+        if let Some(h) = &self.hybrid {
+            h.plan_grids(|p| {
+                min <= 0.0 || view.expected_rays(&self.patches[p].patch.bounds()) >= min
+            });
+        }
+    }
+
     fn interaction(&self, ray: &Ray, hit: &Hit) -> SurfaceInteraction {
         match hit.prim {
             Prim::Patch(pi) => {
@@ -668,7 +695,12 @@ mod tests {
             std::sync::OnceLock<Box<crate::intersect::obstruction::ObstructionGrid>>,
         >();
         let per_patch = slot + 8 + std::mem::size_of::<crate::scene::topology::Neighbours>();
-        assert_eq!(hybrid.memory_bytes() - with_normals, patches * per_patch);
+        // And one bit per patch for the plan of which grids rays may use.
+        let plan = patches.div_ceil(64) * 8;
+        assert_eq!(
+            hybrid.memory_bytes() - with_normals,
+            patches * per_patch + plan
+        );
         assert_eq!(hybrid.memory().grids_built, 0);
         // Then every grid, as built on its own.
         hybrid.build_all_grids();
@@ -680,7 +712,7 @@ mod tests {
         assert_eq!(hybrid.memory().grids_built, patches);
         assert_eq!(
             hybrid.memory_bytes() - with_normals,
-            grids + patches * per_patch
+            grids + patches * per_patch + plan
         );
     }
 }

@@ -11,7 +11,9 @@ mod fan;
 
 pub use crate::intersect::HybridStats;
 pub use bvh::Bvh;
-pub use exact::{ExactAccel, ExactOptions, GridBuild, MemoryReport, Method, FAN_RAYS};
+pub use exact::{
+    ExactAccel, ExactOptions, GridBuild, MemoryReport, Method, FAN_RAYS, GRID_MIN_RAYS,
+};
 
 #[cfg(feature = "embree")]
 pub use embree::{EmbreeAccel, EmbreeError, HitSource, TESSELLATION_MESH};
@@ -25,7 +27,7 @@ pub fn embree_available() -> bool {
 pub const EMBREE_MISSING: &str = "--method embree needs the `embree` cargo feature: \
 apt-get install libembree-dev, then cargo build --release --features embree";
 
-use crate::geometry::{Aabb, Ray};
+use crate::geometry::{Aabb, CameraView, Ray};
 use crate::intersect::obstruction::GridCounters;
 use crate::intersect::{ClipStats, Coherence};
 use glam::DVec3;
@@ -199,6 +201,15 @@ pub trait Accelerator: Send + Sync {
     fn occluded_from(&self, ray: &Ray, origin: &Hit, ctx: &mut TraceContext) -> bool {
         let _ = origin;
         self.occluded(ray, ctx)
+    }
+
+    /// Told the view of the frame about to be traced, so the backend may plan
+    /// its work for it (the exact backend builds obstruction grids only for
+    /// patches enough camera rays will meet). For one view the answers are
+    /// deterministic; across views they agree to the intersector's
+    /// tolerance. The default does nothing.
+    fn plan_view(&self, view: &CameraView) {
+        let _ = view;
     }
 
     /// Full surface data for a hit this backend returned for `ray`.

@@ -152,6 +152,8 @@ fn tables34(
                 self_skip,
                 secondary_coherence,
                 grids: GridBuild::AtSetup,
+                // The paper's algorithm on every patch, whatever their size.
+                grid_min_rays: 0.0,
                 ..ExactOptions::default()
             },
         )

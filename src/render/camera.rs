@@ -1,6 +1,6 @@
 //! The pinhole camera as the renderer uses it: image size and pixel → ray.
 
-use crate::geometry::Ray;
+use crate::geometry::{CameraView, Ray};
 use crate::scene::Camera;
 
 /// The image size used when neither width nor height is given and the camera
@@ -100,6 +100,20 @@ impl RenderCamera {
             self.camera.position,
             self.camera.direction(ndc_x, ndc_y, self.aspect),
         )
+    }
+
+    /// This camera and image with `spp` samples per pixel, as an
+    /// accelerator plans for it ([`crate::accel::Accelerator::plan_view`]).
+    pub fn view(&self, spp: u32) -> CameraView {
+        CameraView {
+            eye: self.camera.position,
+            forward: self.camera.forward,
+            up: self.camera.up,
+            tan_half_fov: (0.5 * self.camera.yfov).tan(),
+            width: self.width,
+            height: self.height,
+            samples_per_pixel: spp,
+        }
     }
 
     /// One ray through every pixel centre, row by row from the top: each row

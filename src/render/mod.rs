@@ -164,6 +164,7 @@ pub fn render(
     })?;
     let threads = pool.current_num_threads();
     let cam = RenderCamera::new(camera, opts.width, opts.height);
+    accel.plan_view(&cam.view(opts.spp));
     let whitted = Whitted::new(
         scene,
         camera,

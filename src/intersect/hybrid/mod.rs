@@ -27,6 +27,7 @@ use crate::scene::topology::{shared_edges, Neighbours};
 use crate::scene::{Scene, ScenePatch};
 use crate::surface::RationalBezierPatch;
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::OnceLock;
 
 /// The hybrid's per-patch structures: an obstruction grid per patch, the
@@ -39,6 +40,9 @@ use std::sync::OnceLock;
 pub struct Hybrid {
     /// Obstruction grids, one per patch, each built on first use.
     grids: Vec<OnceLock<Box<ObstructionGrid>>>,
+    /// One bit per patch: whether rays may use (and build) its grid; see
+    /// [`Hybrid::plan_grids`]. All set at first.
+    allowed: Vec<AtomicU64>,
     /// Per patch: the gap below a Newton root's `t` (times |d|) that
     /// obstruction detection leaves out, 1e-9 of the patch size, so the root
     /// itself is not found again.
@@ -110,7 +114,11 @@ impl Hybrid {
     /// `neighbours` the shared edges Newton and seeds cross (the hybrid
     /// proper; §5 alone needs only the grids).
     pub fn new(scene: &Scene, newton: NewtonOptions, neighbours: bool) -> Self {
-        let grids = (0..scene.patches.len()).map(|_| OnceLock::new()).collect();
+        let np = scene.patches.len();
+        let grids = (0..np).map(|_| OnceLock::new()).collect();
+        let allowed = (0..np.div_ceil(64))
+            .map(|_| AtomicU64::new(u64::MAX))
+            .collect();
         let neighbours = if neighbours {
             shared_edges(scene, 1e-12 * scene.bounds().diagonal())
         } else {
@@ -123,6 +131,7 @@ impl Hybrid {
             .collect();
         Hybrid {
             grids,
+            allowed,
             gap,
             neighbours,
             newton,
@@ -135,6 +144,32 @@ impl Hybrid {
         self.grids.par_iter().zip(patches).for_each(|(g, sp)| {
             g.get_or_init(|| Box::new(ObstructionGrid::build(&sp.patch)));
         });
+    }
+
+    /// Decide which patches' grids rays may use: `keep(p)` for patch `p`.
+    /// A patch few rays will meet is cheaper to clip for each of them than
+    /// to subdivide once, so the caller (the renderer, knowing its view)
+    /// leaves such patches to plain clipping. A grid already built stays, but
+    /// is not used while its patch is left out, so the answers follow from
+    /// the plan alone, whatever was traced before.
+    pub fn plan_grids(&self, keep: impl Fn(usize) -> bool + Sync) {
+        self.allowed.par_iter().enumerate().for_each(|(w, word)| {
+            let mut bits = 0u64;
+            for b in 0..64 {
+                let p = w * 64 + b;
+                if p < self.grids.len() && keep(p) {
+                    bits |= 1 << b;
+                }
+            }
+            word.store(bits, Ordering::Relaxed);
+        });
+    }
+
+    /// Whether rays may use patch `p`'s grid (see [`Hybrid::plan_grids`]).
+    #[inline]
+    pub fn grid_allowed(&self, p: u32) -> bool {
+        let p = p as usize;
+        self.allowed[p / 64].load(Ordering::Relaxed) >> (p % 64) & 1 == 1
     }
 
     /// The grids built so far, with their patch indices.
@@ -153,6 +188,7 @@ impl Hybrid {
             .map(|(_, g)| g.memory_bytes())
             .sum::<usize>()
             + self.grids.len() * size_of::<OnceLock<Box<ObstructionGrid>>>()
+            + self.allowed.len() * size_of::<AtomicU64>()
             + self.gap.len() * size_of::<f64>()
             + self.neighbours.len() * size_of::<Neighbours>()
     }
