@@ -1,0 +1,36 @@
+//! Generators of exact quadric patches and of the paper's test scenes.
+//!
+//! Everything here is deterministic (no randomness at all), so files written
+//! from these scenes are byte-identical from run to run.
+//!
+//! Conventions: patches follow [`patchtrace_model::PatchData`] (Euclidean `[x, y, z, w]`,
+//! control point `(i, j)` at `j * (n + 1) + i`) and are oriented so that
+//! ∂P/∂u × ∂P/∂v points outward. Scenes are y-up (glTF) in metre-ish units,
+//! with a floor at y = 0; Newell's z-up teapot is turned y-up by its object
+//! transform.
+//!
+//! One concept per file: `quadrics` holds the exact patches (rational
+//! circles, surfaces of revolution, torus, sphere, flat parallelogram);
+//! `pieces` the parts scenes share (the z-up turn and teapot placement,
+//! clearance, lights, floor, objects, materials); and every generated scene
+//! has a file of its own: `teapot`, `rings` (with the ring layout: chains,
+//! towers and gimbals), `mirrors`, `gallery` (with its curved NURBS
+//! mirrors). A new scene goes in a new file, re-exported here. The unit tests
+//! are in `tests/`.
+
+mod gallery;
+mod mirrors;
+mod pieces;
+mod quadrics;
+mod rings;
+mod teapot;
+
+pub use gallery::gallery_scene;
+pub use mirrors::mirrors_scene;
+pub use quadrics::{flat_patch, sphere_patches, torus_patches};
+pub use rings::rings_scene;
+pub use teapot::teapot_scene;
+
+#[cfg(test)]
+#[allow(clippy::needless_range_loop)] // index loops mirror the formulas
+mod tests;
