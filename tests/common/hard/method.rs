@@ -1,0 +1,90 @@
+//! The methods under test: the three intersection methods every hard case
+//! runs through, the scanline Newton counters a test collects, and running
+//! one case with one method.
+
+use std::cell::Cell;
+use std::rc::Rc;
+
+/// The intersection methods every hard case runs through.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Variant {
+    /// `Method::Clip`.
+    Clip,
+    /// `Method::Hybrid` with full Newton.
+    HybridFull,
+    /// `Method::Hybrid` with simple Newton.
+    HybridSimple,
+}
+
+impl Variant {
+    pub fn name(self) -> &'static str {
+        match self {
+            Variant::Clip => "clip",
+            Variant::HybridFull => "hybrid+full",
+            Variant::HybridSimple => "hybrid+simple",
+        }
+    }
+    pub fn is_hybrid(self) -> bool {
+        self != Variant::Clip
+    }
+}
+
+/// Newton counters of the scanline passes (`closest_hits`, see
+/// `Engine::flush_scan`).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct NewtonCounts {
+    /// Newton runs started from a coherent seed.
+    pub calls: u64,
+    /// Runs that converged.
+    pub converged: u64,
+    /// Newton hits that obstruction detection proved closest on their patch.
+    pub closest: u64,
+    /// Newton hits that were not the closest (a closer root was clipped).
+    pub not_closest: u64,
+}
+
+/// The method one test runs: every `Engine` of the test builds `variant`
+/// and adds its scanline Newton counters to the test's own tally (shared by
+/// the test's engines only: tests run in parallel threads, each with its
+/// own `MethodUnderTest`).
+pub struct MethodUnderTest {
+    pub variant: Variant,
+    pub(super) newton: Rc<Cell<NewtonCounts>>,
+}
+
+impl MethodUnderTest {
+    pub fn new(variant: Variant) -> Self {
+        MethodUnderTest {
+            variant,
+            newton: Rc::new(Cell::new(NewtonCounts::default())),
+        }
+    }
+
+    /// The scanline Newton counters of every engine built so far.
+    pub fn newton(&self) -> NewtonCounts {
+        self.newton.get()
+    }
+}
+
+/// Run the hard case `body` (called `name`) with the method `variant`, then
+/// print the case, the method, the time and the scanline Newton counters
+/// (also when the body fails, before its panic goes on).
+pub fn run_hard_case(name: &str, variant: Variant, body: fn(&MethodUnderTest)) {
+    let method = MethodUnderTest::new(variant);
+    let start = std::time::Instant::now();
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| body(&method)));
+    let NewtonCounts {
+        calls,
+        converged,
+        closest,
+        not_closest,
+    } = method.newton();
+    eprintln!(
+        "== {name}, method {}: {:.2?}; scanline Newton: {calls} runs, {converged} converged, {closest} proven closest, {not_closest} not closest",
+        variant.name(),
+        start.elapsed()
+    );
+    if let Err(panic) = result {
+        std::panic::resume_unwind(panic);
+    }
+}
