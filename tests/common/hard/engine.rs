@@ -358,3 +358,28 @@ impl Engine {
         out
     }
 }
+
+/// Run `e.check` on one ray and fold the result into `acc`.
+///
+/// For the hybrid the ray is also queued, in order, for the scanline pass
+/// (`closest_hits`: Newton seeded from the previous ray); the queue is traced
+/// every `SCAN_LEN` rays (and by `flush`) and its tally folded into `acc`.
+pub fn check_into(e: &mut Engine, acc: &mut Tally, r: &Ray, want: &Answer, label: &str) -> Outcome {
+    e.tally = Tally::default();
+    let out = e.check(r, want, label);
+    acc.merge(&e.tally);
+    e.queue(r, want, label, &out);
+    if e.scan.len() >= SCAN_LEN {
+        flush(e, acc);
+    }
+    out
+}
+
+/// Rays per scanline pass.
+pub const SCAN_LEN: usize = 500;
+
+/// Trace the rays queued on `e` as one scanline and fold the tally into `acc`.
+pub fn flush(e: &mut Engine, acc: &mut Tally) {
+    let t = e.flush_scan();
+    acc.merge(&t);
+}

@@ -88,3 +88,39 @@ pub fn run_hard_case(name: &str, variant: Variant, body: fn(&MethodUnderTest)) {
         std::panic::resume_unwind(panic);
     }
 }
+
+/// `hard_case!(name)` makes the module `name` of three tests, one per
+/// method, each running `fn name(method: &MethodUnderTest)` with its method:
+/// `name::clip` (Method::Clip), `name::hybrid_full` and `name::hybrid_simple`
+/// (Method::Hybrid with full or simple Newton). A failure thus names its
+/// method, `cargo test --test 'hard_*' name` runs all three, and
+/// `cargo test --test 'hard_*' hybrid_simple` runs one method on
+/// every case. (The module lives in the type namespace, the function in the
+/// value namespace, so they can share the name.) Call it at the root of a
+/// `tests/hard_*.rs` file, which has `mod common;` and takes the macro from
+/// `common::hard::*`.
+#[allow(unused_macros)] // test binaries that use only other parts of `common`
+macro_rules! hard_case {
+    ($name:ident) => {
+        mod $name {
+            use super::common::hard::{run_hard_case, Variant};
+
+            #[test]
+            fn clip() {
+                run_hard_case(stringify!($name), Variant::Clip, super::$name);
+            }
+
+            #[test]
+            fn hybrid_full() {
+                run_hard_case(stringify!($name), Variant::HybridFull, super::$name);
+            }
+
+            #[test]
+            fn hybrid_simple() {
+                run_hard_case(stringify!($name), Variant::HybridSimple, super::$name);
+            }
+        }
+    };
+}
+#[allow(unused_imports)]
+pub(crate) use hard_case;

@@ -1,5 +1,33 @@
 //! What "correct" means for a hard case: the tangency band, the bound on
 //! `t`, and the tally of what went wrong (by kind) with the measured figures.
+//!
+//! # The rules (what "correct" means)
+//!
+//! - **Hit/miss** must match the reference on every ray further than
+//!   `AMB_REL = 1e-11` of the object's size from tangency (sphere: `|R −
+//!   distance of the line from the centre|`; torus: `|g|` at the quartic's
+//!   critical points before the first root, or the depth of the pair it
+//!   opens). That is 100× tighter than a band of 1e-9 of the size and 10× the
+//!   clipper's own singular-case tolerance (1e-12 of a patch). Silhouette
+//!   scanlines from 0.99R to 1.01R and rays at R(1 ± 1e-7) are covered, and
+//!   rays are checked down to R(1 ± 1e-10).
+//! - Inside that band a ray is **tangent within tolerance** (e.g. grazing
+//!   rays at α ≤ 1e-6 on the unit sphere: the chord's depth α²R/2 is below
+//!   it): a hit or a miss are both right, but a reported hit must lie within
+//!   the band of the surface (independent distance of `o + t·d`).
+//! - **t**: `|Δt| ≤ 1e-9·t + 64·ε·scale / (sin α·|d|)`, α the grazing angle
+//!   at the reference root, `scale` the magnitude of the coordinates (|o| plus
+//!   the scene's). The first term is a 1e-9 relative bar; the second is
+//!   the conditioning of the root itself: every coordinate is rounded by
+//!   ~ε·scale and grazing incidence stretches that by 1/sin α along the ray,
+//!   so no method can do better. Every ray with sin α ≥ 1e-3 must also meet
+//!   1e-9 relative outright. The measured conditioning coefficient is printed
+//!   ("max cond coeff", ≤ ~20 against the allowed 64).
+//! - **Any-hit** (`occluded`, Query::Any) must exist exactly when closest-hit
+//!   does, on every ray outside the tangency band, also on windows
+//!   `(tmin, tmax)` that end just before or start just after the first root.
+//! - Brute-force references: a root with incidence |cos| < 1e-4 is tangent
+//!   within tolerance (as in `clip_vs_bruteforce.rs`).
 
 use super::method::Variant;
 use super::EPS;
@@ -154,5 +182,27 @@ impl Tally {
             "[{label}] relative t error {:e} > {T_REL:e} on a well-conditioned ray (sin ≥ 1e-3)",
             self.max_rel_well
         );
+    }
+}
+
+/// Print every tally, then assert them all (so one failure shows the rest).
+pub fn assert_all(variant: Variant, all: &[(String, Tally)]) {
+    for (label, t) in all {
+        let r = std::panic::catch_unwind(|| t.assert_clean(variant, label));
+        if r.is_err() {
+            for (l, t) in all {
+                eprintln!(
+                    "{l}: leaks {} false {} wrong-t {} any {} accel {} nan {} far {}",
+                    t.leaks,
+                    t.false_hits,
+                    t.wrong_t,
+                    t.any_mismatch,
+                    t.accel_mismatch,
+                    t.nan,
+                    t.ambiguous_far
+                );
+            }
+            panic!("{label} failed (see above)");
+        }
     }
 }
