@@ -34,16 +34,25 @@ fn random_patch(rng: &mut Rng, n: usize, m: usize, wild: bool) -> Vec<[f64; 4]> 
     pts
 }
 
-fn check_patch(
-    rng: &mut Rng,
+/// The random patches of a run: degrees `(n, m)`, wild weights or not.
+#[derive(Clone, Copy)]
+struct Kind {
     n: usize,
     m: usize,
     wild: bool,
+}
+
+/// One random patch of `kind`, `rays` rays at it, clipping at `tol` against
+/// the brute-force finder.
+fn check_patch(
+    rng: &mut Rng,
+    kind: Kind,
     rays: usize,
     tol: f64,
     stats: &mut ClipStats,
     compared: &mut usize,
 ) {
+    let Kind { n, m, wild } = kind;
     let pts = random_patch(rng, n, m, wild);
     let patch = RationalBezierPatch::from_euclidean(n, m, &pts).unwrap();
     let mut scratch = ClipScratch::default();
@@ -125,7 +134,14 @@ fn clipping_agrees_with_brute_force_on_random_rational_patches() {
     for n in 1..=6 {
         for m in 1..=6 {
             for wild in [false, true] {
-                check_patch(&mut rng, n, m, wild, 24, 1e-10, &mut stats, &mut compared);
+                check_patch(
+                    &mut rng,
+                    Kind { n, m, wild },
+                    24,
+                    1e-10,
+                    &mut stats,
+                    &mut compared,
+                );
             }
         }
     }
@@ -142,7 +158,14 @@ fn default_tolerance_still_finds_the_same_hits() {
     let mut compared = 0;
     for (n, m) in [(3, 3), (2, 2), (1, 1), (5, 2)] {
         for wild in [false, true] {
-            check_patch(&mut rng, n, m, wild, 40, 1e-4, &mut stats, &mut compared);
+            check_patch(
+                &mut rng,
+                Kind { n, m, wild },
+                40,
+                1e-4,
+                &mut stats,
+                &mut compared,
+            );
         }
     }
     assert!(compared > 250);

@@ -33,19 +33,30 @@ fn hemisphere_dirs(axis: DVec3, count: usize, min_cos: f64) -> Vec<DVec3> {
         .collect()
 }
 
-/// Rays aimed exactly at `pole` (outward normal `n`) from `dirs`: the hit
-/// must be the pole, the normal unit and `n`; returns (max distance of the
-/// hit point from the pole / scale, max angle of ns from n).
+/// A pole of a surface: the point, its outward normal and the surface's
+/// size.
+struct Pole {
+    at: DVec3,
+    normal: DVec3,
+    scale: f64,
+}
+
+/// Rays aimed exactly at the pole from `dirs`: the hit must be the pole,
+/// the normal unit and the pole's; returns (max distance of the hit point
+/// from the pole / scale, max angle of ns from the normal).
 fn shoot_at_pole(
     e: &mut Engine,
     acc: &mut Tally,
-    pole: DVec3,
-    n: DVec3,
-    scale: f64,
+    pole: &Pole,
     dirs: &[DVec3],
     rng: &mut Rng,
     label: &str,
 ) -> (f64, f64) {
+    let Pole {
+        at: pole,
+        normal: n,
+        scale,
+    } = *pole;
     let (mut max_p, mut max_n) = (0.0f64, 0.0f64);
     for &w in dirs {
         let l = scale * rng.range(0.5, 4.0);
@@ -102,16 +113,12 @@ fn poles_and_collapsed_edges(method: &MethodUnderTest) {
     ] {
         let mut t = Tally::default();
         let dirs = hemisphere_dirs(n, 200, 1e-3);
-        let (dp, dn) = shoot_at_pole(
-            &mut es,
-            &mut t,
-            sph.r * pole,
-            n,
-            sph.r,
-            &dirs,
-            &mut rng,
-            name,
-        );
+        let at = Pole {
+            at: sph.r * pole,
+            normal: n,
+            scale: sph.r,
+        };
+        let (dp, dn) = shoot_at_pole(&mut es, &mut t, &at, &dirs, &mut rng, name);
         eprintln!("sphere {name} pole: max |p − pole|/R {dp:.3e}, max normal angle {dn:.3e}");
         flush(&mut es, &mut t);
         all.push((format!("sphere {name} pole"), t));
@@ -133,7 +140,12 @@ fn poles_and_collapsed_edges(method: &MethodUnderTest) {
         }
         let mut t = Tally::default();
         let dirs = hemisphere_dirs(n, 200, 1e-3);
-        let (dp, dn) = shoot_at_pole(&mut e, &mut t, pole, n, 3.15, &dirs, &mut rng, name);
+        let at = Pole {
+            at: pole,
+            normal: n,
+            scale: 3.15,
+        };
+        let (dp, dn) = shoot_at_pole(&mut e, &mut t, &at, &dirs, &mut rng, name);
         eprintln!("{name}: max |p − pole|/3.15 {dp:.3e}, max normal angle {dn:.3e}");
         flush(&mut e, &mut t);
         all.push((name.to_string(), t));

@@ -45,7 +45,7 @@ fn answers_are_scale_and_translation_invariant(method: &MethodUnderTest) {
                     "{} ×{s:e} +{shift:e}×scale",
                     if torus { "torus" } else { "sphere" }
                 );
-                let (mut e, want_of): (Engine, Box<dyn Fn(&Ray) -> Answer>) = if torus {
+                let (mut e, want_of): (Engine, ReferenceAnswer) = if torus {
                     let (e, t) = torus_setup(method, s, c, TOL);
                     (e, Box::new(move |r: &Ray| t.answer(r)))
                 } else {

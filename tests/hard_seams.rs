@@ -225,7 +225,8 @@ fn teapot_seams_have_no_cracks(method: &MethodUnderTest) {
         }
     }
     // Corners shared by 4 patches.
-    let mut corners: Vec<(DVec3, Vec<(usize, f64, f64)>)> = Vec::new();
+    // Each corner point with the (patch, u, v) that meet there.
+    let mut corners: Vec<(DVec3, Vec<PatchPoint>)> = Vec::new();
     for &k in &closed {
         let (n, m, pts) = &nets[k];
         for (u, v) in [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)] {
@@ -293,3 +294,6 @@ fn teapot_seams_have_no_cracks(method: &MethodUnderTest) {
     flush(&mut e, &mut t);
     assert_all(method.variant, &[("teapot seams/corners".to_string(), t)]);
 }
+
+/// A parameter point of a patch: `(patch, u, v)`.
+type PatchPoint = (usize, f64, f64);

@@ -30,7 +30,7 @@ fn any_hit_agrees_with_closest_hit_on_ray_windows(method: &MethodUnderTest) {
     let mut rng = Rng(0x1b873593cc9e2d51);
     let mut all = Vec::new();
     for torus in [false, true] {
-        let (mut e, want_of): (Engine, Box<dyn Fn(&Ray) -> Answer>) = if torus {
+        let (mut e, want_of): (Engine, ReferenceAnswer) = if torus {
             let (e, t) = torus_setup(method, 1.0, DVec3::ZERO, TOL);
             (e, Box::new(move |r: &Ray| t.answer(r)))
         } else {

@@ -115,7 +115,7 @@ fn analytic_scene(
             // Across misses too: silhouette, gap, then the far side.
             prev_t = c.map(|h| h.t).or(prev_t);
             // Grazing: the hit's normal nearly perpendicular to the ray.
-            let grazing = c.map_or(false, |h| {
+            let grazing = c.is_some_and(|h| {
                 let Prim::Patch(p) = h.prim else { return false };
                 let n = scene.patches[p as usize].patch.normal(h.u, h.v);
                 n.dot(r.d.normalize()).abs() < 1e-2

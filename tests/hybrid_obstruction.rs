@@ -67,7 +67,7 @@ fn fold_analytic(ray: &Ray) -> Option<f64> {
             let u = 0.5 * (lo + hi);
             let t = ray.o.z - bez3(zs, u);
             let y = ray.o.y + t * ray.d.y;
-            if t > 0.0 && (0.0..=1.0).contains(&y) && best.map_or(true, |b| t < b) {
+            if t > 0.0 && (0.0..=1.0).contains(&y) && best.is_none_or(|b| t < b) {
                 best = Some(t);
             }
         }

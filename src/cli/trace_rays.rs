@@ -185,9 +185,9 @@ fn write_hit(out: &mut String, accel: &ExactAccel, ray: &Ray, h: Option<&Hit>) {
 
 /// Parse the rays file; returns the rays and the index ranges of scanlines
 /// (consecutive rays with the same `line`; rays without one stand alone).
-fn parse_rays(text: &str, path: &Path) -> anyhow::Result<(Vec<Ray>, Vec<(usize, usize)>)> {
+fn parse_rays(text: &str, path: &Path) -> anyhow::Result<(Vec<Ray>, Vec<Scanline>)> {
     let mut rays = Vec::new();
-    let mut groups: Vec<(usize, usize)> = Vec::new();
+    let mut groups: Vec<Scanline> = Vec::new();
     let mut last_line: Option<i64> = None;
     for (i, raw) in text.lines().enumerate() {
         let lineno = i + 1;
@@ -256,3 +256,6 @@ fn parse_rays(text: &str, path: &Path) -> anyhow::Result<(Vec<Ray>, Vec<(usize, 
     }
     Ok((rays, groups))
 }
+
+/// The index range `(first, end)` of a scanline's rays.
+type Scanline = (usize, usize);

@@ -156,16 +156,28 @@ fn trace_primary(
     (secs, samples)
 }
 
+/// What every configuration is measured on: the scene, its primary rays
+/// (row after row), the worker pool and the options.
+struct Setting<'a> {
+    scene: &'a Scene,
+    rays: &'a [Ray],
+    pool: &'a rayon::ThreadPool,
+    opts: &'a CompareOptions,
+}
+
 /// One configuration: trace, render, measure; `setup_seconds` is the time the
 /// caller spent building `accel`.
 fn measure(
-    scene: &Scene,
+    setting: &Setting,
     accel: &dyn Accelerator,
     setup_seconds: f64,
-    pool: &rayon::ThreadPool,
-    rays: &[Ray],
-    opts: &CompareOptions,
 ) -> Result<Measured, CompareError> {
+    let Setting {
+        scene,
+        rays,
+        pool,
+        opts,
+    } = *setting;
     let mut times = Vec::new();
     let mut samples = Vec::new();
     for _ in 0..opts.reps.max(1) {
@@ -267,6 +279,12 @@ pub fn compare(
     let cam = RenderCamera::new(&camera, opts.width, opts.height);
     let rays = primary_rays(&cam);
     let diagonal = scene.bounds().diagonal().max(f64::MIN_POSITIVE);
+    let setting = Setting {
+        scene,
+        rays: &rays,
+        pool: &pool,
+        opts,
+    };
 
     let exact = |method, tolerance| {
         let mut times = Vec::new();
@@ -290,10 +308,10 @@ pub fn compare(
     };
 
     let (acc, setup) = exact(Method::Clip, REFERENCE_TOLERANCE);
-    let reference = measure(scene, &acc, setup, &pool, &rays, opts)?;
+    let reference = measure(&setting, &acc, setup)?;
     drop(acc);
     let (acc, setup) = exact(Method::Clip, IMAGE_REFERENCE_TOLERANCE);
-    let image_ref = measure(scene, &acc, setup, &pool, &rays, opts)?;
+    let image_ref = measure(&setting, &acc, setup)?;
     drop(acc);
     let alt = |m: &Measured, e: &mut Entry| {
         e.flip_mean_alt = flip_mean(
@@ -318,7 +336,7 @@ pub fn compare(
     let mut exact_entries = Vec::new();
     for &tol in &opts.tolerances {
         let (acc, setup) = exact(Method::Hybrid, tol);
-        let m = measure(scene, &acc, setup, &pool, &rays, opts)?;
+        let m = measure(&setting, &acc, setup)?;
         drop(acc);
         let mut e = entry(&m, &reference, diagonal, opts);
         alt(&m, &mut e);
@@ -331,8 +349,7 @@ pub fn compare(
         exact_entries.push(e);
     }
 
-    let (embree_entries, note) =
-        embree_entries(scene, &pool, &rays, opts, &reference, diagonal, &alt, log)?;
+    let (embree_entries, note) = embree_entries(&setting, &reference, diagonal, &alt, log)?;
 
     let target = Target::evaluate(TARGET_ERROR, &exact_entries, &embree_entries);
     Ok(Report {
@@ -361,17 +378,14 @@ pub fn compare(
 }
 
 #[cfg(feature = "embree")]
-#[allow(clippy::too_many_arguments)]
 fn embree_entries(
-    scene: &Scene,
-    pool: &rayon::ThreadPool,
-    rays: &[Ray],
-    opts: &CompareOptions,
+    setting: &Setting,
     reference: &Measured,
     diagonal: f64,
     alt: &dyn Fn(&Measured, &mut Entry),
     log: &mut dyn FnMut(&str),
 ) -> Result<(Vec<Entry>, Option<String>), CompareError> {
+    let (scene, opts) = (setting.scene, setting.opts);
     let mut out = Vec::new();
     for &tt in &opts.tess_tolerances {
         // Build `reps` times; the build with the median setup (tessellation
@@ -387,7 +401,7 @@ fn embree_entries(
         drop(builds);
         let (ts, bs) = (acc.tessellation_seconds(), acc.build_seconds());
         let tris = acc.tessellation().triangle_count();
-        let m = measure(scene, &acc, ts + bs, pool, rays, opts)?;
+        let m = measure(setting, &acc, ts + bs)?;
         drop(acc);
         let mut e = entry(&m, reference, diagonal, opts);
         alt(&m, &mut e);
@@ -407,10 +421,7 @@ fn embree_entries(
 
 #[cfg(not(feature = "embree"))]
 fn embree_entries(
-    _scene: &Scene,
-    _pool: &rayon::ThreadPool,
-    _rays: &[Ray],
-    _opts: &CompareOptions,
+    _setting: &Setting,
     _reference: &Measured,
     _diagonal: f64,
     _alt: &dyn Fn(&Measured, &mut Entry),

@@ -86,7 +86,7 @@ pub fn svg(report: &Report) -> Result<String, PlotError> {
             .y_label_formatter(&|y| format!("{y:.0e}"))
             .draw()
             .map_err(|e| err(&e))?;
-        let series: [(&str, &[(f64, f64, String)], RGBColor); 4] = [
+        let series: [Series; 4] = [
             (
                 "exact hybrid, max error (Newton tolerance)",
                 &exact,
@@ -137,3 +137,7 @@ pub fn svg(report: &Report) -> Result<String, PlotError> {
     }
     Ok(out)
 }
+
+/// A plotted series: its legend, its points `(error, seconds, label)` and
+/// its colour.
+type Series<'a> = (&'a str, &'a [(f64, f64, String)], RGBColor);

@@ -124,7 +124,7 @@ impl Target {
                 .min_by(|a, b| a.total_seconds.total_cmp(&b.total_seconds))
                 .cloned()
         };
-        let metrics: [(&str, fn(&Entry) -> f64); 3] = [
+        let metrics: [(&str, ErrorMeasure); 3] = [
             ("hit_error_max", |e| e.hit_error_max),
             ("hit_error_p99", |e| e.hit_error_p99),
             ("hit_error_max_same_surface", |e| {
@@ -287,3 +287,6 @@ impl Report {
         s
     }
 }
+
+/// One way of reading an entry's error.
+type ErrorMeasure = fn(&Entry) -> f64;

@@ -31,7 +31,7 @@ pub(crate) fn split(data: &[u8]) -> Result<(&[u8], Option<&[u8]>), String> {
     }
     let data = &data[..length];
     // Chunks: (length, type, bytes) from offset 12 on.
-    let chunk = |at: usize| -> Result<Option<(&[u8; 4], &[u8], usize)>, String> {
+    let chunk = |at: usize| -> Result<Option<Chunk>, String> {
         if at >= data.len() {
             return Ok(None);
         }
@@ -84,6 +84,9 @@ pub(crate) fn assemble(mut json: Vec<u8>, mut bin: Vec<u8>) -> Vec<u8> {
     }
     out
 }
+
+/// A GLB chunk: its type, its bytes, and where the next chunk starts.
+type Chunk<'a> = (&'a [u8; 4], &'a [u8], usize);
 
 #[cfg(test)]
 mod tests {

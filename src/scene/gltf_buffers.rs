@@ -156,7 +156,7 @@ fn elements<'b>(
         .checked_mul(stride)
         .and_then(|x| x.checked_add(acc.offset()))
         .and_then(|x| x.checked_add(elem_size));
-    if end.map_or(true, |e| e > view_bytes.len()) {
+    if end.is_none_or(|e| e > view_bytes.len()) {
         return Err(cx.invalid(
             &path,
             format!(

@@ -301,10 +301,10 @@ pub fn tessellate_scene(scene: &Scene, tol_rel: f64) -> TessellatedScene {
             Some(n) if n.len() == mesh.positions.len() => out.normals.extend(n),
             _ => out
                 .normals
-                .extend(std::iter::repeat(DVec3::ZERO).take(mesh.positions.len())),
+                .extend(std::iter::repeat_n(DVec3::ZERO, mesh.positions.len())),
         }
         out.uv
-            .extend(std::iter::repeat((0.0, 0.0)).take(mesh.positions.len()));
+            .extend(std::iter::repeat_n((0.0, 0.0), mesh.positions.len()));
         for (ti, t) in mesh.triangles.iter().enumerate() {
             if t.iter().any(|&k| k as usize >= mesh.positions.len()) {
                 continue;

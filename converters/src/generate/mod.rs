@@ -32,5 +32,4 @@ pub use rings::rings_scene;
 pub use teapot::teapot_scene;
 
 #[cfg(test)]
-#[allow(clippy::needless_range_loop)] // index loops mirror the formulas
 mod tests;

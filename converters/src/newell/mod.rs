@@ -383,5 +383,4 @@ fn parse_coordinate(token: &str) -> Result<f64, NewellErrorKind> {
 }
 
 #[cfg(test)]
-#[allow(clippy::needless_range_loop)] // index loops mirror the formulas
 mod tests;

@@ -230,9 +230,9 @@ impl Hybrid {
         // from a neighbour, else Newton from this patch's seed.
         let mut walk_end = tmax;
         let mut root: Option<(PatchHit, Option<(f64, f64)>)> = None;
-        if let Some(i) = coherence.handovers.iter().position(|x| x.0 == p) {
-            let (_, h, prev) = coherence.handovers.swap_remove(i);
-            root = Some((h, prev));
+        if let Some(i) = coherence.handovers.iter().position(|x| x.patch == p) {
+            let h = coherence.handovers.swap_remove(i);
+            root = Some((h.root, h.prev));
         } else if let Some(seed) = self.seed_for(p, coherence) {
             let frame = RayFrame::new(ray);
             let opts = self.newton;
@@ -253,12 +253,12 @@ impl Hybrid {
                     // neighbour's to verify when its turn comes; this patch
                     // still needs clipping, but only before it.
                     match self.continue_across(patches, p, (u, v), seed, &frame, ray) {
-                        Some((q, h, iters, prev)) => {
+                        Some((handover, iters)) => {
                             stats.newton_converged += 1;
                             stats.newton_handovers += 1;
                             stats.newton_iterations += iters as u64;
-                            walk_end = walk_end.min(h.t);
-                            coherence.handovers.push((q, h, prev));
+                            walk_end = walk_end.min(handover.root.t);
+                            coherence.handovers.push(handover);
                         }
                         None => stats.newton_left_domain += 1,
                     }

@@ -29,9 +29,15 @@ impl Seed {
     }
 }
 
-/// Newton carried across an edge: the patch it reached, its root there, the
-/// iterations, and the previous ray's root in that patch's parameters.
-pub(super) type Handover = (u32, PatchHit, u32, Option<(f64, f64)>);
+/// A root Newton reached on a patch after crossing into it from a
+/// neighbour: the patch, the root, and the previous ray's root in that
+/// patch's parameters (for the next seed).
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Handover {
+    pub patch: u32,
+    pub root: PatchHit,
+    pub prev: Option<(f64, f64)>,
+}
 
 /// The coherence state of one thread: the previous ray's roots (seeds for
 /// this ray), this ray's roots (seeds for the next), and the roots Newton
@@ -43,9 +49,8 @@ pub struct Coherence {
     pub(super) prev: Vec<(u32, Seed)>,
     /// Seeds gathered for the next ray.
     pub(super) cur: Vec<(u32, Seed)>,
-    /// Roots reached across an edge in the current ray, with the previous
-    /// ray's root in that patch's parameters.
-    pub(super) handovers: Vec<(u32, PatchHit, Option<(f64, f64)>)>,
+    /// Roots reached across an edge in the current ray.
+    pub(super) handovers: Vec<Handover>,
 }
 
 impl Coherence {
@@ -116,9 +121,8 @@ impl Hybrid {
     }
 
     /// Newton carried on from patch `p`, whose iterate left it at `(u, v)`,
-    /// into the patch across the edge it crossed: the neighbour, its root,
-    /// the iterations and the previous ray's root in its parameters (for the
-    /// next seed), when Newton converges there.
+    /// into the patch across the edge it crossed: the root reached there and
+    /// the iterations it took, when Newton converges.
     pub(super) fn continue_across(
         &self,
         patches: &[ScenePatch],
@@ -127,7 +131,7 @@ impl Hybrid {
         seed: Seed,
         frame: &RayFrame,
         ray: &Ray,
-    ) -> Option<Handover> {
+    ) -> Option<(Handover, u32)> {
         if !(u.is_finite() && v.is_finite()) {
             return None;
         }
@@ -144,9 +148,14 @@ impl Hybrid {
         let start = (su.clamp(0.0, 1.0), sv.clamp(0.0, 1.0));
         let q = &patches[m.patch as usize].patch;
         match newton(q, frame, start, &self.newton) {
-            NewtonOutcome::Converged(h, iters) if h.t > ray.tmin => {
-                Some((m.patch, h, iters, Some(map((seed.u, seed.v)))))
-            }
+            NewtonOutcome::Converged(h, iters) if h.t > ray.tmin => Some((
+                Handover {
+                    patch: m.patch,
+                    root: h,
+                    prev: Some(map((seed.u, seed.v))),
+                },
+                iters,
+            )),
             _ => None,
         }
     }

@@ -275,7 +275,7 @@ pub fn brute_answer(nets: &[(usize, usize, Vec<[f64; 4]>)], ray: &Ray) -> Answer
         let tmax = best.map_or(ray.tmax, |b| b.0);
         match brute::closest(*n, *m, pts, ray.o.into(), ray.d.into(), ray.tmin, tmax) {
             Brute::Hit(t, u, v) => {
-                if best.map_or(true, |b| t < b.0) {
+                if best.is_none_or(|b| t < b.0) {
                     best = Some((t, k, u, v));
                 }
             }
@@ -346,3 +346,6 @@ pub fn refine(
     }
     None
 }
+
+/// The independent answer for any ray at a reference shape.
+pub type ReferenceAnswer = Box<dyn Fn(&Ray) -> Answer>;
