@@ -204,6 +204,7 @@ fn writers_refuse_invalid_data_and_leave_no_file() {
             surfaces: bad,
             material: 0,
             transform: IDENTITY,
+            instances: Vec::new(),
         }],
         materials: vec![MaterialData::diffuse("m", [0.5; 3], 0.5)],
         ..SceneData::default()

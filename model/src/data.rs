@@ -109,6 +109,10 @@ pub struct ObjectData {
     pub material: usize,
     /// Column-major 4×4 object-to-world matrix (glTF's `matrix` layout).
     pub transform: [f64; 16],
+    /// Further placements of the same object (column-major object-to-world
+    /// matrices): the surfaces are stored once and placed again, as glTF
+    /// nodes sharing a mesh. Empty for an object placed once.
+    pub instances: Vec<[f64; 16]>,
 }
 
 /// A plain triangle mesh (floors, walls): no exact surface behind it.

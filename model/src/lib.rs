@@ -28,6 +28,7 @@
 //!         surfaces: vec![SurfaceData::Bezier(square)],
 //!         material: 0,
 //!         transform: IDENTITY,
+//!         instances: Vec::new(),
 //!     }],
 //!     ..SceneData::default()
 //! };

@@ -57,6 +57,7 @@ pub fn scene_data_from_surfaces(
             surfaces,
             material: 0,
             transform,
+            instances: Vec::new(),
         }],
         meshes: Vec::new(),
         materials: vec![MaterialData {

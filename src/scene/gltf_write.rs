@@ -77,7 +77,7 @@ pub fn write_gltf(path: &Path, scene: &SceneData) -> Result<(), WriteError> {
 ///     points: vec![[0.0, 0.0, 0.0, 1.0], [1.0, 0.0, 0.0, 1.0], [0.0, 1.0, 0.0, 1.0], [1.0, 1.0, 0.0, 1.0]],
 /// });
 /// let scene = SceneData {
-///     objects: vec![ObjectData { name: "square".into(), surfaces: vec![square], material: 0, transform: IDENTITY }],
+///     objects: vec![ObjectData { name: "square".into(), surfaces: vec![square], material: 0, transform: IDENTITY, instances: Vec::new() }],
 ///     materials: vec![MaterialData::diffuse("grey", [0.5; 3], 0.5)],
 ///     ..SceneData::default()
 /// };

@@ -243,12 +243,14 @@ pub fn sample_scene() -> SceneData {
                 surfaces: awkward_surfaces(),
                 material: 1,
                 transform: rot_scale_translate(),
+                instances: Vec::new(),
             },
             ObjectData {
                 name: "plain".into(),
                 surfaces: vec![bezier_square(-1.0)],
                 material: 0,
                 transform: IDENTITY,
+                instances: Vec::new(),
             },
         ],
         meshes: vec![MeshData {

@@ -83,6 +83,7 @@ pub fn gallery_scene(teapot: Vec<PatchData>) -> SceneData {
                 transform: (DMat4::from_translation(DVec3::from_array(base))
                     * DMat4::from_rotation_y(-alpha))
                 .to_cols_array(),
+                instances: Vec::new(),
             });
         }
     }

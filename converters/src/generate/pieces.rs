@@ -69,6 +69,7 @@ pub(super) fn bezier_object(
         surfaces: patches.into_iter().map(SurfaceData::Bezier).collect(),
         material,
         transform: transform.to_cols_array(),
+        instances: Vec::new(),
     }
 }
 
