@@ -10,6 +10,7 @@
 use super::fan::RayFan;
 use crate::geometry::{Aabb, AabbPair, BoxRay, Ray};
 use glam::DVec3;
+use rayon::prelude::*;
 
 /// A child of an interior node: a leaf (`count > 0` primitives from `first`
 /// in [`Bvh::prim_order`]) or another interior node (`count == 0`, `first`
@@ -57,6 +58,213 @@ struct BuildNode {
     count: u32,
 }
 
+/// What a build reads: the primitives' boxes and centres, and the leaf
+/// size and cost model.
+struct BuildInput<'a> {
+    bounds: &'a [Aabb],
+    centers: &'a [DVec3],
+    max_leaf: usize,
+    prim_cost: f64,
+}
+
+/// Nodes with more primitives than this build their two subtrees in
+/// parallel (each subtree depends on its own primitives alone, so the tree
+/// is the same for any number of threads).
+const PARALLEL_MIN: usize = 32 * 1024;
+
+impl BuildInput<'_> {
+    /// The subtree over `slice` (the primitives `start..start + slice.len()`
+    /// of the final order, reordered in place): its nodes, root first, with
+    /// the children of interior node `i` at `nodes[i].first` and the slot
+    /// after it (indices relative to the subtree).
+    fn subtree(&self, slice: &mut [u32], start: usize) -> Vec<BuildNode> {
+        if slice.len() < PARALLEL_MIN {
+            return self.serial(slice, start);
+        }
+        let (leaf, mid) = self.split(slice, start);
+        let Some(mid) = mid else {
+            return vec![leaf];
+        };
+        let (l, r) = slice.split_at_mut(mid - start);
+        let (a, b) = rayon::join(|| self.subtree(l, start), || self.subtree(r, mid));
+        // [root, a's root, b's root, the rest of a, the rest of b].
+        let map_a = |k: u32| if k == 0 { 1 } else { k + 2 };
+        let map_b = |k: u32| if k == 0 { 2 } else { k + a.len() as u32 + 1 };
+        let shift = |nd: &BuildNode, map: &dyn Fn(u32) -> u32| BuildNode {
+            first: if nd.count == 0 {
+                map(nd.first)
+            } else {
+                nd.first
+            },
+            ..*nd
+        };
+        let mut out = Vec::with_capacity(1 + a.len() + b.len());
+        out.push(BuildNode {
+            first: 1,
+            count: 0,
+            ..leaf
+        });
+        out.push(shift(&a[0], &map_a));
+        out.push(shift(&b[0], &map_b));
+        out.extend(a[1..].iter().map(|nd| shift(nd, &map_a)));
+        out.extend(b[1..].iter().map(|nd| shift(nd, &map_b)));
+        out
+    }
+
+    /// [`BuildInput::subtree`] on one thread.
+    fn serial(&self, order: &mut [u32], base: usize) -> Vec<BuildNode> {
+        let mut nodes: Vec<BuildNode> = Vec::with_capacity(2 * order.len());
+        nodes.push(BuildNode {
+            bounds: Aabb::EMPTY,
+            first: 0,
+            count: 0,
+        });
+        let mut todo = vec![(0usize, base, base + order.len())];
+        while let Some((node, start, end)) = todo.pop() {
+            let (leaf, mid) = self.split(&mut order[start - base..end - base], start);
+            let Some(mid) = mid else {
+                nodes[node] = leaf;
+                continue;
+            };
+            let first = nodes.len();
+            nodes.push(leaf);
+            nodes.push(leaf);
+            nodes[node] = BuildNode {
+                bounds: leaf.bounds,
+                first: first as u32,
+                count: 0,
+            };
+            todo.push((first, start, mid));
+            todo.push((first + 1, mid, end));
+        }
+        nodes
+    }
+
+    /// The node over `slice` (primitives `start..start + slice.len()`) as a
+    /// leaf, and where to split it, if it should be split (the primitives
+    /// reordered so that both halves are contiguous).
+    fn split(&self, slice: &mut [u32], start: usize) -> (BuildNode, Option<usize>) {
+        let (bounds, centers) = (self.bounds, self.centers);
+        let (max_leaf, prim_cost) = (self.max_leaf, self.prim_cost);
+        let end = start + slice.len();
+        let nb = slice
+            .iter()
+            .fold(Aabb::EMPTY, |b, &i| b.union(bounds[i as usize]));
+        let cb = slice
+            .iter()
+            .fold(Aabb::EMPTY, |b, &i| b.including(centers[i as usize]));
+        let count = end - start;
+        let leaf = BuildNode {
+            bounds: nb,
+            first: start as u32,
+            count: count as u32,
+        };
+        if count <= 1 {
+            return (leaf, None);
+        }
+        let parent = nb.surface_area().max(f64::MIN_POSITIVE);
+        let leaf_cost = prim_cost * count as f64;
+        let sah = |la: f64, ln: usize, ra: f64, rn: usize| {
+            1.0 + prim_cost * (la * ln as f64 + ra * rn as f64) / parent
+        };
+        let mut split_at = None;
+        if count <= SWEEP_MAX {
+            // Small nodes (every patch scene): the exact SAH, sweeping
+            // the primitives sorted by centroid along each axis.
+            let mut best = (f64::INFINITY, 0usize, 0usize);
+            let mut sorted = slice.to_vec();
+            let mut right_area = vec![0.0; count];
+            for axis in [0usize, 1, 2] {
+                sorted.sort_by(|&a, &b| {
+                    centers[a as usize][axis].total_cmp(&centers[b as usize][axis])
+                });
+                let mut acc = Aabb::EMPTY;
+                for r in (1..count).rev() {
+                    acc = acc.union(bounds[sorted[r] as usize]);
+                    right_area[r] = acc.surface_area();
+                }
+                let mut lacc = Aabb::EMPTY;
+                for l in 1..count {
+                    lacc = lacc.union(bounds[sorted[l - 1] as usize]);
+                    let cost = sah(lacc.surface_area(), l, right_area[l], count - l);
+                    if cost < best.0 {
+                        best = (cost, axis, l);
+                    }
+                }
+            }
+            if best.0.is_finite() && (best.0 < leaf_cost || count > max_leaf) {
+                let axis = best.1;
+                slice.sort_by(|&a, &b| {
+                    centers[a as usize][axis].total_cmp(&centers[b as usize][axis])
+                });
+                split_at = Some(start + best.2);
+            }
+        } else {
+            // Binned SAH over the centroid box's longest axis.
+            let ext = cb.extent();
+            let axis = if ext.x >= ext.y && ext.x >= ext.z {
+                0
+            } else if ext.y >= ext.z {
+                1
+            } else {
+                2
+            };
+            let (lo, span) = (cb.min[axis], ext[axis]);
+            if span > 0.0 {
+                let bin_of =
+                    |c: DVec3| (((c[axis] - lo) / span * BINS as f64) as usize).min(BINS - 1);
+                let mut bin_box = [Aabb::EMPTY; BINS];
+                let mut bin_cnt = [0usize; BINS];
+                for &i in slice.iter() {
+                    let b = bin_of(centers[i as usize]);
+                    bin_box[b] = bin_box[b].union(bounds[i as usize]);
+                    bin_cnt[b] += 1;
+                }
+                // Sweep from the right for the areas and counts of every suffix.
+                let mut right_area = [0.0; BINS];
+                let mut right_cnt = [0usize; BINS];
+                let (mut acc, mut accn) = (Aabb::EMPTY, 0usize);
+                for b in (1..BINS).rev() {
+                    acc = acc.union(bin_box[b]);
+                    accn += bin_cnt[b];
+                    right_area[b] = acc.surface_area();
+                    right_cnt[b] = accn;
+                }
+                let (mut lacc, mut lcnt) = (Aabb::EMPTY, 0usize);
+                let mut best = (f64::INFINITY, 0usize);
+                for b in 1..BINS {
+                    lacc = lacc.union(bin_box[b - 1]);
+                    lcnt += bin_cnt[b - 1];
+                    if lcnt == 0 || right_cnt[b] == 0 {
+                        continue;
+                    }
+                    let cost = sah(lacc.surface_area(), lcnt, right_area[b], right_cnt[b]);
+                    if cost < best.0 {
+                        best = (cost, b);
+                    }
+                }
+                if best.0.is_finite() && (best.0 < leaf_cost || count > max_leaf) {
+                    let mut l = 0;
+                    for r in 0..slice.len() {
+                        if bin_of(centers[slice[r] as usize]) < best.1 {
+                            slice.swap(l, r);
+                            l += 1;
+                        }
+                    }
+                    split_at = Some(start + l);
+                }
+            }
+        }
+        let mid = match split_at {
+            Some(m) if m > start && m < end => m,
+            // All centroids coincide: split the list in the middle.
+            _ if count > max_leaf => start + count / 2,
+            _ => return (leaf, None),
+        };
+        (leaf, Some(mid))
+    }
+}
+
 /// A bounding volume hierarchy over a set of primitive bounds.
 #[derive(Clone, Debug, Default)]
 pub struct Bvh {
@@ -89,152 +297,20 @@ impl Bvh {
     /// assert_eq!(seen, vec![3]);
     /// ```
     pub fn build(bounds: &[Aabb], max_leaf: usize, prim_cost: f64) -> Self {
-        let mut order: Vec<u32> = (0..bounds.len() as u32).collect();
-        let mut nodes: Vec<BuildNode> = Vec::with_capacity(2 * bounds.len().max(1));
-        let centers: Vec<DVec3> = bounds.iter().map(|b| b.center()).collect();
-        nodes.push(BuildNode {
-            bounds: Aabb::EMPTY,
-            first: 0,
-            count: 0,
-        });
         if bounds.is_empty() {
             return Bvh::default();
         }
-        let mut todo = vec![(0usize, 0usize, bounds.len())];
-        while let Some((node, start, end)) = todo.pop() {
-            let slice = &mut order[start..end];
-            let nb = slice
-                .iter()
-                .fold(Aabb::EMPTY, |b, &i| b.union(bounds[i as usize]));
-            let cb = slice
-                .iter()
-                .fold(Aabb::EMPTY, |b, &i| b.including(centers[i as usize]));
-            let count = end - start;
-            let leaf = BuildNode {
-                bounds: nb,
-                first: start as u32,
-                count: count as u32,
-            };
-            if count <= 1 {
-                nodes[node] = leaf;
-                continue;
-            }
-            let parent = nb.surface_area().max(f64::MIN_POSITIVE);
-            let leaf_cost = prim_cost * count as f64;
-            let sah = |la: f64, ln: usize, ra: f64, rn: usize| {
-                1.0 + prim_cost * (la * ln as f64 + ra * rn as f64) / parent
-            };
-            let mut split_at = None;
-            if count <= SWEEP_MAX {
-                // Small nodes (every patch scene): the exact SAH, sweeping
-                // the primitives sorted by centroid along each axis.
-                let mut best = (f64::INFINITY, 0usize, 0usize);
-                let mut sorted = slice.to_vec();
-                let mut right_area = vec![0.0; count];
-                for axis in [0usize, 1, 2] {
-                    sorted.sort_by(|&a, &b| {
-                        centers[a as usize][axis].total_cmp(&centers[b as usize][axis])
-                    });
-                    let mut acc = Aabb::EMPTY;
-                    for r in (1..count).rev() {
-                        acc = acc.union(bounds[sorted[r] as usize]);
-                        right_area[r] = acc.surface_area();
-                    }
-                    let mut lacc = Aabb::EMPTY;
-                    for l in 1..count {
-                        lacc = lacc.union(bounds[sorted[l - 1] as usize]);
-                        let cost = sah(lacc.surface_area(), l, right_area[l], count - l);
-                        if cost < best.0 {
-                            best = (cost, axis, l);
-                        }
-                    }
-                }
-                if best.0.is_finite() && (best.0 < leaf_cost || count > max_leaf) {
-                    let axis = best.1;
-                    slice.sort_by(|&a, &b| {
-                        centers[a as usize][axis].total_cmp(&centers[b as usize][axis])
-                    });
-                    split_at = Some(start + best.2);
-                }
-            } else {
-                // Binned SAH over the centroid box's longest axis.
-                let ext = cb.extent();
-                let axis = if ext.x >= ext.y && ext.x >= ext.z {
-                    0
-                } else if ext.y >= ext.z {
-                    1
-                } else {
-                    2
-                };
-                let (lo, span) = (cb.min[axis], ext[axis]);
-                if span > 0.0 {
-                    let bin_of =
-                        |c: DVec3| (((c[axis] - lo) / span * BINS as f64) as usize).min(BINS - 1);
-                    let mut bin_box = [Aabb::EMPTY; BINS];
-                    let mut bin_cnt = [0usize; BINS];
-                    for &i in slice.iter() {
-                        let b = bin_of(centers[i as usize]);
-                        bin_box[b] = bin_box[b].union(bounds[i as usize]);
-                        bin_cnt[b] += 1;
-                    }
-                    // Sweep from the right for the areas and counts of every suffix.
-                    let mut right_area = [0.0; BINS];
-                    let mut right_cnt = [0usize; BINS];
-                    let (mut acc, mut accn) = (Aabb::EMPTY, 0usize);
-                    for b in (1..BINS).rev() {
-                        acc = acc.union(bin_box[b]);
-                        accn += bin_cnt[b];
-                        right_area[b] = acc.surface_area();
-                        right_cnt[b] = accn;
-                    }
-                    let (mut lacc, mut lcnt) = (Aabb::EMPTY, 0usize);
-                    let mut best = (f64::INFINITY, 0usize);
-                    for b in 1..BINS {
-                        lacc = lacc.union(bin_box[b - 1]);
-                        lcnt += bin_cnt[b - 1];
-                        if lcnt == 0 || right_cnt[b] == 0 {
-                            continue;
-                        }
-                        let cost = sah(lacc.surface_area(), lcnt, right_area[b], right_cnt[b]);
-                        if cost < best.0 {
-                            best = (cost, b);
-                        }
-                    }
-                    if best.0.is_finite() && (best.0 < leaf_cost || count > max_leaf) {
-                        let mut l = 0;
-                        for r in 0..slice.len() {
-                            if bin_of(centers[slice[r] as usize]) < best.1 {
-                                slice.swap(l, r);
-                                l += 1;
-                            }
-                        }
-                        split_at = Some(start + l);
-                    }
-                }
-            }
-            let mid = match split_at {
-                Some(m) if m > start && m < end => m,
-                // All centroids coincide: split the list in the middle.
-                _ if count > max_leaf => start + count / 2,
-                _ => {
-                    nodes[node] = leaf;
-                    continue;
-                }
-            };
-            let first = nodes.len();
-            nodes.push(leaf);
-            nodes.push(leaf);
-            nodes[node] = BuildNode {
-                bounds: nb,
-                first: first as u32,
-                count: 0,
-            };
-            todo.push((first, start, mid));
-            todo.push((first + 1, mid, end));
-        }
+        let mut order: Vec<u32> = (0..bounds.len() as u32).collect();
+        let centers: Vec<DVec3> = bounds.par_iter().map(|b| b.center()).collect();
+        let input = BuildInput {
+            bounds,
+            centers: &centers,
+            max_leaf,
+            prim_cost,
+        };
+        let nodes = input.subtree(&mut order, 0);
         Self::paired(&nodes, order)
     }
-
     /// The pair layout of a built binary tree (root first, children of
     /// interior node `n` at `nodes[n].first` and the slot after).
     fn paired(nodes: &[BuildNode], order: Vec<u32>) -> Self {
