@@ -23,11 +23,17 @@ fn gltf_node_hierarchy_places_patches_exactly() {
         {"name": "grandchild", "matrix": [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 10, 0, 0, 1], "mesh": 0},
     ]);
     let d = tmp_dir("hierarchy");
-    let s = load(&write_json(&d, "h.gltf", &doc)).unwrap();
+    let placed = load(&write_json(&d, "h.gltf", &doc)).unwrap();
+    // The mesh is used twice: one instanced object, placed per node.
+    assert_eq!(placed.instanced.len(), 1);
+    assert_eq!(placed.instanced[0].placements.len(), 2);
+    let s = placed.flattened().unwrap();
     assert_eq!(s.surfaces.len(), 2);
+    // A shared mesh's surfaces are the mesh's, named by it in every placement.
+    let mesh_name = doc["meshes"][0]["name"].as_str().unwrap_or("");
     assert_eq!(
         (s.surfaces[0].name.as_str(), s.surfaces[1].name.as_str()),
-        ("child", "grandchild")
+        (mesh_name, mesh_name)
     );
     // Local (x, y, z) → scale 2 → rotate (x, y) ↦ (−y, x) → translate (1, 2, 3).
     let by_hand = |p: DVec3, extra_x: f64| {

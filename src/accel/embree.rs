@@ -37,6 +37,9 @@ pub enum EmbreeError {
     /// More vertices or triangles than 32-bit indices address.
     #[error("Embree: tessellation too large ({0} vertices or triangles)")]
     TooLarge(usize),
+    /// The scene could not be prepared (a placed surface out of range).
+    #[error("Embree: {0}")]
+    Scene(#[from] crate::surface::SurfaceError),
 }
 
 fn error_name(code: i32) -> &'static str {
@@ -162,6 +165,14 @@ impl EmbreeAccel {
     /// 32-bit indices.
     pub fn new(scene: &Scene, tess_tolerance_rel: f64) -> Result<Self, EmbreeError> {
         let t0 = Instant::now();
+        // Placements are copied out for now: one flat tessellation.
+        let flat;
+        let scene = if scene.instanced.is_empty() {
+            scene
+        } else {
+            flat = scene.flattened()?;
+            &flat
+        };
         let mesh = tessellate_scene(scene, tess_tolerance_rel);
         let tessellation_seconds = t0.elapsed().as_secs_f64();
         Self::from_tessellation(scene, mesh, tessellation_seconds)

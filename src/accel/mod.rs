@@ -8,6 +8,7 @@ pub mod embree;
 mod embree_sys;
 mod exact;
 mod fan;
+mod instance;
 
 pub use crate::intersect::HybridStats;
 pub use bvh::Bvh;
@@ -37,6 +38,17 @@ use glam::DVec3;
 pub enum Prim {
     /// A Bézier piece: index into `Scene::patches`.
     Patch(u32),
+    /// A primitive of an instanced object, in one of its placements.
+    Placed {
+        /// The placement: instanced objects' placements numbered object by
+        /// object ([`crate::scene::Scene::instanced`]), placement by
+        /// placement.
+        instance: u32,
+        /// The primitive within the object: for the exact backend the
+        /// Bézier piece's index in [`crate::scene::InstancedObject::patches`],
+        /// for Embree the triangle of the object's tessellation.
+        prim: u32,
+    },
     /// A triangle of a plain mesh.
     Triangle {
         /// Index into `Scene::meshes`.

@@ -100,6 +100,25 @@ fn summary(name: &str, s: &Scene) -> String {
         );
     }
     let _ = writeln!(o, "bezier patches: {}", s.patches.len());
+    if !s.instanced.is_empty() {
+        let _ = writeln!(
+            o,
+            "instanced objects: {} ({} surfaces, {} bezier patches placed in all)",
+            s.instanced.len(),
+            s.surface_count() - s.surfaces.len(),
+            s.patch_count() - s.patches.len()
+        );
+        for (k, obj) in s.instanced.iter().enumerate() {
+            let _ = writeln!(
+                o,
+                "  {k:>4}  surfaces {:>4}  pieces {:>5}  placements {:>7}  {}",
+                obj.surfaces.len(),
+                obj.patches.len(),
+                obj.placements.len(),
+                quoted(&obj.name)
+            );
+        }
+    }
     let mut degrees: BTreeMap<(usize, usize), usize> = BTreeMap::new();
     for p in &s.patches {
         *degrees.entry(p.patch.degree()).or_default() += 1;

@@ -38,6 +38,37 @@ impl Aabb {
         points.into_iter().fold(Self::EMPTY, |b, p| b.including(p))
     }
 
+    /// A box holding the image of this one under `m`: the box of its
+    /// transformed corners, widened by the rounding of the transform.
+    ///
+    /// ```
+    /// use glam::{DAffine3, DVec3};
+    /// use patchtrace::geometry::Aabb;
+    /// let b = Aabb::from_points([DVec3::ZERO, DVec3::ONE]);
+    /// let t = b.transformed(&DAffine3::from_translation(DVec3::new(2.0, 0.0, 0.0)));
+    /// assert!((t.min.x - 2.0).abs() < 1e-14 && (t.max.x - 3.0).abs() < 1e-14);
+    /// ```
+    pub fn transformed(&self, m: &glam::DAffine3) -> Self {
+        if self.is_empty() {
+            return *self;
+        }
+        let mut out = Aabb::EMPTY;
+        for k in 0..8 {
+            let c = DVec3::new(
+                if k & 1 == 0 { self.min.x } else { self.max.x },
+                if k & 2 == 0 { self.min.y } else { self.max.y },
+                if k & 4 == 0 { self.min.z } else { self.max.z },
+            );
+            out = out.including(m.transform_point3(c));
+        }
+        // Each coordinate is a sum of three products and a translation.
+        let pad = 8.0 * f64::EPSILON * (out.max_abs() + self.max_abs() * m.matrix3.abs().to_cols_array().iter().fold(0.0f64, |a, &x| a.max(x)));
+        Aabb {
+            min: out.min - DVec3::splat(pad),
+            max: out.max + DVec3::splat(pad),
+        }
+    }
+
     /// Whether the box contains no point.
     pub fn is_empty(&self) -> bool {
         self.min.x > self.max.x || self.min.y > self.max.y || self.min.z > self.max.z

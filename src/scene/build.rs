@@ -91,33 +91,48 @@ impl SceneBuilder {
         material: usize,
         name: &str,
     ) -> Result<(), SurfaceError> {
-        let p = surface_pieces(s)?;
-        let index = self.scene.surfaces.len();
-        let mut patches = Vec::with_capacity(p.pieces.len());
-        for piece in p.pieces {
-            // The identity is skipped so untransformed data keeps its exact bits.
-            let patch = if *m == DMat4::IDENTITY {
-                piece.patch
-            } else {
-                piece.patch.transformed(m)?
-            };
-            patches.push(ScenePatch {
-                patch,
-                surface: index,
-                u_range: piece.u_range,
-                v_range: piece.v_range,
-            });
-        }
-        self.scene.surfaces.push(SurfaceInfo {
-            kind: p.kind,
-            degree: p.degree,
-            domain: p.domain,
-            material,
-            name: name.to_string(),
-            first_patch: self.scene.patches.len(),
-            patch_count: patches.len(),
-        });
-        self.scene.patches.extend(patches);
-        Ok(())
+        let scene = &mut self.scene;
+        push_surface(&mut scene.surfaces, &mut scene.patches, s, m, material, name)
     }
+}
+
+/// Append surface `s`, mapped by `m`, to `surfaces` and its pieces to
+/// `patches` (the scene's own, or an instanced object's): built and split
+/// once. On error nothing is appended.
+pub(crate) fn push_surface(
+    surfaces: &mut Vec<SurfaceInfo>,
+    patches: &mut Vec<ScenePatch>,
+    s: &SurfaceData,
+    m: &DMat4,
+    material: usize,
+    name: &str,
+) -> Result<(), SurfaceError> {
+    let p = surface_pieces(s)?;
+    let index = surfaces.len();
+    let mut pieces = Vec::with_capacity(p.pieces.len());
+    for piece in p.pieces {
+        // The identity is skipped so untransformed data keeps its exact bits.
+        let patch = if *m == DMat4::IDENTITY {
+            piece.patch
+        } else {
+            piece.patch.transformed(m)?
+        };
+        pieces.push(ScenePatch {
+            patch,
+            surface: index,
+            u_range: piece.u_range,
+            v_range: piece.v_range,
+        });
+    }
+    surfaces.push(SurfaceInfo {
+        kind: p.kind,
+        degree: p.degree,
+        domain: p.domain,
+        material,
+        name: name.to_string(),
+        first_patch: patches.len(),
+        patch_count: pieces.len(),
+    });
+    patches.extend(pieces);
+    Ok(())
 }

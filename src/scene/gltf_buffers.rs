@@ -238,3 +238,58 @@ pub(crate) fn read_indices(
         })
         .collect())
 }
+
+/// A `VEC3` (`width` 3) or `VEC4` (`width` 4) accessor as f64 vectors (the
+/// fourth component 0 for a `VEC3`): `FLOAT`, or normalised signed bytes or
+/// shorts (as `EXT_mesh_gpu_instancing` allows for rotations).
+///
+/// # Errors
+/// When the accessor has another type, is sparse, does not fit its buffer,
+/// or holds a non-finite number.
+pub(crate) fn read_vec_n(
+    acc: &gltf::Accessor<'_>,
+    width: usize,
+    buffers: &[Vec<u8>],
+    cx: &Context<'_>,
+) -> Result<Vec<glam::DVec4>, LoadError> {
+    let want = if width == 4 { Dimensions::Vec4 } else { Dimensions::Vec3 };
+    let path = format!("accessors[{}]", acc.index());
+    let size = match acc.data_type() {
+        DataType::F32 => 4,
+        DataType::I16 if acc.normalized() => 2,
+        DataType::I8 if acc.normalized() => 1,
+        t => {
+            return Err(cx.invalid(
+                path,
+                format!("expected FLOAT (or normalised BYTE or SHORT), found {t:?}"),
+            ))
+        }
+    };
+    if acc.dimensions() != want {
+        return Err(cx.invalid(
+            path,
+            format!("expected a {want:?}, found {:?}", acc.dimensions()),
+        ));
+    }
+    let comp = |b: &[u8]| -> f64 {
+        match size {
+            4 => f32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64,
+            2 => (i16::from_le_bytes([b[0], b[1]]) as f64 / 32767.0).max(-1.0),
+            _ => (b[0] as i8 as f64 / 127.0).max(-1.0),
+        }
+    };
+    let elems = elements(acc, buffers, cx, width * size)?;
+    let mut out = Vec::with_capacity(elems.len());
+    for (i, e) in elems.into_iter().enumerate() {
+        let mut v = [0.0; 4];
+        for (c, x) in v.iter_mut().take(width).enumerate() {
+            *x = comp(&e[c * size..]);
+        }
+        let v = glam::DVec4::from_array(v);
+        if !v.is_finite() {
+            return Err(cx.invalid(&path, format!("element {i} is not finite")));
+        }
+        out.push(v);
+    }
+    Ok(out)
+}

@@ -19,16 +19,21 @@
 //!   a ray could hit);
 //! * `Scene::materials[0]` is [`Material::default`], glTF material `k` is
 //!   `Scene::materials[k + 1]`, and primitives without a material use 0;
-//! * the camera is the first perspective camera met in traversal order.
+//! * the camera is the first perspective camera met in traversal order;
+//! * a mesh with exact surfaces that several nodes place (or that a node
+//!   places through `EXT_mesh_gpu_instancing`) is stored once, in object
+//!   space, as an [`InstancedObject`] with one placement per node (or per
+//!   instance); its surfaces are numbered after all others, placement by
+//!   placement in traversal order.
 
-use super::build::SceneBuilder;
+use super::build::{push_surface, SceneBuilder};
 use super::error::{LoadError, LoadErrorKind, Location};
 use super::glb;
 use super::gltf_buffers::{self, Context};
 use super::gltf_extras::{self, ExtraSurface};
-use super::types::{Camera, Light, Material, TriangleMesh};
+use super::types::{Camera, InstancedObject, Light, Material, Placement, TriangleMesh};
 use super::{bpt, LoadOptions, Scene};
-use glam::{DMat3, DMat4, DQuat, DVec3};
+use glam::{DAffine3, DMat3, DMat4, DQuat, DVec3};
 use gltf::mesh::Mode;
 use patchtrace_model::{LightKind, SurfaceData};
 use serde_json::Value;
@@ -79,6 +84,7 @@ pub(crate) fn load_gltf_bytes(
     let mut r = Reader {
         cx,
         raw: &raw,
+        doc: &doc,
         buffers,
         builder: SceneBuilder::new(materials),
         bpt_cache: HashMap::new(),
@@ -126,6 +132,7 @@ fn validation_error(path: &Path, e: gltf::Error) -> LoadError {
 struct Reader<'a> {
     cx: Context<'a>,
     raw: &'a Value,
+    doc: &'a gltf::Document,
     buffers: Vec<Vec<u8>>,
     builder: SceneBuilder,
     bpt_cache: HashMap<PathBuf, Vec<SurfaceData>>,
@@ -148,6 +155,8 @@ impl Reader<'_> {
             }
         };
         let nodes: Vec<gltf::Node> = doc.nodes().collect();
+        // The nodes in traversal order with their world transforms.
+        let mut visits: Vec<(usize, DMat4)> = Vec::new();
         let mut visited = vec![false; nodes.len()];
         // Explicit stack: a deep hierarchy in a hostile file must not overflow
         // the call stack. Children are pushed reversed to pop in array order.
@@ -165,12 +174,174 @@ impl Reader<'_> {
                 ));
             }
             let world = parent * self.local_transform(i)?;
-            self.visit(node, &world)?;
+            visits.push((i, world));
             for c in node.children().collect::<Vec<_>>().into_iter().rev() {
                 stack.push((c.index(), world));
             }
         }
+        // Meshes with exact surfaces that several nodes place, or that a node
+        // places through EXT_mesh_gpu_instancing, are stored once.
+        let mut uses = vec![0usize; doc.meshes().len()];
+        for &(i, _) in &visits {
+            if let Some(m) = nodes[i].mesh() {
+                uses[m.index()] += 1;
+                if self.gpu_instancing(i).is_some() {
+                    uses[m.index()] += 1;
+                }
+            }
+        }
+        let mut objects: HashMap<usize, usize> = HashMap::new();
+        // Placements in traversal order, for their surface numbers.
+        let mut order: Vec<(usize, usize)> = Vec::new();
+        for (i, world) in visits {
+            let node = &nodes[i];
+            let instanced = node
+                .mesh()
+                .filter(|m| uses[m.index()] > 1 && self.has_exact_surfaces(m.index()));
+            match instanced {
+                Some(mesh) => {
+                    self.visit(node, &world, false)?;
+                    let o = match objects.get(&mesh.index()) {
+                        Some(&o) => o,
+                        None => {
+                            let o = self.instanced_object(&mesh)?;
+                            objects.insert(mesh.index(), o);
+                            o
+                        }
+                    };
+                    for to_world in self.placements(i, &world)? {
+                        // Plain triangle primitives of the mesh are copied per
+                        // placement, as for a mesh placed once.
+                        self.mesh_triangles(node, &mesh, &to_world)?;
+                        let placements = &mut self.builder.scene.instanced[o].placements;
+                        order.push((o, placements.len()));
+                        placements.push(Placement {
+                            to_world: affine(&to_world).ok_or_else(|| {
+                                self.cx.invalid(
+                                    format!("nodes[{i}]"),
+                                    "the placement of an instanced mesh is not an invertible \
+                                     affine map",
+                                )
+                            })?,
+                            first_surface: 0,
+                        });
+                    }
+                }
+                None => self.visit(node, &world, true)?,
+            }
+        }
+        // Instanced surfaces are numbered after all others, placement by
+        // placement in traversal order.
+        let mut next = self.builder.scene.surfaces.len();
+        for (o, k) in order {
+            let object = &mut self.builder.scene.instanced[o];
+            object.placements[k].first_surface = next;
+            next += object.surfaces.len();
+        }
         Ok(())
+    }
+
+    /// Whether any primitive of mesh `m` carries exact surfaces.
+    fn has_exact_surfaces(&self, m: usize) -> bool {
+        self.raw["meshes"][m]["primitives"]
+            .as_array()
+            .is_some_and(|ps| ps.iter().any(|p| !p["extras"]["patchtrace"].is_null()))
+    }
+
+    /// The object of `mesh`'s exact surfaces, in object space, as the next
+    /// instanced object (no placements yet); returns its index.
+    fn instanced_object(&mut self, mesh: &gltf::Mesh) -> Result<usize, LoadError> {
+        let name = mesh.name().unwrap_or("").to_string();
+        let mut object = InstancedObject {
+            name: name.clone(),
+            ..InstancedObject::default()
+        };
+        for prim in mesh.primitives() {
+            let path = format!("meshes[{}].primitives[{}]", mesh.index(), prim.index());
+            let material = prim.material().index().map_or(0, |k| k + 1);
+            let extras = &self.raw["meshes"][mesh.index()]["primitives"][prim.index()]["extras"];
+            let surfaces = gltf_extras::parse(extras, &format!("{path}.extras"))
+                .map_err(|(p, kind)| self.cx.err(p, kind))?;
+            for (s, spath) in surfaces.into_iter().flatten() {
+                for d in self.surface_data(s, &spath)? {
+                    push_surface(
+                        &mut object.surfaces,
+                        &mut object.patches,
+                        &d,
+                        &DMat4::IDENTITY,
+                        material,
+                        &name,
+                    )
+                    .map_err(|e| self.cx.err(&spath, LoadErrorKind::Surface(e)))?;
+                }
+            }
+        }
+        self.builder.scene.instanced.push(object);
+        Ok(self.builder.scene.instanced.len() - 1)
+    }
+
+    /// Where node `i` (world transform `world`) places its mesh: once, or
+    /// once per instance of its `EXT_mesh_gpu_instancing`.
+    fn placements(&self, i: usize, world: &DMat4) -> Result<Vec<DMat4>, LoadError> {
+        let Some(ext) = self.gpu_instancing(i) else {
+            return Ok(vec![*world]);
+        };
+        let path = format!("nodes[{i}].extensions.EXT_mesh_gpu_instancing.attributes");
+        let attr = |key: &str| -> Result<Option<Vec<glam::DVec4>>, LoadError> {
+            let Some(a) = ext["attributes"].get(key) else {
+                return Ok(None);
+            };
+            let k = a
+                .as_u64()
+                .ok_or_else(|| self.cx.invalid(format!("{path}.{key}"), "expected an accessor index"))?;
+            let acc = self
+                .doc_accessor(k as usize)
+                .ok_or_else(|| self.cx.invalid(format!("{path}.{key}"), "no such accessor"))?;
+            let width = if key == "ROTATION" { 4 } else { 3 };
+            gltf_buffers::read_vec_n(&acc, width, &self.buffers, &self.cx).map(Some)
+        };
+        let t = attr("TRANSLATION")?;
+        let r = attr("ROTATION")?;
+        let s = attr("SCALE")?;
+        let counts: Vec<usize> = [&t, &r, &s].iter().filter_map(|v| v.as_ref().map(|v| v.len())).collect();
+        let Some(&n) = counts.first() else {
+            return Err(self.cx.invalid(path, "names no TRANSLATION, ROTATION or SCALE"));
+        };
+        if counts.iter().any(|&c| c != n) {
+            return Err(self.cx.invalid(path, format!("attributes of different counts: {counts:?}")));
+        }
+        let mut out = Vec::with_capacity(n);
+        for k in 0..n {
+            let tk = t.as_ref().map_or(DVec3::ZERO, |v| v[k].truncate());
+            let sk = s.as_ref().map_or(DVec3::ONE, |v| v[k].truncate());
+            let rk = match &r {
+                None => DQuat::IDENTITY,
+                Some(v) => {
+                    let q = DQuat::from_vec4(v[k]);
+                    if !(q.length() > 0.0) {
+                        return Err(self.cx.invalid(
+                            format!("{path}.ROTATION"),
+                            format!("element {k} is not a non-zero quaternion"),
+                        ));
+                    }
+                    q.normalize()
+                }
+            };
+            out.push(*world * DMat4::from_scale_rotation_translation(sk, rk, tk));
+        }
+        Ok(out)
+    }
+
+    /// Node `i`'s `EXT_mesh_gpu_instancing` object, if it has one.
+    fn gpu_instancing(&self, i: usize) -> Option<&Value> {
+        self.raw["nodes"][i]["extensions"]
+            .get("EXT_mesh_gpu_instancing")
+            .filter(|v| v.is_object())
+    }
+
+    /// Accessor `k` of the document.
+    fn doc_accessor(&self, k: usize) -> Option<gltf::Accessor<'_>> {
+        self.doc.accessors().nth(k)
     }
 
     /// A node's local matrix in f64: `matrix`, or `T·R·S`.
@@ -213,7 +384,9 @@ impl Reader<'_> {
         Ok(DMat4::from_scale_rotation_translation(s, r, t))
     }
 
-    fn visit(&mut self, node: &gltf::Node, world: &DMat4) -> Result<(), LoadError> {
+    /// Node `node`'s camera and light, and with `mesh` its mesh, placed by
+    /// `world`.
+    fn visit(&mut self, node: &gltf::Node, world: &DMat4, mesh: bool) -> Result<(), LoadError> {
         let i = node.index();
         if let Some(cam) = node.camera() {
             if self.builder.scene.camera.is_none() {
@@ -226,18 +399,12 @@ impl Reader<'_> {
             let l = self.light(i, light.index(), light.kind(), world)?;
             self.builder.scene.lights.push(l);
         }
-        if let Some(mesh) = node.mesh() {
-            let name = node
-                .name()
-                .filter(|s| !s.is_empty())
-                .or(mesh.name())
-                .unwrap_or("")
-                .to_string();
-            for prim in mesh.primitives() {
-                let path = format!("meshes[{}].primitives[{}]", mesh.index(), prim.index());
+        if let (true, Some(m)) = (mesh, node.mesh()) {
+            let name = node_name(node, &m);
+            for prim in m.primitives() {
+                let path = format!("meshes[{}].primitives[{}]", m.index(), prim.index());
                 let material = prim.material().index().map_or(0, |k| k + 1);
-                let extras =
-                    &self.raw["meshes"][mesh.index()]["primitives"][prim.index()]["extras"];
+                let extras = &self.raw["meshes"][m.index()]["primitives"][prim.index()]["extras"];
                 let surfaces = gltf_extras::parse(extras, &format!("{path}.extras"))
                     .map_err(|(p, kind)| self.cx.err(p, kind))?;
                 match surfaces {
@@ -253,6 +420,29 @@ impl Reader<'_> {
         Ok(())
     }
 
+    /// The plain triangle primitives of `mesh` (those without exact
+    /// surfaces), placed by `world`.
+    fn mesh_triangles(
+        &mut self,
+        node: &gltf::Node,
+        mesh: &gltf::Mesh,
+        world: &DMat4,
+    ) -> Result<(), LoadError> {
+        let name = node_name(node, mesh);
+        for prim in mesh.primitives() {
+            if !self.raw["meshes"][mesh.index()]["primitives"][prim.index()]["extras"]
+                ["patchtrace"]
+                .is_null()
+            {
+                continue;
+            }
+            let path = format!("meshes[{}].primitives[{}]", mesh.index(), prim.index());
+            let material = prim.material().index().map_or(0, |k| k + 1);
+            self.add_mesh(&prim, &path, world, material, &name)?;
+        }
+        Ok(())
+    }
+
     fn add_surfaces(
         &mut self,
         s: ExtraSurface,
@@ -261,7 +451,18 @@ impl Reader<'_> {
         material: usize,
         name: &str,
     ) -> Result<(), LoadError> {
-        let list = match s {
+        for d in &self.surface_data(s, path)? {
+            self.builder
+                .add_surface(d, world, material, name)
+                .map_err(|e| self.cx.err(path, LoadErrorKind::Surface(e)))?;
+        }
+        Ok(())
+    }
+
+    /// The surfaces of an `extras.patchtrace.surfaces` entry: itself, or
+    /// its patch file's (read once per file).
+    fn surface_data(&mut self, s: ExtraSurface, path: &str) -> Result<Vec<SurfaceData>, LoadError> {
+        Ok(match s {
             ExtraSurface::Inline(d) => vec![d],
             ExtraSurface::File(uri) => {
                 let upath = format!("{path}.uri");
@@ -273,13 +474,7 @@ impl Reader<'_> {
                 }
                 self.bpt_cache.get(&file).cloned().unwrap_or_default()
             }
-        };
-        for d in &list {
-            self.builder
-                .add_surface(d, world, material, name)
-                .map_err(|e| self.cx.err(path, LoadErrorKind::Surface(e)))?;
-        }
-        Ok(())
+        })
     }
 
     fn add_mesh(
@@ -434,6 +629,22 @@ impl Reader<'_> {
             intensity: l["intensity"].as_f64().unwrap_or(1.0),
         })
     }
+}
+
+/// The name a node gives its mesh's surfaces: its own, else the mesh's.
+fn node_name(node: &gltf::Node, mesh: &gltf::Mesh) -> String {
+    node.name()
+        .filter(|s| !s.is_empty())
+        .or(mesh.name())
+        .unwrap_or("")
+        .to_string()
+}
+
+/// `m` as an invertible affine map (its last row `0 0 0 1`), if it is one.
+fn affine(m: &DMat4) -> Option<DAffine3> {
+    let row = m.row(3);
+    let a = DAffine3::from_mat4(*m);
+    (row == glam::DVec4::W && a.is_finite() && a.matrix3.determinant().abs() > 0.0).then_some(a)
 }
 
 /// Triangles from a primitive's vertex indices in its mode.

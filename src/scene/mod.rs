@@ -43,7 +43,8 @@ pub use gltf_write::{gltf_to_bytes, write_gltf};
 /// the scene read ([`Light::kind`]).
 pub use patchtrace_model::LightKind;
 pub use types::{
-    Camera, Light, Material, Scene, ScenePatch, SurfaceInfo, SurfaceKind, TriangleMesh,
+    Camera, InstancedObject, Light, Material, Placement, Scene, ScenePatch, SurfaceInfo,
+    SurfaceKind, TriangleMesh,
 };
 
 use std::path::Path;

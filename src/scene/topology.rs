@@ -13,7 +13,7 @@
 //! assert_eq!((u, v), (0.25, 0.5));
 //! ```
 
-use super::Scene;
+use super::ScenePatch;
 use crate::surface::RationalBezierPatch;
 use glam::{DVec3, DVec4};
 
@@ -134,13 +134,13 @@ fn same_edge(a: &[DVec4], b: &[DVec4], tol: f64) -> Option<bool> {
     rev.then_some(true)
 }
 
-/// Shared patch edges of `scene`: per patch and edge, the lowest-numbered
+/// Shared edges of `patches`: per patch and edge, the lowest-numbered
 /// other edge with the same control points (up to `tol_abs`, weights up to a
 /// common factor), if any. Collapsed edges (poles) are never matched.
-pub fn shared_edges(scene: &Scene, tol_abs: f64) -> Vec<Neighbours> {
-    let np = scene.patches.len();
+pub fn shared_edges(patches: &[ScenePatch], tol_abs: f64) -> Vec<Neighbours> {
+    let np = patches.len();
     let mut edges = Vec::with_capacity(4 * np);
-    for (pi, sp) in scene.patches.iter().enumerate() {
+    for (pi, sp) in patches.iter().enumerate() {
         let collapsed = sp.patch.collapsed_edges();
         for e in Edge::ALL {
             if collapsed[e.index()] {

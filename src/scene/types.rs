@@ -1,8 +1,8 @@
 //! The in-memory scene.
 
 use crate::geometry::Aabb;
-use crate::surface::RationalBezierPatch;
-use glam::DVec3;
+use crate::surface::{RationalBezierPatch, SurfaceError};
+use glam::{DAffine3, DMat4, DVec3};
 use patchtrace_model::{framing_eye, LightKind, ViewFrame};
 
 /// Whether an input surface was a single Bézier patch or a NURBS surface.
@@ -174,13 +174,44 @@ pub struct Light {
     pub intensity: f64,
 }
 
+/// An exact object placed more than once (a glTF mesh that several nodes
+/// share, or a node with `EXT_mesh_gpu_instancing`): its surfaces stored
+/// once, in object space, and its placements.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct InstancedObject {
+    /// The mesh's name (may be empty).
+    pub name: String,
+    /// Its surfaces in object space; [`SurfaceInfo::first_patch`] indexes
+    /// [`InstancedObject::patches`].
+    pub surfaces: Vec<SurfaceInfo>,
+    /// Object-space Bézier pieces of its surfaces; [`ScenePatch::surface`]
+    /// indexes [`InstancedObject::surfaces`].
+    pub patches: Vec<ScenePatch>,
+    /// Where it stands in the world, in the documented order.
+    pub placements: Vec<Placement>,
+}
+
+/// One placement of an [`InstancedObject`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Placement {
+    /// Object to world: an invertible affine map.
+    pub to_world: DAffine3,
+    /// The number of the placement's first surface in the scene's
+    /// documented order: its `k`-th surface is `first_surface + k`.
+    pub first_surface: usize,
+}
+
 /// A whole scene in world space.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Scene {
-    /// Input surfaces in the documented order.
+    /// Input surfaces in the documented order, but for those of instanced
+    /// objects (numbered after these: see [`Placement::first_surface`]).
     pub surfaces: Vec<SurfaceInfo>,
-    /// World-space Bézier pieces of all surfaces, grouped by surface.
+    /// World-space Bézier pieces of [`Scene::surfaces`], grouped by surface.
     pub patches: Vec<ScenePatch>,
+    /// Exact objects placed more than once, each stored once in object
+    /// space.
+    pub instanced: Vec<InstancedObject>,
     /// Plain triangle meshes.
     pub meshes: Vec<TriangleMesh>,
     /// Materials; index 0 always exists (the default material when the file
@@ -229,11 +260,20 @@ impl Scene {
         scene
     }
 
-    /// Bounds of every patch and mesh.
+    /// Bounds of every patch and mesh, placed ones included.
     pub fn bounds(&self) -> Aabb {
         let mut b = Aabb::EMPTY;
         for p in &self.patches {
             b = b.union(p.patch.bounds());
+        }
+        for o in &self.instanced {
+            let local = o
+                .patches
+                .iter()
+                .fold(Aabb::EMPTY, |a, p| a.union(p.patch.bounds()));
+            for pl in &o.placements {
+                b = b.union(local.transformed(&pl.to_world));
+            }
         }
         for m in &self.meshes {
             for &p in &m.positions {
@@ -241,6 +281,66 @@ impl Scene {
             }
         }
         b
+    }
+
+    /// Every surface, instanced ones counted once per placement.
+    pub fn surface_count(&self) -> usize {
+        self.surfaces.len()
+            + self
+                .instanced
+                .iter()
+                .map(|o| o.surfaces.len() * o.placements.len())
+                .sum::<usize>()
+    }
+
+    /// Every Bézier piece, instanced ones counted once per placement.
+    pub fn patch_count(&self) -> usize {
+        self.patches.len()
+            + self
+                .instanced
+                .iter()
+                .map(|o| o.patches.len() * o.placements.len())
+                .sum::<usize>()
+    }
+
+    /// The scene with every placement's surfaces copied out into
+    /// [`Scene::surfaces`] and [`Scene::patches`], numbered as the placements
+    /// number them: what a consumer that knows no instancing (a `.bpt`
+    /// writer, a flat tessellation) needs.
+    ///
+    /// # Errors
+    /// A placed control point that overflows to infinity.
+    pub fn flattened(&self) -> Result<Scene, SurfaceError> {
+        let mut flat = Scene {
+            surfaces: self.surfaces.clone(),
+            patches: self.patches.clone(),
+            instanced: Vec::new(),
+            meshes: self.meshes.clone(),
+            materials: self.materials.clone(),
+            camera: self.camera.clone(),
+            lights: self.lights.clone(),
+        };
+        for o in &self.instanced {
+            for pl in &o.placements {
+                let m = DMat4::from(pl.to_world);
+                for (k, s) in o.surfaces.iter().enumerate() {
+                    debug_assert_eq!(flat.surfaces.len(), pl.first_surface + k);
+                    let first_patch = flat.patches.len();
+                    for sp in &o.patches[s.first_patch..s.first_patch + s.patch_count] {
+                        flat.patches.push(ScenePatch {
+                            patch: sp.patch.transformed(&m)?,
+                            surface: pl.first_surface + sp.surface,
+                            ..sp.clone()
+                        });
+                    }
+                    flat.surfaces.push(SurfaceInfo {
+                        first_patch,
+                        ..s.clone()
+                    });
+                }
+            }
+        }
+        Ok(flat)
     }
 
     /// The file's camera, or one that frames the scene.

@@ -141,7 +141,7 @@ pub fn tessellate_scene(scene: &Scene, tol_rel: f64) -> TessellatedScene {
     };
     let tol_abs = tol_rel * diag;
     let np = scene.patches.len();
-    let matches = shared_edges(scene, 1e-12 * diag);
+    let matches = shared_edges(&scene.patches, 1e-12 * diag);
 
     // Resolution variables: 2p (u direction), 2p+1 (v direction).
     let wanted: Vec<(usize, usize)> = scene

@@ -24,7 +24,7 @@ use super::obstruction::{ObstructionGrid, Segment, WalkScratch};
 use super::{newton, NewtonOptions, NewtonOutcome, PatchHit, RayFrame};
 use crate::geometry::{BoxRay, Ray};
 use crate::scene::topology::{shared_edges, Neighbours};
-use crate::scene::{Scene, ScenePatch};
+use crate::scene::ScenePatch;
 use crate::surface::RationalBezierPatch;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -110,22 +110,25 @@ impl HybridStats {
 }
 
 impl Hybrid {
-    /// The hybrid for the patches of `scene`, their grids not built yet; with
-    /// `neighbours` the shared edges Newton and seeds cross (the hybrid
+    /// The hybrid for `patches` (one object's), their grids not built yet;
+    /// with `neighbours` the shared edges Newton and seeds cross (the hybrid
     /// proper; §5 alone needs only the grids).
-    pub fn new(scene: &Scene, newton: NewtonOptions, neighbours: bool) -> Self {
-        let np = scene.patches.len();
+    pub fn new(patches: &[ScenePatch], newton: NewtonOptions, neighbours: bool) -> Self {
+        let np = patches.len();
         let grids = (0..np).map(|_| OnceLock::new()).collect();
         let allowed = (0..np.div_ceil(64))
             .map(|_| AtomicU64::new(u64::MAX))
             .collect();
         let neighbours = if neighbours {
-            shared_edges(scene, 1e-12 * scene.bounds().diagonal())
+            let size = patches
+                .iter()
+                .fold(crate::geometry::Aabb::EMPTY, |b, p| b.union(p.patch.bounds()))
+                .diagonal();
+            shared_edges(patches, 1e-12 * size)
         } else {
             Vec::new()
         };
-        let gap = scene
-            .patches
+        let gap = patches
             .iter()
             .map(|p| 1e-9 * p.patch.bounds().diagonal())
             .collect();
@@ -230,8 +233,7 @@ impl Hybrid {
         // from a neighbour, else Newton from this patch's seed.
         let mut walk_end = tmax;
         let mut root: Option<(PatchHit, Option<(f64, f64)>)> = None;
-        if let Some(i) = coherence.handovers.iter().position(|x| x.patch == p) {
-            let h = coherence.handovers.swap_remove(i);
+        if let Some(h) = coherence.take_handover(p) {
             root = Some((h.root, h.prev));
         } else if let Some(seed) = self.seed_for(p, coherence) {
             let frame = RayFrame::new(ray);
@@ -258,7 +260,7 @@ impl Hybrid {
                             stats.newton_handovers += 1;
                             stats.newton_iterations += iters as u64;
                             walk_end = walk_end.min(handover.root.t);
-                            coherence.handovers.push(handover);
+                            coherence.push_handover(handover);
                         }
                         None => stats.newton_left_domain += 1,
                     }

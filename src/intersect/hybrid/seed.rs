@@ -42,15 +42,18 @@ pub(super) struct Handover {
 /// The coherence state of one thread: the previous ray's roots (seeds for
 /// this ray), this ray's roots (seeds for the next), and the roots Newton
 /// reached on a patch after crossing into it from a neighbour during this
-/// ray.
+/// ray. Seeds are kept by patch within a scope (one placement of an object:
+/// two placements of one object share its patch numbers, not their roots).
 #[derive(Debug, Default)]
 pub struct Coherence {
-    /// Seeds from the previous ray of the scanline, by patch.
-    pub(super) prev: Vec<(u32, Seed)>,
+    /// Seeds from the previous ray of the scanline, by scoped patch.
+    pub(super) prev: Vec<(u64, Seed)>,
     /// Seeds gathered for the next ray.
-    pub(super) cur: Vec<(u32, Seed)>,
-    /// Roots reached across an edge in the current ray.
-    pub(super) handovers: Vec<Handover>,
+    pub(super) cur: Vec<(u64, Seed)>,
+    /// Roots reached across an edge in the current ray, by scoped patch.
+    pub(super) handovers: Vec<(u64, Handover)>,
+    /// The scope patches are numbered in now.
+    scope: u32,
 }
 
 impl Coherence {
@@ -71,10 +74,44 @@ impl Coherence {
         self.handovers.clear();
     }
 
+    /// Number patches in `scope` from now on (0: the scene's own geometry;
+    /// `k + 1`: the `k`-th placement of an instanced object).
+    #[inline]
+    pub fn set_scope(&mut self, scope: u32) {
+        self.scope = scope;
+    }
+
+    /// Patch `p` of the current scope.
+    #[inline]
+    fn key(&self, p: u32) -> u64 {
+        (self.scope as u64) << 32 | p as u64
+    }
+
+    /// The previous ray's root on patch `p`, if it had one.
+    #[inline]
+    pub(super) fn seed_of(&self, p: u32) -> Option<&Seed> {
+        let key = self.key(p);
+        self.prev.iter().find(|s| s.0 == key).map(|s| &s.1)
+    }
+
+    /// Record a root reached on another patch across an edge.
+    pub(super) fn push_handover(&mut self, h: Handover) {
+        let key = self.key(h.patch);
+        self.handovers.push((key, h));
+    }
+
+    /// The root handed over to patch `p` in this ray, if any (taken).
+    #[inline]
+    pub(super) fn take_handover(&mut self, p: u32) -> Option<Handover> {
+        let key = self.key(p);
+        let i = self.handovers.iter().position(|x| x.0 == key)?;
+        Some(self.handovers.swap_remove(i).1)
+    }
+
     /// Record this ray's root on patch `p` as a seed for the next ray.
     pub(super) fn push_seed(&mut self, p: u32, h: &PatchHit, prev: Option<(f64, f64)>) {
         self.cur.push((
-            p,
+            self.key(p),
             Seed {
                 u: h.u,
                 v: h.v,
@@ -95,25 +132,25 @@ impl Hybrid {
     #[inline]
     pub(super) fn seed_for(&self, p: u32, coherence: &Coherence) -> Option<Seed> {
         let inside = |(x, y): (f64, f64)| (0.0..=1.0).contains(&x) && (0.0..=1.0).contains(&y);
-        if let Some(s) = coherence.prev.iter().find(|s| s.0 == p) {
-            if inside(s.1.start()) {
-                return Some(s.1);
+        if let Some(s) = coherence.seed_of(p) {
+            if inside(s.start()) {
+                return Some(*s);
             }
         }
         let edges = self.neighbours.get(p as usize)?;
         for (e, m) in Edge::ALL.into_iter().zip(edges) {
             let Some(m) = m else { continue };
-            let Some(q) = coherence.prev.iter().find(|s| s.0 == m.patch) else {
+            let Some(q) = coherence.seed_of(m.patch) else {
                 continue;
             };
             let map = |uv: (f64, f64)| carry_across(uv, m.edge, m.reversed, e);
-            let start = map(q.1.start());
+            let start = map(q.start());
             if inside(start) {
-                let (u, v) = map((q.1.u, q.1.v));
+                let (u, v) = map((q.u, q.v));
                 return Some(Seed {
                     u,
                     v,
-                    prev: q.1.prev.map(map),
+                    prev: q.prev.map(map),
                 });
             }
         }

@@ -1,0 +1,423 @@
+//! One object's exact geometry: its Bézier pieces and triangles in its own
+//! space, the BVH over them, and the hybrid's grids; how a ray (already in
+//! that space) is traced through it.
+
+use super::{ExactOptions, GridBuild, Method, PATCH_COST};
+use crate::accel::bvh::FanLeaf;
+use crate::accel::{Bvh, Hit, Prim, SurfaceInteraction, TraceContext};
+use crate::geometry::{Aabb, BoxRay, CameraView, Ray};
+use crate::intersect::obstruction::{refined_bounds, WalkScratch};
+use crate::intersect::{
+    clip_patch, triangle::intersect_triangle, Hybrid, HybridScratch, NewtonOptions, PatchHit,
+    Query,
+};
+use crate::scene::{ScenePatch, SurfaceInfo, TriangleMesh};
+use glam::DVec3;
+use rayon::prelude::*;
+
+/// The geometry of one object and the structures that trace it.
+pub(super) struct ObjectAccel {
+    pub patches: Vec<ScenePatch>,
+    /// Material of each of the object's surfaces.
+    pub surface_material: Vec<usize>,
+    pub meshes: Vec<TriangleMesh>,
+    pub prims: Vec<Prim>,
+    pub bvh: Bvh,
+    pub bounds: Aabb,
+    pub opts: ExactOptions,
+    /// The hybrid's grids and neighbours (§3–§5), when the hybrid or §5
+    /// self-skip needs them.
+    pub hybrid: Option<Hybrid>,
+}
+
+/// A ray being traced through one object: the ray in the object's space,
+/// prepared for box tests (once per ray, not once per primitive), and what
+/// it asks for.
+pub(super) struct Traced<'a> {
+    pub ray: &'a Ray,
+    pub br: BoxRay,
+    pub query: Query,
+}
+
+impl<'a> Traced<'a> {
+    #[inline]
+    pub fn new(ray: &'a Ray, query: Query) -> Self {
+        Traced {
+            ray,
+            br: BoxRay::new(ray),
+            query,
+        }
+    }
+}
+
+/// How a closest-hit trace of one object starts: the root a secondary ray
+/// leaves from on this object (patch and hit), the primitive to test first,
+/// and whether the fan's leaves stand in for the BVH walk.
+#[derive(Clone, Copy, Default)]
+pub(super) struct Start<'a> {
+    pub own: Option<(u32, &'a Hit)>,
+    pub lead: Option<u32>,
+    pub fan: bool,
+}
+
+impl ObjectAccel {
+    /// The object of `patches` (their surfaces' materials in
+    /// `surface_material`) and plain `meshes`.
+    pub fn new(
+        patches: Vec<ScenePatch>,
+        surfaces: &[SurfaceInfo],
+        meshes: Vec<TriangleMesh>,
+        opts: ExactOptions,
+    ) -> Self {
+        let mut prims = Vec::new();
+        let mut boxes = Vec::new();
+        // Patch boxes from refined nets: far tighter around the surface than
+        // the net's own box, so fewer rays reach a patch test.
+        let patch_boxes: Vec<Aabb> = patches
+            .par_iter()
+            .map(|p| {
+                if opts.tight_bounds {
+                    refined_bounds(&p.patch)
+                } else {
+                    p.patch.bounds()
+                }
+            })
+            .collect();
+        for (i, b) in patch_boxes.into_iter().enumerate() {
+            prims.push(Prim::Patch(i as u32));
+            boxes.push(b);
+        }
+        for (mi, m) in meshes.iter().enumerate() {
+            for (ti, t) in m.triangles.iter().enumerate() {
+                let Some(b) = triangle_bounds(m, t) else {
+                    continue;
+                };
+                prims.push(Prim::Triangle {
+                    mesh: mi as u32,
+                    tri: ti as u32,
+                });
+                boxes.push(b);
+            }
+        }
+        let bvh = Bvh::build(&boxes, 2, PATCH_COST);
+        let bounds = boxes.iter().fold(Aabb::EMPTY, |a, b| a.union(*b));
+        let hybrid = (opts.method == Method::Hybrid || opts.self_skip).then(|| {
+            let newton = NewtonOptions {
+                variant: opts.newton,
+                max_iterations: opts.max_iterations,
+                tolerance: opts.tolerance,
+            };
+            let hybrid = Hybrid::new(&patches, newton, opts.method == Method::Hybrid);
+            if opts.grids == GridBuild::AtSetup {
+                hybrid.build_all_grids(&patches);
+            }
+            hybrid
+        });
+        ObjectAccel {
+            hybrid,
+            surface_material: surfaces.iter().map(|s| s.material).collect(),
+            patches,
+            meshes,
+            prims,
+            bvh,
+            bounds,
+            opts,
+        }
+    }
+
+    /// Let rays use the grid of patch `p` where `keep(p)`.
+    pub fn plan_grids(&self, keep: impl Fn(usize) -> bool + Sync) {
+        if let Some(h) = &self.hybrid {
+            h.plan_grids(keep);
+        }
+    }
+
+    /// Grids for the patches about `min` camera rays or more of `view` will
+    /// meet, the object placed by `to_world` (its own space is the world's
+    /// when `None`).
+    pub fn plan_for_view(&self, view: &CameraView, min: f64) {
+        self.plan_grids(|p| {
+            min <= 0.0 || view.expected_rays(&self.patches[p].patch.bounds()) >= min
+        });
+    }
+
+    #[inline(always)]
+    fn tri(&self, mesh: u32, tri: u32) -> (DVec3, DVec3, DVec3) {
+        let m = &self.meshes[mesh as usize];
+        let t = m.triangles[tri as usize];
+        (
+            m.positions[t[0] as usize],
+            m.positions[t[1] as usize],
+            m.positions[t[2] as usize],
+        )
+    }
+
+    /// The closest hit of `traced` in this object before `tmax` (with
+    /// Newton seeded from `ctx.coherence` in its current scope), and the
+    /// index in `prims` of what it struck.
+    pub fn trace_closest(
+        &self,
+        traced: &Traced,
+        tmax: f64,
+        start: Start,
+        ctx: &mut TraceContext,
+    ) -> Option<(Hit, u32)> {
+        let ray = traced.ray;
+        let br = &traced.br;
+        let test = |i: usize, tmax: f64, ctx: &mut TraceContext| match (self.prims[i], start.own) {
+            (Prim::Patch(p), Some((o, origin))) if p == o => self.own_patch(p, origin, traced, tmax, ctx),
+            _ => self.test_prim(i, traced, tmax, ctx),
+        };
+        let mut best: Option<(Hit, u32)> = None;
+        let mut tmax = tmax;
+        // Coherence for the traversal as well (beyond the paper): the
+        // primitive the previous ray of the scanline hit is tested first, so
+        // the BVH walk starts with the ray already cut at that hit and skips
+        // what lies behind it. The answer is the same in any order.
+        let lead = start.lead.filter(|&l| (l as usize) < self.prims.len());
+        if let Some(l) = lead {
+            if let Some(h) = test(l as usize, tmax, ctx) {
+                tmax = h.t;
+                best = Some((h, l));
+            }
+        }
+        if start.fan {
+            // The leaves this ray's fan reached, near first: each one whose
+            // box the ray enters before its closest hit so far.
+            ctx.stats.fan_rays += 1;
+            ctx.stats.fan_leaves += ctx.fan_leaves.len() as u64;
+            let leaves: Vec<FanLeaf> = std::mem::take(&mut ctx.fan_leaves);
+            for leaf in &leaves {
+                if br.interval(&leaf.bounds, ray.tmin, tmax).is_none() {
+                    continue;
+                }
+                for &i in self.bvh.leaf_prims(leaf) {
+                    if lead == Some(i) {
+                        continue;
+                    }
+                    if let Some(h) = test(i as usize, tmax, ctx) {
+                        tmax = h.t;
+                        best = Some((h, i));
+                    }
+                }
+            }
+            ctx.fan_leaves = leaves;
+        } else {
+            self.bvh.traverse(ray, tmax, |i, tmax| {
+                if lead == Some(i as u32) {
+                    return None;
+                }
+                let h = test(i, tmax, ctx)?;
+                best = Some((h, i as u32));
+                Some(h.t)
+            });
+        }
+        best
+    }
+
+    /// Whether anything of this object lies on `traced` before `tmax`; with
+    /// `own`, the patch and hit a shadow ray leaves from.
+    pub fn occluded(
+        &self,
+        traced: &Traced,
+        tmax: f64,
+        own: Option<(u32, &Hit)>,
+        ctx: &mut TraceContext,
+    ) -> bool {
+        let ray = Ray {
+            tmax,
+            ..*traced.ray
+        };
+        self.bvh.any(&ray, |i| {
+            match (self.prims[i], own) {
+                (Prim::Patch(p), Some((o, origin))) if p == o => {
+                    self.own_patch(p, origin, traced, tmax, ctx)
+                }
+                _ => self.test_prim(i, traced, tmax, ctx),
+            }
+            .is_some()
+        })
+    }
+
+    /// A secondary ray against the patch it leaves from: the §5 grid walk
+    /// when self-skip is on, the ordinary patch test otherwise; counted as a
+    /// self test either way (Table 3), and as avoided when the walk clipped
+    /// nothing.
+    fn own_patch(
+        &self,
+        p: u32,
+        origin: &Hit,
+        traced: &Traced,
+        tmax: f64,
+        ctx: &mut TraceContext,
+    ) -> Option<Hit> {
+        ctx.stats.self_calls += 1;
+        match &self.hybrid {
+            Some(hybrid) if self.opts.self_skip && hybrid.grid_allowed(p) => {
+                ctx.stats.patch_tests += 1;
+                let before = ctx.stats.grid.sub_clips;
+                let mut work = WalkScratch {
+                    clip: &mut ctx.clip,
+                    clip_stats: &mut ctx.stats.clip,
+                    counters: &mut ctx.stats.grid,
+                };
+                let ray = Ray {
+                    tmax,
+                    ..*traced.ray
+                };
+                let own = (origin.u, origin.v);
+                let h = hybrid.closest_from_own_root(
+                    &self.patches,
+                    p,
+                    own,
+                    &ray,
+                    &traced.br,
+                    &mut work,
+                );
+                if ctx.stats.grid.sub_clips == before {
+                    ctx.stats.self_avoided += 1;
+                }
+                h.map(|h| patch_hit(p, h))
+            }
+            _ => self.test_prim(self.prim_of_patch(p), traced, tmax, ctx),
+        }
+    }
+
+    /// Index in `prims` of patch `p` (patches come first, in order).
+    #[inline]
+    fn prim_of_patch(&self, p: u32) -> usize {
+        p as usize
+    }
+
+    /// Primitive `i` against the traced ray, up to `tmax`.
+    #[inline]
+    fn test_prim(
+        &self,
+        i: usize,
+        traced: &Traced,
+        tmax: f64,
+        ctx: &mut TraceContext,
+    ) -> Option<Hit> {
+        let ray = traced.ray;
+        match self.prims[i] {
+            Prim::Patch(p) => {
+                ctx.stats.patch_tests += 1;
+                match &self.hybrid {
+                    Some(hybrid)
+                        if self.opts.method == Method::Hybrid
+                            && traced.query == Query::Closest
+                            && hybrid.grid_allowed(p) =>
+                    {
+                        let mut scratch = HybridScratch {
+                            coherence: &mut ctx.coherence,
+                            walk: WalkScratch {
+                                clip: &mut ctx.clip,
+                                clip_stats: &mut ctx.stats.clip,
+                                counters: &mut ctx.stats.grid,
+                            },
+                            stats: &mut ctx.stats.hybrid,
+                        };
+                        let br = &traced.br;
+                        hybrid.closest_on_patch(&self.patches, p, ray, br, tmax, &mut scratch)
+                    }
+                    _ => clip_patch(
+                        &self.patches[p as usize].patch,
+                        &Ray { tmax, ..*ray },
+                        self.opts.tolerance,
+                        traced.query,
+                        &mut ctx.clip,
+                        &mut ctx.stats.clip,
+                    ),
+                }
+                .map(|h| patch_hit(p, h))
+            }
+            Prim::Triangle { mesh, tri } => {
+                ctx.stats.triangle_tests += 1;
+                let (a, b, c) = self.tri(mesh, tri);
+                intersect_triangle(ray, a, b, c, tmax).map(|(t, u, v)| Hit {
+                    t,
+                    prim: Prim::Triangle { mesh, tri },
+                    u,
+                    v,
+                })
+            }
+            // Placed patches are the instancing level's, never an object's.
+            Prim::Placed { .. } => None,
+        }
+    }
+
+    /// Full surface data for a hit on this object, in its own space
+    /// (`surface` numbered within the object).
+    pub fn interaction(&self, ray: &Ray, hit: &Hit) -> SurfaceInteraction {
+        match hit.prim {
+            Prim::Patch(pi) | Prim::Placed { prim: pi, .. } => {
+                let sp = &self.patches[pi as usize];
+                let p = sp.patch.eval(hit.u, hit.v);
+                let n = sp.patch.normal(hit.u, hit.v);
+                // Evaluation error: a few ulps of the control points' magnitude
+                // per de Casteljau level, plus the ray/surface gap of the root.
+                let (du, dv) = sp.patch.degree();
+                let mag = sp.patch.bounds().max_abs().max(p.abs().max_element());
+                let p_error =
+                    4.0 * (du + dv + 2) as f64 * f64::EPSILON * mag + (ray.at(hit.t) - p).length();
+                SurfaceInteraction {
+                    p,
+                    ng: n,
+                    ns: n,
+                    material: self.surface_material[sp.surface],
+                    surface: Some(sp.surface),
+                    uv: sp.to_surface_uv(hit.u, hit.v),
+                    p_error,
+                }
+            }
+            Prim::Triangle { mesh, tri } => {
+                let (a, b, c) = self.tri(mesh, tri);
+                let m = &self.meshes[mesh as usize];
+                let (b1, b2) = (hit.u, hit.v);
+                let b0 = 1.0 - b1 - b2;
+                let p = b0 * a + b1 * b + b2 * c;
+                let ng = (b - a).cross(c - a).normalize_or(DVec3::Z);
+                let ns = match &m.normals {
+                    Some(ns) => {
+                        let t = m.triangles[tri as usize];
+                        let get = |k: usize| ns.get(t[k] as usize).copied().unwrap_or(ng);
+                        let s = b0 * get(0) + b1 * get(1) + b2 * get(2);
+                        s.normalize_or(ng)
+                    }
+                    None => ng,
+                };
+                let mag = a.abs().max(b.abs()).max(c.abs()).max_element();
+                SurfaceInteraction {
+                    p,
+                    ng,
+                    ns,
+                    material: m.material,
+                    surface: None,
+                    uv: (b1, b2),
+                    p_error: 8.0 * f64::EPSILON * mag,
+                }
+            }
+        }
+    }
+}
+
+/// The hit record of a root on patch `p`.
+#[inline]
+fn patch_hit(p: u32, h: PatchHit) -> Hit {
+    Hit {
+        t: h.t,
+        prim: Prim::Patch(p),
+        u: h.u,
+        v: h.v,
+    }
+}
+
+fn triangle_bounds(m: &TriangleMesh, t: &[u32; 3]) -> Option<Aabb> {
+    let n = m.positions.len();
+    if t.iter().any(|&i| i as usize >= n) {
+        return None;
+    }
+    Some(Aabb::from_points(
+        t.iter().map(|&i| m.positions[i as usize]),
+    ))
+}
