@@ -22,10 +22,7 @@ fn teapot_json() -> Value {
 fn placements() -> [DMat4; 3] {
     [
         DMat4::IDENTITY,
-        DMat4::from_rotation_translation(
-            DQuat::from_rotation_y(0.7),
-            DVec3::new(0.9, 0.0, -0.4),
-        ),
+        DMat4::from_rotation_translation(DQuat::from_rotation_y(0.7), DVec3::new(0.9, 0.0, -0.4)),
         DMat4::from_scale_rotation_translation(
             DVec3::new(-0.6, 0.6, 0.6),
             DQuat::from_rotation_y(-0.4),
@@ -91,7 +88,11 @@ fn a_shared_mesh_is_stored_once_and_placed_per_node() {
     let o = &inst.instanced[0];
     assert_eq!(o.placements.len(), 3);
     assert_eq!(o.surfaces.len(), 32);
-    assert_eq!(inst.surfaces.len(), 0, "the teapot is all there is of exact surfaces");
+    assert_eq!(
+        inst.surfaces.len(),
+        0,
+        "the teapot is all there is of exact surfaces"
+    );
     assert_eq!(inst.surface_count(), flat.surfaces.len());
     assert_eq!(inst.patch_count(), flat.patches.len());
     // Placement k numbers its surfaces as the k-th copy does, and places
@@ -154,7 +155,10 @@ fn instanced_and_flattened_scenes_have_the_same_hits() {
             }
         }
     }
-    assert!(placed.iter().all(|&n| n > 100), "hits per placement {placed:?}");
+    assert!(
+        placed.iter().all(|&n| n > 100),
+        "hits per placement {placed:?}"
+    );
 }
 
 /// Rendered, both give the same image (shading, shadows and reflections of
@@ -174,10 +178,22 @@ fn instanced_and_flattened_scenes_render_the_same_image() {
             threads: Some(threads),
             ..RenderOptions::default()
         };
-        let a = render(&inst_scene, &ExactAccel::new(&inst_scene, hybrid()), &camera, &opts, None)
-            .unwrap();
-        let b = render(&flat_scene, &ExactAccel::new(&flat_scene, hybrid()), &camera, &opts, None)
-            .unwrap();
+        let a = render(
+            &inst_scene,
+            &ExactAccel::new(&inst_scene, hybrid()),
+            &camera,
+            &opts,
+            None,
+        )
+        .unwrap();
+        let b = render(
+            &flat_scene,
+            &ExactAccel::new(&flat_scene, hybrid()),
+            &camera,
+            &opts,
+            None,
+        )
+        .unwrap();
         let worst = a
             .film
             .rgb
@@ -185,7 +201,10 @@ fn instanced_and_flattened_scenes_render_the_same_image() {
             .zip(&b.film.rgb)
             .map(|(x, y)| (0..3).map(|c| (x[c] - y[c]).abs()).fold(0.0f32, f32::max))
             .fold(0.0f32, f32::max);
-        assert!(worst < 1e-6, "{threads} threads: radiance differs by {worst}");
+        assert!(
+            worst < 1e-6,
+            "{threads} threads: radiance differs by {worst}"
+        );
     }
 }
 
@@ -268,7 +287,10 @@ fn gpu_instancing_places_the_mesh_per_instance() {
         base64::engine::general_purpose::STANDARD.encode(&bytes)
     );
     let buffer = d["buffers"].as_array().unwrap().len();
-    d["buffers"].as_array_mut().unwrap().push(json!({"byteLength": bytes.len(), "uri": uri}));
+    d["buffers"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!({"byteLength": bytes.len(), "uri": uri}));
     let mut accessor = |offset: usize, len: usize, kind: &str| {
         let views = d["bufferViews"].as_array_mut().unwrap();
         views.push(json!({"buffer": buffer, "byteOffset": offset, "byteLength": len}));
@@ -306,7 +328,12 @@ fn gpu_instancing_places_the_mesh_per_instance() {
         // the f32-rounded TRS.
         let f = |v: DVec3| v.as_vec3().as_dvec3();
         let q = DQuat::from_array(r.to_array().map(|c| c as f32 as f64)).normalize();
-        let want = DAffine3::from_mat4(node * DMat4::from_scale_rotation_translation(f(*s), q, f(*t)));
-        assert!(pl.to_world.abs_diff_eq(want, 1e-12), "{:?} vs {want:?}", pl.to_world);
+        let want =
+            DAffine3::from_mat4(node * DMat4::from_scale_rotation_translation(f(*s), q, f(*t)));
+        assert!(
+            pl.to_world.abs_diff_eq(want, 1e-12),
+            "{:?} vs {want:?}",
+            pl.to_world
+        );
     }
 }

@@ -62,7 +62,15 @@ impl Aabb {
             out = out.including(m.transform_point3(c));
         }
         // Each coordinate is a sum of three products and a translation.
-        let pad = 8.0 * f64::EPSILON * (out.max_abs() + self.max_abs() * m.matrix3.abs().to_cols_array().iter().fold(0.0f64, |a, &x| a.max(x)));
+        let pad = 8.0
+            * f64::EPSILON
+            * (out.max_abs()
+                + self.max_abs()
+                    * m.matrix3
+                        .abs()
+                        .to_cols_array()
+                        .iter()
+                        .fold(0.0f64, |a, &x| a.max(x)));
         Aabb {
             min: out.min - DVec3::splat(pad),
             max: out.max + DVec3::splat(pad),

@@ -92,7 +92,14 @@ impl SceneBuilder {
         name: &str,
     ) -> Result<(), SurfaceError> {
         let scene = &mut self.scene;
-        push_surface(&mut scene.surfaces, &mut scene.patches, s, m, material, name)
+        push_surface(
+            &mut scene.surfaces,
+            &mut scene.patches,
+            s,
+            m,
+            material,
+            name,
+        )
     }
 }
 

@@ -252,7 +252,11 @@ pub(crate) fn read_vec_n(
     buffers: &[Vec<u8>],
     cx: &Context<'_>,
 ) -> Result<Vec<glam::DVec4>, LoadError> {
-    let want = if width == 4 { Dimensions::Vec4 } else { Dimensions::Vec3 };
+    let want = if width == 4 {
+        Dimensions::Vec4
+    } else {
+        Dimensions::Vec3
+    };
     let path = format!("accessors[{}]", acc.index());
     let size = match acc.data_type() {
         DataType::F32 => 4,

@@ -291,9 +291,10 @@ impl Reader<'_> {
             let Some(a) = ext["attributes"].get(key) else {
                 return Ok(None);
             };
-            let k = a
-                .as_u64()
-                .ok_or_else(|| self.cx.invalid(format!("{path}.{key}"), "expected an accessor index"))?;
+            let k = a.as_u64().ok_or_else(|| {
+                self.cx
+                    .invalid(format!("{path}.{key}"), "expected an accessor index")
+            })?;
             let acc = self
                 .doc_accessor(k as usize)
                 .ok_or_else(|| self.cx.invalid(format!("{path}.{key}"), "no such accessor"))?;
@@ -303,12 +304,19 @@ impl Reader<'_> {
         let t = attr("TRANSLATION")?;
         let r = attr("ROTATION")?;
         let s = attr("SCALE")?;
-        let counts: Vec<usize> = [&t, &r, &s].iter().filter_map(|v| v.as_ref().map(|v| v.len())).collect();
+        let counts: Vec<usize> = [&t, &r, &s]
+            .iter()
+            .filter_map(|v| v.as_ref().map(|v| v.len()))
+            .collect();
         let Some(&n) = counts.first() else {
-            return Err(self.cx.invalid(path, "names no TRANSLATION, ROTATION or SCALE"));
+            return Err(self
+                .cx
+                .invalid(path, "names no TRANSLATION, ROTATION or SCALE"));
         };
         if counts.iter().any(|&c| c != n) {
-            return Err(self.cx.invalid(path, format!("attributes of different counts: {counts:?}")));
+            return Err(self
+                .cx
+                .invalid(path, format!("attributes of different counts: {counts:?}")));
         }
         let mut out = Vec::with_capacity(n);
         for k in 0..n {
@@ -430,8 +438,7 @@ impl Reader<'_> {
     ) -> Result<(), LoadError> {
         let name = node_name(node, mesh);
         for prim in mesh.primitives() {
-            if !self.raw["meshes"][mesh.index()]["primitives"][prim.index()]["extras"]
-                ["patchtrace"]
+            if !self.raw["meshes"][mesh.index()]["primitives"][prim.index()]["extras"]["patchtrace"]
                 .is_null()
             {
                 continue;

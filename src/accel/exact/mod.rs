@@ -15,12 +15,12 @@ mod tests;
 pub use memory::MemoryReport;
 
 use super::fan::RayFan;
+use super::instance::Instance;
 use super::{Accelerator, Bvh, Hit, Prim, SurfaceInteraction, TraceContext};
 use crate::geometry::{Aabb, CameraView, Ray};
 use crate::intersect::{NewtonVariant, Query};
 use crate::scene::{Scene, ScenePatch, TriangleMesh};
 use glam::DVec3;
-use super::instance::Instance;
 use object::{ObjectAccel, Start, Traced};
 
 /// How patches are intersected.
@@ -298,9 +298,7 @@ impl ExactAccel {
             let local = inst.object_ray(ray);
             let traced = Traced::new(&local, Query::Closest);
             ctx.coherence.set_scope(k as u32 + 1);
-            let own = own_placed
-                .filter(|o| o.0 == k as u32)
-                .map(|o| (o.1, o.2));
+            let own = own_placed.filter(|o| o.0 == k as u32).map(|o| (o.1, o.2));
             let start = Start {
                 own,
                 ..Start::default()
@@ -356,9 +354,7 @@ impl ExactAccel {
             let inst = &self.instances[k];
             let local = inst.object_ray(ray);
             let traced = Traced::new(&local, Query::Any);
-            let own = own_placed
-                .filter(|o| o.0 == k as u32)
-                .map(|o| (o.1, o.2));
+            let own = own_placed.filter(|o| o.0 == k as u32).map(|o| (o.1, o.2));
             self.objects[inst.object as usize].occluded(&traced, ray.tmax, own, ctx)
         })
     }

@@ -8,8 +8,7 @@ use crate::accel::{Bvh, Hit, Prim, SurfaceInteraction, TraceContext};
 use crate::geometry::{Aabb, BoxRay, CameraView, Ray};
 use crate::intersect::obstruction::{refined_bounds, WalkScratch};
 use crate::intersect::{
-    clip_patch, triangle::intersect_triangle, Hybrid, HybridScratch, NewtonOptions, PatchHit,
-    Query,
+    clip_patch, triangle::intersect_triangle, Hybrid, HybridScratch, NewtonOptions, PatchHit, Query,
 };
 use crate::scene::{ScenePatch, SurfaceInfo, TriangleMesh};
 use glam::DVec3;
@@ -165,7 +164,9 @@ impl ObjectAccel {
         let ray = traced.ray;
         let br = &traced.br;
         let test = |i: usize, tmax: f64, ctx: &mut TraceContext| match (self.prims[i], start.own) {
-            (Prim::Patch(p), Some((o, origin))) if p == o => self.own_patch(p, origin, traced, tmax, ctx),
+            (Prim::Patch(p), Some((o, origin))) if p == o => {
+                self.own_patch(p, origin, traced, tmax, ctx)
+            }
             _ => self.test_prim(i, traced, tmax, ctx),
         };
         let mut best: Option<(Hit, u32)> = None;

@@ -122,7 +122,9 @@ impl Hybrid {
         let neighbours = if neighbours {
             let size = patches
                 .iter()
-                .fold(crate::geometry::Aabb::EMPTY, |b, p| b.union(p.patch.bounds()))
+                .fold(crate::geometry::Aabb::EMPTY, |b, p| {
+                    b.union(p.patch.bounds())
+                })
                 .diagonal();
             shared_edges(patches, 1e-12 * size)
         } else {
