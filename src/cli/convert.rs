@@ -31,14 +31,20 @@ pub enum ConvertCommand {
         #[arg(long)]
         z_up: bool,
     },
-    /// One of the paper's test scenes.
+    /// One of the paper's test scenes, or a field of teapots.
     Generate {
         /// Which scene.
         #[arg(value_enum)]
         scene: Generated,
-        /// Output `.gltf` or `.glb`.
+        /// Output `.gltf` or `.glb` (a distinct `field` also as `.bpt`).
         #[arg(short, long)]
         output: PathBuf,
+        /// `field`: the number of teapots (32 patches each).
+        #[arg(long, default_value_t = 100)]
+        count: usize,
+        /// `field`: store the teapot once and place it per copy.
+        #[arg(long)]
+        instanced: bool,
         /// A teapot patch file for `mirrors` and `gallery` (default: Newell's
         /// teapot, built into the binary).
         #[arg(long)]
@@ -55,6 +61,9 @@ pub enum Generated {
     Mirrors,
     /// Fig. 11: teapot, rings, glass sphere and 14 curved NURBS mirrors.
     Gallery,
+    /// `--count` teapots, each turned and scaled, on a cubic lattice (the
+    /// scale benchmark's scenes).
+    Field,
 }
 
 /// Run a conversion.
@@ -90,8 +99,13 @@ pub fn run(c: ConvertCommand) -> Result<()> {
         ConvertCommand::Generate {
             scene,
             output,
+            count,
+            instanced,
             teapot,
         } => {
+            if !matches!(scene, Generated::Field) && (instanced || count != 100) {
+                bail!("--count and --instanced are for `generate field` only");
+            }
             let teapot = || match &teapot {
                 Some(path) => teapot_patches(path),
                 None => Ok(newell::teapot()),
@@ -100,6 +114,26 @@ pub fn run(c: ConvertCommand) -> Result<()> {
                 Generated::Rings => generate::rings_scene(),
                 Generated::Mirrors => generate::mirrors_scene(teapot()?),
                 Generated::Gallery => generate::gallery_scene(teapot()?),
+                Generated::Field => {
+                    if count == 0 {
+                        bail!("--count must be at least 1");
+                    }
+                    let layout = if instanced {
+                        generate::FieldLayout::Instanced
+                    } else {
+                        generate::FieldLayout::Distinct
+                    };
+                    let data = generate::field_scene(&teapot()?, count, layout);
+                    if has_extension(&output, "bpt") {
+                        // The distinct field is one object already in world space.
+                        if instanced {
+                            bail!("a .bpt file has no instancing: write --instanced fields as .gltf or .glb");
+                        }
+                        write_bpt(&output, &data.objects[0].surfaces)?;
+                        return Ok(());
+                    }
+                    data
+                }
             };
             write_gltf(&output, &data)?;
         }

@@ -1,7 +1,8 @@
 //! Generators of exact quadric patches and of the paper's test scenes.
 //!
-//! Everything here is deterministic (no randomness at all), so files written
-//! from these scenes are byte-identical from run to run.
+//! Everything here is deterministic (no randomness at all; the fields' turns
+//! are a hash of the copy's index), so files written from these scenes are
+//! byte-identical from run to run.
 //!
 //! Conventions: patches follow [`patchtrace_model::PatchData`] (Euclidean `[x, y, z, w]`,
 //! control point `(i, j)` at `j * (n + 1) + i`) and are oriented so that
@@ -15,9 +16,11 @@
 //! clearance, lights, floor, objects, materials); and every generated scene
 //! has a file of its own: `teapot`, `rings` (with the ring layout: chains,
 //! towers and gimbals), `mirrors`, `gallery` (with its curved NURBS
-//! mirrors). A new scene goes in a new file, re-exported here. The unit tests
+//! mirrors), and `field` (many copies of one object, for the scale
+//! benchmark). A new scene goes in a new file, re-exported here. The unit tests
 //! are in `tests/`.
 
+mod field;
 mod gallery;
 mod mirrors;
 mod pieces;
@@ -25,6 +28,7 @@ mod quadrics;
 mod rings;
 mod teapot;
 
+pub use field::{field_scene, FieldLayout};
 pub use gallery::gallery_scene;
 pub use mirrors::mirrors_scene;
 pub use quadrics::{flat_patch, sphere_patches, torus_patches};

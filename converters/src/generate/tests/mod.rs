@@ -139,14 +139,17 @@ fn apply_dir(m: &[f64; 16], d: [f64; 3]) -> [f64; 3] {
     sub(apply(m, d), apply(m, [0.0; 3]))
 }
 
-/// World-space sample points of an object, `k × k` per surface.
+/// World-space sample points of an object, `k × k` per surface and
+/// placement.
 fn samples(o: &ObjectData, k: usize) -> Vec<[f64; 3]> {
     let mut out = Vec::new();
-    for s in &o.surfaces {
-        for a in 0..k {
-            for b in 0..k {
-                let (u, v) = (a as f64 / (k - 1) as f64, b as f64 / (k - 1) as f64);
-                out.push(apply(&o.transform, eval_surface(s, u, v)));
+    for m in std::iter::once(&o.transform).chain(&o.instances) {
+        for s in &o.surfaces {
+            for a in 0..k {
+                for b in 0..k {
+                    let (u, v) = (a as f64 / (k - 1) as f64, b as f64 / (k - 1) as f64);
+                    out.push(apply(m, eval_surface(s, u, v)));
+                }
             }
         }
     }

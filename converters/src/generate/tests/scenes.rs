@@ -439,3 +439,147 @@ fn generators_are_deterministic() {
     assert_eq!(gallery_scene(teapot()), gallery_scene(teapot()));
     assert_eq!(torus_patches(1.0, 0.2), torus_patches(1.0, 0.2));
 }
+
+/// The copies of a field as objects of their own, each placed in the world.
+fn field_copies(scene: &SceneData, per_copy: usize) -> Vec<ObjectData> {
+    assert_eq!(scene.objects.len(), 1);
+    let o = &scene.objects[0];
+    if o.instances.is_empty() {
+        o.surfaces
+            .chunks(per_copy)
+            .enumerate()
+            .map(|(k, s)| ObjectData {
+                name: format!("copy {k}"),
+                surfaces: s.to_vec(),
+                ..o.clone()
+            })
+            .collect()
+    } else {
+        std::iter::once(o.transform)
+            .chain(o.instances.iter().copied())
+            .enumerate()
+            .map(|(k, transform)| ObjectData {
+                name: format!("copy {k}"),
+                transform,
+                instances: Vec::new(),
+                ..o.clone()
+            })
+            .collect()
+    }
+}
+
+/// World-space control points of an object.
+fn placed_points(o: &ObjectData) -> Vec<[f64; 3]> {
+    o.surfaces
+        .iter()
+        .flat_map(|s| match s {
+            SurfaceData::Bezier(p) => p.points.clone(),
+            SurfaceData::Nurbs(n) => n.points.clone(),
+        })
+        .map(|q| apply(&o.transform, [q[0], q[1], q[2]]))
+        .collect()
+}
+
+/// The scale by which `placed` is a turned (not mirrored), scaled and moved
+/// copy of `original`, checked on every point against point 0 and the
+/// orientation of a non-degenerate triple.
+fn similarity_scale(original: &[[f64; 3]], placed: &[[f64; 3]]) -> f64 {
+    assert_eq!(original.len(), placed.len());
+    let far = (1..original.len())
+        .max_by(|&a, &b| {
+            distance(original[0], original[a]).total_cmp(&distance(original[0], original[b]))
+        })
+        .unwrap();
+    let scale = distance(placed[0], placed[far]) / distance(original[0], original[far]);
+    for j in 1..original.len() {
+        let want = scale * distance(original[0], original[j]);
+        assert!(
+            (distance(placed[0], placed[j]) - want).abs()
+                <= 1e-9 * scale * distance(original[0], original[far]),
+            "point {j} is not a similar copy"
+        );
+    }
+    // Orientation: the triple product of the three points spanning most
+    // volume keeps its sign.
+    let triple = |p: &[[f64; 3]], a: usize, b: usize, c: usize| {
+        dot(cross(sub(p[a], p[0]), sub(p[b], p[0])), sub(p[c], p[0]))
+    };
+    let n = original.len();
+    let (mut best, mut at) = (0.0, (1, 2, 3));
+    for a in (1..n).step_by(7) {
+        for b in (2..n).step_by(11) {
+            for c in (3..n).step_by(13) {
+                let v = triple(original, a, b, c).abs();
+                if v > best {
+                    (best, at) = (v, (a, b, c));
+                }
+            }
+        }
+    }
+    assert!(best > 0.0);
+    let (a, b, c) = at;
+    assert_eq!(
+        triple(original, a, b, c).signum(),
+        // Newell's data is z-up and the scene y-up: the turn (x, y, z) →
+        // (x, z, −y) is itself a rotation, so orientation is kept.
+        triple(placed, a, b, c).signum(),
+        "a copy is mirrored"
+    );
+    scale
+}
+
+#[test]
+fn field_copies_are_turned_scaled_and_apart() {
+    use crate::generate::{field_scene, FieldLayout};
+    let t = teapot();
+    let original: Vec<[f64; 3]> = t
+        .iter()
+        .flat_map(|p| p.points.iter().map(|q| [q[0], q[1], q[2]]))
+        .collect();
+    let mut copies_by_layout = Vec::new();
+    for layout in [FieldLayout::Distinct, FieldLayout::Instanced] {
+        let scene = field_scene(&t, 27, layout);
+        check_scene(&scene);
+        let copies = field_copies(&scene, t.len());
+        assert_eq!(copies.len(), 27);
+        assert_objects_apart(&SceneData {
+            objects: copies.clone(),
+            ..scene.clone()
+        });
+        let scales: Vec<f64> = copies
+            .iter()
+            .map(|c| similarity_scale(&original, &placed_points(c)))
+            .collect();
+        assert!(scales.iter().all(|s| (0.5..=1.5).contains(s)), "{scales:?}");
+        let (lo, hi) = scales
+            .iter()
+            .fold((f64::INFINITY, 0.0f64), |(l, h), &s| (l.min(s), h.max(s)));
+        assert!(hi - lo > 0.3, "scales barely vary: {lo}..{hi}");
+        copies_by_layout.push(copies);
+    }
+    // Both layouts hold the same copies.
+    for (d, i) in copies_by_layout[0].iter().zip(&copies_by_layout[1]) {
+        for (a, b) in placed_points(d).iter().zip(placed_points(i)) {
+            assert!(distance(*a, b) < 1e-9, "{a:?} vs {b:?}");
+        }
+    }
+}
+
+#[test]
+fn field_copies_keep_their_turn_and_scale_across_sizes() {
+    use crate::generate::{field_scene, FieldLayout};
+    let t = teapot();
+    let small = field_scene(&t, 8, FieldLayout::Instanced);
+    let large = field_scene(&t, 30, FieldLayout::Instanced);
+    assert_eq!(small, field_scene(&t, 8, FieldLayout::Instanced));
+    let (a, b) = (field_copies(&small, 32), field_copies(&large, 32));
+    assert_eq!(b.len(), 30);
+    for (x, y) in a.iter().zip(&b) {
+        // Same linear part: columns 0-2 of the matrices agree.
+        for c in 0..12 {
+            if c % 4 != 3 {
+                assert!((x.transform[c] - y.transform[c]).abs() < 1e-12);
+            }
+        }
+    }
+}
