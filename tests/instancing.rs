@@ -337,3 +337,113 @@ fn gpu_instancing_places_the_mesh_per_instance() {
         );
     }
 }
+
+/// Embree gets the same placements: one tessellation of the teapot under
+/// instance geometry. Against the exact tracer on the flattened scene, its
+/// hits name the same surface and material, lie within the tessellation
+/// tolerance along the normal, face the same way (the mirrored placement
+/// included), and its occlusion answers match the flattened Embree scene's.
+#[cfg(feature = "embree")]
+#[test]
+fn embree_instances_match_the_exact_flattened_scene() {
+    use patchtrace::accel::EmbreeAccel;
+    let inst_scene = load(&three_teapots(true));
+    let flat_scene = load(&three_teapots(false));
+    let tol = 1e-4;
+    let e_inst = EmbreeAccel::new(&inst_scene, tol).unwrap();
+    let e_flat = EmbreeAccel::new(&flat_scene, tol).unwrap();
+    let exact = ExactAccel::new(
+        &flat_scene,
+        ExactOptions {
+            method: Method::Clip,
+            tolerance: 1e-10,
+            ..ExactOptions::default()
+        },
+    );
+    // Stored once: well under the flattened tessellation (floor aside).
+    assert!(
+        2 * e_inst.triangle_count() < e_flat.triangle_count(),
+        "{} vs {} triangles",
+        e_inst.triangle_count(),
+        e_flat.triangle_count()
+    );
+    assert!(e_inst.placed_triangle_count() > e_inst.triangle_count());
+    let diag = flat_scene.bounds().diagonal();
+    let cam = RenderCamera::new(&flat_scene.camera_or_framing(), 120, 90);
+    let mut ctx = TraceContext::default();
+    let (mut compared, mut hit_miss, mut rays, mut placed) = (0usize, 0usize, 0usize, [0usize; 3]);
+    let light = flat_scene.bounds().max + DVec3::new(0.5, 2.0, 0.7) * diag;
+    let (mut shadow_differs, mut other_surface) = (0usize, 0usize);
+    for row in cam.pixel_centre_rows() {
+        for r in &row {
+            rays += 1;
+            let (x, e) = (
+                exact.closest_hit(r, &mut ctx),
+                e_inst.closest_hit(r, &mut ctx),
+            );
+            let (Some(x), Some(e)) = (x, e) else {
+                hit_miss += (x.is_some() != e.is_some()) as usize;
+                continue;
+            };
+            let (sx, se) = (exact.interaction(r, &x), e_inst.interaction(r, &e));
+            let cos = sx.ng.dot(r.d.normalize()).abs();
+            if cos < 0.2 {
+                continue; // near a silhouette: the tessellation may differ
+            }
+            if se.surface != sx.surface {
+                // Just past the silhouette of a surface in front, whose
+                // tessellated outline differs from the exact one.
+                other_surface += 1;
+                continue;
+            }
+            compared += 1;
+            if let Prim::Placed { instance, .. } = e.prim {
+                placed[instance as usize] += 1;
+            }
+            assert_eq!(se.material, sx.material);
+            let along_normal = (se.p - sx.p).dot(sx.ng).abs();
+            assert!(
+                along_normal <= tol * diag,
+                "{r:?}: {along_normal:e} off the surface"
+            );
+            assert!(
+                se.ng.dot(sx.ng) > 0.9,
+                "{r:?}: normal {:?} vs {:?}",
+                se.ng,
+                sx.ng
+            );
+            // Facing the same way (interpolated vertex normals of a 1e-4
+            // tessellation are measured up to 15° off where the curvature is
+            // high, so only the orientation is checked closely).
+            assert!(
+                se.ns.dot(sx.ns) > 0.9,
+                "{r:?}: shading normal {:?} vs {:?}",
+                se.ns,
+                sx.ns
+            );
+            assert!(se.p_error >= 0.0 && se.p_error < 1e-4 * diag);
+            // A shadow ray from the exact point, lifted off the surface.
+            let lift = sx.ng * sx.ng.dot(-r.d).signum() * 1e-5 * diag;
+            let s = Ray::with_range(sx.p + lift, light - sx.p, 0.0, 1.0);
+            shadow_differs +=
+                (e_inst.occluded(&s, &mut ctx) != e_flat.occluded(&s, &mut ctx)) as usize;
+        }
+    }
+    assert!(compared > rays / 5, "{compared} of {rays} compared");
+    assert!(
+        placed.iter().all(|&n| n > 50),
+        "hits per placement {placed:?}"
+    );
+    assert!(
+        hit_miss <= rays / 100,
+        "{hit_miss} hit/miss differences of {rays}"
+    );
+    assert!(
+        other_surface <= rays / 100,
+        "{other_surface} hits on other surfaces of {rays}"
+    );
+    assert!(
+        shadow_differs <= compared / 200,
+        "{shadow_differs} shadow rays differ"
+    );
+}

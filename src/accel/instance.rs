@@ -89,3 +89,69 @@ fn row_sum_norm(m: &DMat3) -> f64 {
         .map(|r| r.abs().dot(DVec3::ONE))
         .fold(0.0, f64::max)
 }
+
+/// An upper bound on how much `m` stretches any vector (its largest
+/// singular value, from the largest eigenvalue of `mᵀm` in closed form,
+/// rounded up by a margin far above its rounding error).
+#[cfg_attr(not(feature = "embree"), allow(dead_code))]
+pub(crate) fn largest_stretch(m: &DMat3) -> f64 {
+    let a = m.transpose() * *m;
+    let (a00, a11, a22) = (a.x_axis.x, a.y_axis.y, a.z_axis.z);
+    let (a01, a02, a12) = (a.y_axis.x, a.z_axis.x, a.z_axis.y);
+    let off = a01 * a01 + a02 * a02 + a12 * a12;
+    let largest = if off == 0.0 {
+        a00.max(a11).max(a22)
+    } else {
+        // The trigonometric solution of the characteristic cubic.
+        let q = (a00 + a11 + a22) / 3.0;
+        let p2 = (a00 - q).powi(2) + (a11 - q).powi(2) + (a22 - q).powi(2) + 2.0 * off;
+        let p = (p2 / 6.0).sqrt();
+        let b = (a - DMat3::from_diagonal(DVec3::splat(q))) * (1.0 / p);
+        let r = (0.5 * b.determinant()).clamp(-1.0, 1.0);
+        q + 2.0 * p * (r.acos() / 3.0).cos()
+    };
+    largest.max(0.0).sqrt() * (1.0 + 1e-9)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Against the stretch found by sampling directions densely: the bound
+    /// holds and is tight.
+    #[test]
+    fn largest_stretch_bounds_every_direction_tightly() {
+        let maps = [
+            DMat3::IDENTITY,
+            DMat3::from_diagonal(DVec3::new(3.0, -0.5, 2.0)),
+            DMat3::from_cols(
+                DVec3::new(1.0, 0.2, 0.0),
+                DVec3::new(0.3, 2.0, -1.0),
+                DVec3::new(0.0, 0.5, 0.7),
+            ),
+            DMat3::from_quat(glam::DQuat::from_euler(glam::EulerRot::XYZ, 0.3, 1.1, -0.4)) * 1.7,
+        ];
+        for m in maps {
+            let bound = largest_stretch(&m);
+            let mut seen = 0.0f64;
+            let n = 200;
+            for i in 0..=n {
+                for j in 0..2 * n {
+                    let theta = std::f64::consts::PI * i as f64 / n as f64;
+                    let phi = std::f64::consts::PI * j as f64 / n as f64;
+                    let d = DVec3::new(
+                        theta.sin() * phi.cos(),
+                        theta.sin() * phi.sin(),
+                        theta.cos(),
+                    );
+                    seen = seen.max((m * d).length());
+                }
+            }
+            assert!(seen <= bound, "{m}: seen {seen} > bound {bound}");
+            assert!(
+                bound <= seen * (1.0 + 1e-3),
+                "{m}: bound {bound} loose against {seen}"
+            );
+        }
+    }
+}

@@ -4,8 +4,6 @@
 mod bvh;
 #[cfg(feature = "embree")]
 pub mod embree;
-#[cfg(feature = "embree")]
-mod embree_sys;
 mod exact;
 mod fan;
 mod instance;
@@ -17,7 +15,7 @@ pub use exact::{
 };
 
 #[cfg(feature = "embree")]
-pub use embree::{EmbreeAccel, EmbreeError, HitSource, TESSELLATION_MESH};
+pub use embree::{EmbreeAccel, EmbreeError, TESSELLATION_MESH};
 
 /// Whether this build has the Embree baseline (the `embree` cargo feature).
 pub fn embree_available() -> bool {

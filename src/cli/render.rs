@@ -164,7 +164,7 @@ fn embree_accel(
     let acc = patchtrace::accel::EmbreeAccel::new(scene, tess_tolerance)?;
     eprintln!(
         "embree: {} triangles, tessellation {:.3} s, build {:.3} s",
-        acc.tessellation().triangle_count(),
+        acc.triangle_count(),
         acc.tessellation_seconds(),
         acc.build_seconds()
     );

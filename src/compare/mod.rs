@@ -400,7 +400,7 @@ fn embree_entries(
         let acc = builds.swap_remove(mid).1;
         drop(builds);
         let (ts, bs) = (acc.tessellation_seconds(), acc.build_seconds());
-        let tris = acc.tessellation().triangle_count();
+        let tris = acc.triangle_count();
         let m = measure(setting, &acc, ts + bs)?;
         drop(acc);
         let mut e = entry(&m, reference, diagonal, opts);

@@ -12,6 +12,8 @@ pub type RTCGeometry = *mut c_void;
 
 pub const RTC_ERROR_NONE: c_int = 0;
 pub const RTC_GEOMETRY_TYPE_TRIANGLE: c_int = 0;
+pub const RTC_GEOMETRY_TYPE_INSTANCE: c_int = 121;
+pub const RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR: c_int = 0x9234;
 pub const RTC_BUFFER_TYPE_INDEX: c_int = 0;
 pub const RTC_BUFFER_TYPE_VERTEX: c_int = 1;
 pub const RTC_FORMAT_UINT3: c_int = 0x5003;
@@ -174,6 +176,13 @@ extern "C" {
     pub fn rtcCommitGeometry(geometry: RTCGeometry);
     pub fn rtcAttachGeometry(scene: RTCScene, geometry: RTCGeometry) -> c_uint;
     pub fn rtcReleaseGeometry(geometry: RTCGeometry);
+    pub fn rtcSetGeometryInstancedScene(geometry: RTCGeometry, scene: RTCScene);
+    pub fn rtcSetGeometryTransform(
+        geometry: RTCGeometry,
+        time_step: c_uint,
+        format: c_int,
+        xfm: *const c_void,
+    );
     pub fn rtcIntersect1(scene: RTCScene, ctx: *mut RTCIntersectContext, rayhit: *mut RTCRayHit);
     pub fn rtcIntersect16(
         valid: *const c_int,
