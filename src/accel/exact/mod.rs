@@ -142,6 +142,55 @@ impl ExactAccel {
             .iter()
             .map(|o| ObjectAccel::new(o.patches.clone(), &o.surfaces, Vec::new(), opts))
             .collect();
+        Self::assemble(scene, world, objects, opts)
+    }
+
+    /// [`ExactAccel::new`] taking the geometry out of `scene` instead of
+    /// copying it: its Bézier pieces, its meshes and its instanced objects'
+    /// pieces are moved into the accelerator and left empty in `scene`
+    /// (surface records, materials, lights, camera and placements stay).
+    /// For a caller that traces through the accelerator alone, as the
+    /// renderer does: a large scene is then held once, not twice.
+    ///
+    /// ```
+    /// use glam::DVec3;
+    /// use patchtrace::accel::{Accelerator, ExactAccel, ExactOptions};
+    /// use patchtrace::scene::Scene;
+    /// use patchtrace::surface::RationalBezierPatch;
+    /// let p = RationalBezierPatch::from_points(1, 1, &[DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::ONE]).unwrap();
+    /// let mut scene = Scene::from_patches(vec![p]);
+    /// let accel = ExactAccel::from_scene(&mut scene, ExactOptions::default());
+    /// assert!(scene.patches.is_empty() && !accel.bounds().is_empty());
+    /// ```
+    pub fn from_scene(scene: &mut Scene, opts: ExactOptions) -> Self {
+        let world = ObjectAccel::new(
+            std::mem::take(&mut scene.patches),
+            &scene.surfaces,
+            std::mem::take(&mut scene.meshes),
+            opts,
+        );
+        let objects: Vec<ObjectAccel> = scene
+            .instanced
+            .iter_mut()
+            .map(|o| {
+                ObjectAccel::new(
+                    std::mem::take(&mut o.patches),
+                    &o.surfaces,
+                    Vec::new(),
+                    opts,
+                )
+            })
+            .collect();
+        Self::assemble(scene, world, objects, opts)
+    }
+
+    /// The top level over the world's own geometry and the placements.
+    fn assemble(
+        scene: &Scene,
+        world: ObjectAccel,
+        objects: Vec<ObjectAccel>,
+        opts: ExactOptions,
+    ) -> Self {
         let mut instances = Vec::new();
         for (k, o) in scene.instanced.iter().enumerate() {
             if objects[k].bounds.is_empty() {
