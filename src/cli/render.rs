@@ -102,12 +102,22 @@ pub fn run(a: RenderArgs) -> Result<()> {
     let load = LoadOptions {
         allow_external_files: a.allow_external_files,
     };
-    let scene = load_scene(&a.scene, &load)?;
+    let mut scene = load_scene(&a.scene, &load)?;
+    let load_seconds = t_setup.elapsed().as_secs_f64();
+    let patches_stored = scene.patches.len()
+        + scene
+            .instanced
+            .iter()
+            .map(|o| o.patches.len())
+            .sum::<usize>();
+    let patches_placed = scene.patch_count();
     let camera = scene.camera_or_framing();
     let (width, height) = image_size(a.width, a.height, camera.aspect);
     let accel: Box<dyn Accelerator> = match a.method {
-        MethodArg::Hybrid | MethodArg::Clip => Box::new(ExactAccel::new(
-            &scene,
+        // The accelerator takes the geometry: the renderer needs only the
+        // materials, lights and camera from the scene.
+        MethodArg::Hybrid | MethodArg::Clip => Box::new(ExactAccel::from_scene(
+            &mut scene,
             ExactOptions {
                 method: if a.method == MethodArg::Hybrid {
                     Method::Hybrid
@@ -139,7 +149,18 @@ pub fn run(a: RenderArgs) -> Result<()> {
 
     patchtrace::render::write_image(&out.film, &a.output)?;
     if let Some(path) = &a.stats {
-        let mut json = serde_json::to_string_pretty(&out.stats.to_json(setup))?;
+        let mut stats = out.stats.to_json(setup);
+        // What the scale benchmark reads: setup split into loading and the
+        // accelerator's build, the accelerator's bytes, the process's peak.
+        stats["timings"]["load_seconds"] = load_seconds.into();
+        stats["timings"]["accel_seconds"] = (setup.as_secs_f64() - load_seconds).into();
+        stats["memory"] = serde_json::json!({
+            "accel_bytes": accel.memory_bytes(),
+            "peak_rss_bytes": peak_rss_bytes(),
+            "patches_stored": patches_stored,
+            "patches_placed": patches_placed,
+        });
+        let mut json = serde_json::to_string_pretty(&stats)?;
         json.push('\n');
         write_atomically(path, json.as_bytes())
             .with_context(|| format!("writing the statistics to {}", path.display()))?;
@@ -152,6 +173,15 @@ pub fn run(a: RenderArgs) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// The process's peak resident set (`VmHWM` of `/proc/self/status`), where
+/// the system reports it.
+fn peak_rss_bytes() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
 }
 
 /// The Embree baseline over a tessellation within `tess_tolerance` of the
