@@ -26,6 +26,9 @@ enum Command {
     TraceRays(cli::trace_rays::TraceRaysArgs),
     /// The paper's Tables 1 and 2: pure clipping against the hybrid, side by side.
     Bench(cli::bench::BenchArgs),
+    /// Scale: load, setup, first image and peak memory from thousands of
+    /// patches to millions, the exact tracer and Embree side by side.
+    BenchScale(cli::bench_scale::BenchScaleArgs),
     /// Speed against error: the exact hybrid and the Embree baseline against
     /// an exact reference (JSON report and SVG plot).
     Compare(cli::compare::CompareArgs),
@@ -40,6 +43,7 @@ fn main() -> ExitCode {
         Command::TraceRays(a) => cli::trace_rays::run(a),
         Command::Bench(a) => cli::bench::run(a),
         Command::Compare(a) => cli::compare::run(a),
+        Command::BenchScale(a) => cli::bench_scale::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

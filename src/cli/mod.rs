@@ -1,6 +1,7 @@
 //! One file per subcommand.
 
 pub mod bench;
+pub mod bench_scale;
 pub mod compare;
 pub mod convert;
 pub mod info;
