@@ -238,3 +238,115 @@ pub(crate) fn read_indices(
         })
         .collect())
 }
+
+/// Size of one binary control point: `[x, y, z, w]` as four f64.
+pub(crate) const POINT_BYTES: usize = 32;
+
+/// Size of one binary knot: an f64.
+pub(crate) const KNOT_BYTES: usize = 8;
+
+/// The document's buffer views over its loaded buffers, for the exact data
+/// that `extras.patchtrace` keeps in binary (`"points": {"bufferView": k}`).
+///
+/// The views are read from the raw JSON (which the `gltf` crate has checked
+/// against the schema) and every range is checked against the bytes actually
+/// loaded, so nothing is allocated from a declared size.
+pub(crate) struct Views<'a> {
+    /// `bufferViews` of the document (`Null` when absent).
+    views: &'a serde_json::Value,
+    buffers: &'a [Vec<u8>],
+}
+
+impl<'a> Views<'a> {
+    /// The views `views` (the document's `bufferViews`) over `buffers`.
+    pub fn new(views: &'a serde_json::Value, buffers: &'a [Vec<u8>]) -> Self {
+        Views { views, buffers }
+    }
+
+    /// The bytes of buffer view `index` holding f64 data in units of `unit`
+    /// bytes: the view must exist, have no `byteStride` (the data is tightly
+    /// packed), start at a multiple of 8 in its buffer, lie inside the
+    /// buffer's bytes, and hold a whole number of units.
+    ///
+    /// # Errors
+    /// `(at_index, what)`: `at_index` is true when the index itself is wrong
+    /// (no such view), false for a view unfit for the data.
+    pub fn f64_data(&self, index: u64, unit: usize) -> Result<&'a [u8], (bool, String)> {
+        let all = self.views.as_array().map_or(&[][..], Vec::as_slice);
+        let Some(view) = usize::try_from(index).ok().and_then(|i| all.get(i)) else {
+            return Err((
+                true,
+                format!(
+                    "buffer view {index} does not exist (the file has {} buffer view(s))",
+                    all.len()
+                ),
+            ));
+        };
+        let num = |key: &str, default: u64| view.get(key).map_or(Some(default), |v| v.as_u64());
+        let (Some(buffer), Some(offset), Some(length)) = (
+            num("buffer", u64::MAX),
+            num("byteOffset", 0),
+            num("byteLength", u64::MAX),
+        ) else {
+            return Err((false, format!("buffer view {index} is malformed")));
+        };
+        if view.get("byteStride").is_some() {
+            return Err((
+                false,
+                format!("buffer view {index} has a byteStride, but exact data must be tightly packed (no byteStride)"),
+            ));
+        }
+        let Some(data) = usize::try_from(buffer)
+            .ok()
+            .and_then(|b| self.buffers.get(b))
+        else {
+            return Err((
+                false,
+                format!("buffer view {index} refers to buffer {buffer}, which does not exist"),
+            ));
+        };
+        if offset % 8 != 0 {
+            return Err((
+                false,
+                format!(
+                    "buffer view {index} starts at byte {offset} of buffer {buffer}, not at a multiple of 8 (f64 data must be 8-byte aligned)"
+                ),
+            ));
+        }
+        let bytes = offset
+            .checked_add(length)
+            .and_then(|end| data.get(usize::try_from(offset).ok()?..usize::try_from(end).ok()?))
+            .ok_or_else(|| {
+                (
+                    false,
+                    format!(
+                        "buffer view {index} (bytes {offset}..{}) runs past the end of buffer {buffer} ({} bytes)",
+                        offset.saturating_add(length),
+                        data.len()
+                    ),
+                )
+            })?;
+        if bytes.len() % unit != 0 {
+            return Err((
+                false,
+                format!(
+                    "buffer view {index} holds {} bytes, not a multiple of {unit} ({})",
+                    bytes.len(),
+                    if unit == POINT_BYTES {
+                        "a control point is x, y, z, w as four f64"
+                    } else {
+                        "a knot is one f64"
+                    }
+                ),
+            ));
+        }
+        Ok(bytes)
+    }
+}
+
+/// Little-endian f64s of `bytes` (a multiple of 8 long).
+pub(crate) fn f64s_le(bytes: &[u8]) -> impl Iterator<Item = f64> + '_ {
+    bytes
+        .chunks_exact(8)
+        .map(|c| f64::from_le_bytes(c.try_into().unwrap_or([0; 8])))
+}

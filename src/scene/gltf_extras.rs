@@ -8,12 +8,17 @@
 //!   { "type": "file", "uri": "teapot.bpt" } ] } }
 //! ```
 //!
-//! Points are Euclidean `[x, y, z]` or `[x, y, z, w]`, u fastest. Unknown keys
-//! are ignored (room for later versions); everything else is checked (every
-//! inline surface with the model's `SurfaceData::validate`, nothing split),
-//! and every error carries the JSON path of the offending value.
+//! Points are Euclidean `[x, y, z]` or `[x, y, z, w]`, u fastest. In place of
+//! the array, `points` may be `{"bufferView": k}`: buffer view `k` then holds
+//! the points as little-endian f64 `[x, y, z, w]`, 32 bytes each, in the same
+//! order; likewise `knots_u` / `knots_v`, 8 bytes per knot (see
+//! `docs/formats.md`). Unknown keys are ignored (room for later versions);
+//! everything else is checked (every inline surface with the model's
+//! `SurfaceData::validate`, nothing split), and every error carries the JSON
+//! path of the offending value.
 
 use super::error::LoadErrorKind;
+use super::gltf_buffers::{f64s_le, Views, KNOT_BYTES, POINT_BYTES};
 use crate::surface::{SurfaceError, MAX_DEGREE};
 use patchtrace_model::{NurbsData, PatchData, SurfaceData};
 use serde_json::Value;
@@ -34,10 +39,12 @@ pub(crate) type PathError = (String, LoadErrorKind);
 
 /// The exact surfaces of a primitive whose extras are `extras` (at JSON path
 /// `path`), each with its own JSON path; `None` when there is no
-/// `patchtrace` key (an ordinary triangle mesh).
+/// `patchtrace` key (an ordinary triangle mesh). Binary points and knots are
+/// read from `views`.
 pub(crate) fn parse(
     extras: &Value,
     path: &str,
+    views: &Views<'_>,
 ) -> Result<Option<Vec<(ExtraSurface, String)>>, PathError> {
     let Some(pt) = extras.as_object().and_then(|o| o.get("patchtrace")) else {
         return Ok(None);
@@ -63,12 +70,12 @@ pub(crate) fn parse(
     let mut out = Vec::with_capacity(surfaces.len());
     for (k, s) in surfaces.iter().enumerate() {
         let p = format!("{spath}[{k}]");
-        out.push((surface(s, &p)?, p));
+        out.push((surface(s, &p, views)?, p));
     }
     Ok(Some(out))
 }
 
-fn surface(s: &Value, path: &str) -> Result<ExtraSurface, PathError> {
+fn surface(s: &Value, path: &str, views: &Views<'_>) -> Result<ExtraSurface, PathError> {
     let o = object(s, path)?;
     let ty = field(o, path, "type")?;
     let ty = ty
@@ -78,21 +85,19 @@ fn surface(s: &Value, path: &str) -> Result<ExtraSurface, PathError> {
         "bezier" => {
             let (n, m) = degrees(field(o, path, "degree")?, &format!("{path}.degree"))?;
             let want = (n + 1) * (m + 1);
-            let points = points(
-                field(o, path, "points")?,
-                &format!("{path}.points"),
-                want as u64,
-            )?;
+            let pv = field(o, path, "points")?;
+            let points = points(pv, &format!("{path}.points"), want as u64, views)?;
             let data = PatchData {
                 degree: (n, m),
                 points,
             };
             // The checks above leave only a point whose premultiplied form
-            // overflows.
-            data.validate().map_err(|e| surface_error(path, e))?;
+            // overflows (and, for binary points, every number's check).
+            data.validate()
+                .map_err(|e| surface_error(path, e, pv.is_object()))?;
             Ok(ExtraSurface::Inline(SurfaceData::Bezier(data)))
         }
-        "nurbs" => nurbs(o, path),
+        "nurbs" => nurbs(o, path, views),
         "file" => {
             let uri = field(o, path, "uri")?;
             let uri = uri
@@ -107,7 +112,11 @@ fn surface(s: &Value, path: &str) -> Result<ExtraSurface, PathError> {
     }
 }
 
-fn nurbs(o: &serde_json::Map<String, Value>, path: &str) -> Result<ExtraSurface, PathError> {
+fn nurbs(
+    o: &serde_json::Map<String, Value>,
+    path: &str,
+    views: &Views<'_>,
+) -> Result<ExtraSurface, PathError> {
     let (p, q) = degrees(field(o, path, "degree")?, &format!("{path}.degree"))?;
     let cpath = format!("{path}.count");
     let count = array(field(o, path, "count")?, &cpath)?;
@@ -141,9 +150,10 @@ fn nurbs(o: &serde_json::Map<String, Value>, path: &str) -> Result<ExtraSurface,
             format!("a net of {nu} × {nv} points is too large"),
         )
     })?;
-    let knots_u = knots(o, path, "knots_u", nu + p as u64 + 1)?;
-    let knots_v = knots(o, path, "knots_v", nv + q as u64 + 1)?;
-    let points = points(field(o, path, "points")?, &format!("{path}.points"), want)?;
+    let knots_u = knots(o, path, "knots_u", nu + p as u64 + 1, views)?;
+    let knots_v = knots(o, path, "knots_v", nv + q as u64 + 1, views)?;
+    let pv = field(o, path, "points")?;
+    let points = points(pv, &format!("{path}.points"), want, views)?;
     // Counts match the JSON arrays now, so they fit in usize.
     let data = NurbsData {
         degree: (p, q),
@@ -152,15 +162,20 @@ fn nurbs(o: &serde_json::Map<String, Value>, path: &str) -> Result<ExtraSurface,
         knots_v,
         points,
     };
-    data.validate().map_err(|e| surface_error(path, e))?;
+    data.validate()
+        .map_err(|e| surface_error(path, e, pv.is_object()))?;
     Ok(ExtraSurface::Inline(SurfaceData::Nurbs(data)))
 }
 
 /// A validation error of the surface at `path`, at the JSON path of what is
-/// wrong.
-fn surface_error(path: &str, e: SurfaceError) -> PathError {
+/// wrong: for a point, `points[k]` in a JSON array, `points` itself for
+/// binary points (`binary_points`; the message names the point).
+fn surface_error(path: &str, e: SurfaceError, binary_points: bool) -> PathError {
     let at = match &e {
         SurfaceError::Knots { dir, .. } => format!("{path}.knots_{dir}"),
+        SurfaceError::NonFinite { .. } | SurfaceError::Weight { .. } if binary_points => {
+            format!("{path}.points")
+        }
         SurfaceError::NonFinite { index } | SurfaceError::Weight { index, .. } => {
             format!("{path}.points[{index}]")
         }
@@ -175,9 +190,16 @@ fn knots(
     path: &str,
     key: &str,
     want: u64,
+    views: &Views<'_>,
 ) -> Result<Vec<f64>, PathError> {
     let kpath = format!("{path}.{key}");
-    let k = array(field(o, path, key)?, &kpath)?;
+    let v = field(o, path, key)?;
+    if v.is_object() {
+        // Non-finite knots are left to the model's validation.
+        let bytes = binary(v, &kpath, want, KNOT_BYTES, "knots", views)?;
+        return Ok(f64s_le(bytes).collect());
+    }
+    let k = array(v, &kpath)?;
     if k.len() as u64 != want {
         return Err(invalid(
             kpath,
@@ -212,7 +234,18 @@ fn degrees(v: &Value, path: &str) -> Result<(usize, usize), PathError> {
     Ok((d[0], d[1]))
 }
 
-fn points(v: &Value, path: &str, want: u64) -> Result<Vec<[f64; 4]>, PathError> {
+fn points(v: &Value, path: &str, want: u64, views: &Views<'_>) -> Result<Vec<[f64; 4]>, PathError> {
+    if v.is_object() {
+        // Non-finite numbers and weights ≤ 0 are left to the model's
+        // validation, which names the point.
+        let bytes = binary(v, path, want, POINT_BYTES, "control points", views)?;
+        let mut out = Vec::with_capacity(bytes.len() / POINT_BYTES);
+        let mut f = f64s_le(bytes);
+        while let (Some(x), Some(y), Some(z), Some(w)) = (f.next(), f.next(), f.next(), f.next()) {
+            out.push([x, y, z, w]);
+        }
+        return Ok(out);
+    }
     let a = array(v, path)?;
     if a.len() as u64 != want {
         return Err(invalid(
@@ -243,6 +276,45 @@ fn points(v: &Value, path: &str, want: u64) -> Result<Vec<[f64; 4]>, PathError> 
         out.push(q);
     }
     Ok(out)
+}
+
+/// The bytes of `want` items of `unit` bytes each in the buffer view that
+/// `v`, `{"bufferView": k}` at JSON path `path`, refers to. The size is
+/// checked against the view (which lies inside its buffer) before anything
+/// is allocated.
+fn binary<'a>(
+    v: &Value,
+    path: &str,
+    want: u64,
+    unit: usize,
+    items: &str,
+    views: &Views<'a>,
+) -> Result<&'a [u8], PathError> {
+    let o = object(v, path)?;
+    let ipath = format!("{path}.bufferView");
+    let index = field(o, path, "bufferView")?;
+    let index = index
+        .as_u64()
+        .ok_or_else(|| wrong(ipath.clone(), "a buffer view index", index))?;
+    let bytes = views
+        .f64_data(index, unit)
+        .map_err(|(at_index, what)| invalid(if at_index { ipath } else { path.into() }, what))?;
+    let found = (bytes.len() / unit) as u64;
+    if found != want {
+        let size = |n: u64| {
+            n.checked_mul(unit as u64)
+                .map_or("too many".to_string(), |b| b.to_string())
+        };
+        return Err(invalid(
+            path.into(),
+            format!(
+                "expected {want} {items} ({} bytes), buffer view {index} holds {found} ({} bytes)",
+                size(want),
+                bytes.len()
+            ),
+        ));
+    }
+    Ok(bytes)
 }
 
 /// A JSON number as f64. JSON cannot spell NaN or infinity, but a literal
@@ -307,7 +379,7 @@ mod tests {
 
     fn error(surface: Value) -> PathError {
         let extras = json!({"patchtrace": {"version": 1, "surfaces": [surface]}});
-        match parse(&extras, "x") {
+        match parse(&extras, "x", &Views::new(&Value::Null, &[])) {
             Err(e) => e,
             Ok(_) => panic!("must fail"),
         }

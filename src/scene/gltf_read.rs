@@ -238,7 +238,8 @@ impl Reader<'_> {
                 let material = prim.material().index().map_or(0, |k| k + 1);
                 let extras =
                     &self.raw["meshes"][mesh.index()]["primitives"][prim.index()]["extras"];
-                let surfaces = gltf_extras::parse(extras, &format!("{path}.extras"))
+                let views = gltf_buffers::Views::new(&self.raw["bufferViews"], &self.buffers);
+                let surfaces = gltf_extras::parse(extras, &format!("{path}.extras"), &views)
                     .map_err(|(p, kind)| self.cx.err(p, kind))?;
                 match surfaces {
                     Some(list) => {
