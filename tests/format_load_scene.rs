@@ -7,7 +7,9 @@ mod common;
 use common::formats::*;
 use common::rng::Rng;
 use glam::DVec3;
-use patchtrace::scene::{bpt_to_string, gltf_to_bytes, load_scene, LoadErrorKind, LoadOptions};
+use patchtrace::scene::{
+    bpt_to_string, gltf_to_bytes, load_scene, LoadErrorKind, LoadOptions, SurfaceKind,
+};
 use serde_json::{json, Value};
 use std::path::Path;
 
@@ -71,6 +73,45 @@ fn docs_examples_load_as_described() {
         DVec3::new(0.0, 0.0, -3.0)
     );
     assert_eq!(s.materials[1].name, "red plastic");
+}
+
+#[test]
+fn docs_binary_points_example_loads_as_described() {
+    let d = tmp_dir("docs-binary");
+    let f = d.join("binary.gltf");
+    std::fs::write(&f, doc_block("json", "binary example")).unwrap();
+    let s = load(&f).unwrap();
+    assert_eq!(s.surfaces.len(), 1);
+    let i = &s.surfaces[0];
+    assert_eq!(
+        (i.kind, i.degree, i.material, i.name.as_str()),
+        (SurfaceKind::Bezier, (1, 1), 0, "binary example")
+    );
+    assert_eq!(
+        s.patches[0].patch.euclidean_points(),
+        vec![
+            [0.0, 0.0, 0.0, 1.0],
+            [1.0, 0.0, 0.0, 1.0],
+            [0.0, 1.0, 0.0, 1.0],
+            [1.0, 1.0, 0.5, 2.0]
+        ]
+    );
+    // The bytes as the text says: points at offset 40, decoded here.
+    let doc: Value = serde_json::from_slice(&std::fs::read(&f).unwrap()).unwrap();
+    use base64::Engine as _;
+    let uri = doc["buffers"][0]["uri"].as_str().unwrap();
+    let bytes = base64::engine::general_purpose::STANDARD
+        .decode(uri.split_once(',').unwrap().1)
+        .unwrap();
+    assert_eq!(bytes.len(), 168);
+    assert_eq!(
+        le_f64s(&bytes[40..]),
+        [0., 0., 0., 1., 1., 0., 0., 1., 0., 1., 0., 1., 1., 1., 0.5, 2.]
+    );
+    // And the validator sees no error or warning in it.
+    if let Some(report) = khronos_validator_report(&[&f]) {
+        assert!(report.contains(" 0 error(s), 0 warning(s)"), "{report}");
+    }
 }
 
 // ---------------------------------------------------------------------------

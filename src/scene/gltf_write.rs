@@ -1,15 +1,19 @@
 //! Writing plain scene data as glTF 2.0 (`.gltf` with an embedded buffer, or
 //! `.glb`), with exact surfaces in `extras.patchtrace`.
 //!
-//! Layout: one node and mesh per object (node `matrix` = its transform unless
-//! the identity), whose single primitive carries a fallback tessellation for
-//! other viewers (POSITION, NORMAL, u32 indices; each Bézier piece on a grid
-//! of at most 8 × 8 cells, coarser where the piece is flat to within 0.3% of
-//! the object's size) and the object's exact
-//! surfaces, exactly (f64 JSON numbers, Euclidean `[x, y, z, w]`); then one
-//! node and mesh per plain triangle mesh; the camera; the lights
-//! (KHR_lights_punctual). Extensions are listed in `extensionsUsed` only,
-//! never required: a viewer without them still shows the scene.
+//! Layout: one mesh per object, whose single primitive carries a fallback
+//! tessellation for other viewers (POSITION, NORMAL, u32 indices; each Bézier
+//! piece on a grid of at most 8 × 8 cells, coarser where the piece is flat to
+//! within 0.3% of the object's size) and the object's exact surfaces, exactly
+//! (Euclidean `[x, y, z, w]`: f64 JSON numbers in `.gltf`, little-endian f64
+//! in buffer views of the binary chunk in `.glb`), placed by one node per
+//! placement (node `matrix` = the placement unless the identity; the object's
+//! `transform`, then each of its `instances`) or, in `.glb` with more than
+//! [`MAX_INSTANCE_NODES`] placements that are all translation · rotation ·
+//! scale, by one node with `EXT_mesh_gpu_instancing`; then one node and mesh
+//! per plain triangle mesh; the camera; the lights (KHR_lights_punctual).
+//! Extensions are listed in `extensionsUsed` only, never required: a viewer
+//! without them still shows the scene.
 //!
 //! The output is deterministic (same data → same bytes) and is written via a
 //! temporary file and a rename.
@@ -38,13 +42,23 @@ const FALLBACK_MAX_GRID: usize = 8;
 /// enough for a preview, and flat or gently curved pieces stay light.
 const FALLBACK_TOLERANCE: f64 = 3e-3;
 
+/// Most placements of one object written as one node each in `.glb`; more
+/// use `EXT_mesh_gpu_instancing` (when every placement is a TRS).
+pub const MAX_INSTANCE_NODES: usize = 16;
+
+/// Tolerance, relative to the largest entry of its linear part, to which a
+/// placement must equal the translation · rotation · scale recomposed from
+/// it (in f64) to be written as one.
+const TRS_TOLERANCE: f64 = 1e-12;
+
 const FLOAT: u32 = 5126;
 const UNSIGNED_INT: u32 = 5125;
 const ARRAY_BUFFER: u32 = 34962;
 const ELEMENT_ARRAY_BUFFER: u32 = 34963;
 
-/// Write `scene` to `path`: binary glTF for `.glb`, JSON with an embedded
-/// base64 buffer for `.gltf`.
+/// Write `scene` to `path`: binary glTF for `.glb` (exact data in the binary
+/// chunk), JSON with an embedded base64 buffer for `.gltf` (exact data as
+/// JSON numbers).
 ///
 /// # Errors
 /// [`WriteError::UnknownExtension`] for other extensions, the errors of
@@ -69,6 +83,12 @@ pub fn write_gltf(path: &Path, scene: &SceneData) -> Result<(), WriteError> {
 
 /// The bytes of `scene` as a glTF file (`binary`: GLB, else JSON text).
 ///
+/// In GLB the exact surfaces' control points and knots are little-endian f64
+/// in buffer views (`"points": {"bufferView": k}`), and an object with more
+/// than [`MAX_INSTANCE_NODES`] placements, all translation · rotation ·
+/// scale, is one node with `EXT_mesh_gpu_instancing`; in JSON text they are
+/// JSON numbers and every placement is a node of its own.
+///
 /// ```
 /// use patchtrace::scene::gltf_to_bytes;
 /// use patchtrace_model::{ObjectData, PatchData, SceneData, SurfaceData, MaterialData, IDENTITY};
@@ -91,7 +111,10 @@ pub fn write_gltf(path: &Path, scene: &SceneData) -> Result<(), WriteError> {
 /// a material index out of range, a triangle index out of range, or a
 /// non-finite number (JSON cannot hold it).
 pub fn gltf_to_bytes(scene: &SceneData, binary: bool) -> Result<Vec<u8>, WriteError> {
-    let mut w = Writer::default();
+    let mut w = Writer {
+        binary,
+        ..Writer::default()
+    };
     for (k, o) in scene.objects.iter().enumerate() {
         w.object(k, o, scene.materials.len())?;
     }
@@ -171,6 +194,8 @@ pub fn gltf_to_bytes(scene: &SceneData, binary: bool) -> Result<Vec<u8>, WriteEr
 /// The document being assembled.
 #[derive(Default)]
 struct Writer {
+    /// GLB output: exact data in the binary chunk, instancing by extension.
+    binary: bool,
     nodes: Vec<Value>,
     meshes: Vec<Value>,
     cameras: Vec<Value>,
@@ -188,6 +213,11 @@ impl Writer {
         let what = format!("objects[{k}]");
         check_material(&what, o.material, n_materials)?;
         finite(&format!("{what}.transform"), &o.transform)?;
+        for (i, m) in o.instances.iter().enumerate() {
+            finite(&format!("{what}.instances[{i}]"), m)?;
+        }
+        let placements: Vec<&[f64; 16]> =
+            std::iter::once(&o.transform).chain(&o.instances).collect();
         let mut positions = Vec::new();
         let mut normals = Vec::new();
         let mut triangles = Vec::new();
@@ -201,18 +231,19 @@ impl Writer {
                 source,
             })?;
             all.push(pieces);
-            surfaces.push(surface_json(surface));
+            surfaces.push(self.surface_json(surface));
         }
-        let m = DMat4::from_cols_array(&o.transform);
-        for p in all.iter().flat_map(|p| &p.pieces) {
-            let bb = p.patch.bounds();
-            for c in 0..8 {
-                let corner = DVec3::new(
-                    if c & 1 == 0 { bb.min.x } else { bb.max.x },
-                    if c & 2 == 0 { bb.min.y } else { bb.max.y },
-                    if c & 4 == 0 { bb.min.z } else { bb.max.z },
-                );
-                self.surface_bounds = self.surface_bounds.including(m.transform_point3(corner));
+        for m in placements.iter().map(|m| DMat4::from_cols_array(m)) {
+            for p in all.iter().flat_map(|p| &p.pieces) {
+                let bb = p.patch.bounds();
+                for c in 0..8 {
+                    let corner = DVec3::new(
+                        if c & 1 == 0 { bb.min.x } else { bb.max.x },
+                        if c & 2 == 0 { bb.min.y } else { bb.max.y },
+                        if c & 4 == 0 { bb.min.z } else { bb.max.z },
+                    );
+                    self.surface_bounds = self.surface_bounds.including(m.transform_point3(corner));
+                }
             }
         }
         let size = all
@@ -232,26 +263,129 @@ impl Writer {
                 normals.extend(n);
             }
         }
-        let mut node = Map::new();
-        put_name(&mut node, &o.name);
-        if o.transform != patchtrace_model::IDENTITY {
-            node.insert("matrix".into(), nums(&o.transform));
-        }
-        if !o.surfaces.is_empty() {
+        let mesh_index = (!o.surfaces.is_empty()).then(|| {
             let mut prim = self.primitive(&positions, Some(&normals), &triangles);
             prim.insert("material".into(), json!(o.material));
             prim.insert(
                 "extras".into(),
                 json!({"patchtrace": {"version": VERSION, "surfaces": surfaces}}),
             );
-            node.insert("mesh".into(), json!(self.meshes.len()));
             let mut mesh = Map::new();
             put_name(&mut mesh, &o.name);
             mesh.insert("primitives".into(), json!([prim]));
             self.meshes.push(Value::Object(mesh));
+            self.meshes.len() - 1
+        });
+        // The mesh is written once and placed by each node.
+        let node = |matrix: &[f64; 16]| {
+            let mut node = Map::new();
+            put_name(&mut node, &o.name);
+            if *matrix != patchtrace_model::IDENTITY {
+                node.insert("matrix".into(), nums(matrix));
+            }
+            if let Some(m) = mesh_index {
+                node.insert("mesh".into(), json!(m));
+            }
+            node
+        };
+        let trs: Option<Vec<Trs>> = if self.binary && placements.len() > MAX_INSTANCE_NODES {
+            placements.iter().map(|m| trs(m)).collect()
+        } else {
+            None
+        };
+        match (trs, mesh_index) {
+            (Some(trs), Some(_)) => {
+                let mut n = node(&patchtrace_model::IDENTITY);
+                let ext = self.instancing(&trs);
+                n.insert(
+                    "extensions".into(),
+                    json!({"EXT_mesh_gpu_instancing": {"attributes": ext}}),
+                );
+                // The exact placements, which the f32 TRS only approximate.
+                let exact = self.f64_view(placements.iter().flat_map(|m| m.iter().copied()));
+                n.insert(
+                    "extras".into(),
+                    json!({"patchtrace": {"version": VERSION, "placements": {"bufferView": exact}}}),
+                );
+                self.used.insert("EXT_mesh_gpu_instancing");
+                self.nodes.push(Value::Object(n));
+            }
+            _ => {
+                for m in &placements {
+                    self.nodes.push(Value::Object(node(m)));
+                }
+            }
         }
-        self.nodes.push(Value::Object(node));
         Ok(())
+    }
+
+    /// The `EXT_mesh_gpu_instancing` attributes of placements `trs`: f32
+    /// TRANSLATION, ROTATION (unit quaternions) and SCALE accessors.
+    fn instancing(&mut self, trs: &[Trs]) -> Value {
+        let mut accessor = |values: Vec<f32>, ty: &str, count: usize| {
+            let offset = self.bin.len();
+            for v in &values {
+                self.bin.extend_from_slice(&v.to_le_bytes());
+            }
+            self.views.push(json!({
+                "buffer": 0, "byteOffset": offset, "byteLength": self.bin.len() - offset
+            }));
+            self.accessors.push(json!({
+                "bufferView": self.views.len() - 1, "componentType": FLOAT, "count": count, "type": ty
+            }));
+            self.accessors.len() - 1
+        };
+        let n = trs.len();
+        let t = accessor(trs.iter().flat_map(|p| p.translation).collect(), "VEC3", n);
+        let r = accessor(trs.iter().flat_map(|p| p.rotation).collect(), "VEC4", n);
+        let s = accessor(trs.iter().flat_map(|p| p.scale).collect(), "VEC3", n);
+        json!({"TRANSLATION": t, "ROTATION": r, "SCALE": s})
+    }
+
+    /// `extras.patchtrace` entry of one surface: its numbers inline (JSON
+    /// text) or in buffer views (GLB).
+    fn surface_json(&mut self, s: &SurfaceData) -> Value {
+        // `points`: `xs` holds [x, y, z, w] points, written as JSON arrays of 4.
+        let mut numbers = |xs: &[f64], points: bool| -> Value {
+            if self.binary {
+                json!({"bufferView": self.f64_view(xs.iter().copied())})
+            } else if points {
+                xs.chunks(4).map(nums).collect()
+            } else {
+                nums(xs)
+            }
+        };
+        match s {
+            SurfaceData::Bezier(b) => json!({
+                "type": "bezier",
+                "degree": [b.degree.0, b.degree.1],
+                "points": numbers(b.points.as_flattened(), true),
+            }),
+            SurfaceData::Nurbs(n) => json!({
+                "type": "nurbs",
+                "degree": [n.degree.0, n.degree.1],
+                "count": [n.count.0, n.count.1],
+                "knots_u": numbers(&n.knots_u, false),
+                "knots_v": numbers(&n.knots_v, false),
+                "points": numbers(n.points.as_flattened(), true),
+            }),
+        }
+    }
+
+    /// A buffer view of little-endian f64s, 8-byte aligned in the buffer, no
+    /// target (no accessor reads it: it is the exact data of the extras).
+    fn f64_view(&mut self, xs: impl Iterator<Item = f64>) -> usize {
+        while self.bin.len() % 8 != 0 {
+            self.bin.push(0);
+        }
+        let offset = self.bin.len();
+        for x in xs {
+            self.bin.extend_from_slice(&x.to_le_bytes());
+        }
+        self.views.push(json!({
+            "buffer": 0, "byteOffset": offset, "byteLength": self.bin.len() - offset
+        }));
+        self.views.len() - 1
     }
 
     fn mesh(&mut self, k: usize, m: &MeshData, n_materials: usize) -> Result<(), WriteError> {
@@ -323,8 +457,21 @@ impl Writer {
     }
 
     /// A VEC3 FLOAT accessor (with min/max for positions, as glTF requires).
+    /// Coordinates beyond the f32 range are clamped to it (and NaN, from a
+    /// tessellation that overflowed, is 0): the fallback mesh is a preview,
+    /// and glTF allows no infinite float.
     fn vec3(&mut self, v: &[DVec3], min_max: bool) -> usize {
-        let f: Vec<[f32; 3]> = v.iter().map(|p| p.as_vec3().to_array()).collect();
+        let to_f32 = |c: f32| {
+            if c.is_nan() {
+                0.0
+            } else {
+                c.clamp(-f32::MAX, f32::MAX)
+            }
+        };
+        let f: Vec<[f32; 3]> = v
+            .iter()
+            .map(|p| p.as_vec3().to_array().map(to_f32))
+            .collect();
         let offset = self.bin.len();
         for p in &f {
             for c in p {
@@ -505,23 +652,54 @@ impl Writer {
     }
 }
 
-/// `extras.patchtrace` entry of one surface.
-fn surface_json(s: &SurfaceData) -> Value {
-    match s {
-        SurfaceData::Bezier(b) => json!({
-            "type": "bezier",
-            "degree": [b.degree.0, b.degree.1],
-            "points": b.points.iter().map(|p| nums(p)).collect::<Vec<_>>(),
-        }),
-        SurfaceData::Nurbs(n) => json!({
-            "type": "nurbs",
-            "degree": [n.degree.0, n.degree.1],
-            "count": [n.count.0, n.count.1],
-            "knots_u": nums(&n.knots_u),
-            "knots_v": nums(&n.knots_v),
-            "points": n.points.iter().map(|p| nums(p)).collect::<Vec<_>>(),
-        }),
+/// A placement as `EXT_mesh_gpu_instancing` stores it, in f32.
+struct Trs {
+    translation: [f32; 3],
+    rotation: [f32; 4],
+    scale: [f32; 3],
+}
+
+/// Placement `m` (column-major) as translation · rotation · scale, when it is
+/// one: affine, its recomposition equal to `m` to [`TRS_TOLERANCE`], and
+/// every number finite in f32. A mirroring placement gets a negative x scale.
+fn trs(m: &[f64; 16]) -> Option<Trs> {
+    if m[3] != 0.0 || m[7] != 0.0 || m[11] != 0.0 || m[15] != 1.0 {
+        return None; // projective
     }
+    let a = DMat4::from_cols_array(m);
+    // `!(x > 0)` also refuses NaN.
+    if !(a.determinant().abs() > 0.0) {
+        return None; // singular: no rotation to speak of
+    }
+    let (scale, rotation, translation) = a.to_scale_rotation_translation();
+    let back = DMat4::from_scale_rotation_translation(scale, rotation, translation);
+    // Relative to the linear part: the translation comes back exactly.
+    let size = [0, 1, 2, 4, 5, 6, 8, 9, 10]
+        .iter()
+        .fold(0.0f64, |s, &i| s.max(m[i].abs()));
+    let err = a
+        .to_cols_array()
+        .iter()
+        .zip(back.to_cols_array())
+        .fold(0.0f64, |e, (x, y)| e.max((x - y).abs()));
+    // `!(a <= b)` also refuses NaN (a singular matrix).
+    if !(err <= TRS_TOLERANCE * size) {
+        return None;
+    }
+    let q = rotation.normalize().as_quat();
+    let out = Trs {
+        translation: translation.as_vec3().to_array(),
+        rotation: q.to_array(),
+        scale: scale.as_vec3().to_array(),
+    };
+    let finite = out
+        .translation
+        .iter()
+        .chain(&out.rotation)
+        .chain(&out.scale)
+        .all(|x| x.is_finite());
+    // A scale that underflows f32 would collapse the object.
+    (finite && out.scale.iter().all(|&s| s != 0.0)).then_some(out)
 }
 
 /// A node matrix at `position` whose local −Z points along `direction`.

@@ -308,3 +308,74 @@ pub fn sample_scene() -> SceneData {
         ],
     }
 }
+
+// ---------------------------------------------------------------------------
+// The Khronos glTF validator and GLB files
+// ---------------------------------------------------------------------------
+
+/// The Khronos glTF-Validator's report on `files` (`.ci/validate-gltf.mjs`),
+/// after asserting that it ran and found no error; `None` when node or the
+/// validator is missing and `PATCHTRACE_REQUIRE_GLTF_VALIDATOR` is unset
+/// (with it set, a missing validator fails the test).
+pub fn khronos_validator_report(files: &[&Path]) -> Option<String> {
+    let out = std::process::Command::new("node")
+        .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join(".ci/validate-gltf.mjs"))
+        .args(files)
+        .output();
+    let required = std::env::var_os("PATCHTRACE_REQUIRE_GLTF_VALIDATOR").is_some();
+    let out = match out {
+        Ok(o) => o,
+        Err(e) => {
+            assert!(!required, "node is not available: {e}");
+            eprintln!("skipped: node is not available ({e})");
+            return None;
+        }
+    };
+    let report =
+        String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    if out.status.code() == Some(3) {
+        assert!(!required, "{report}");
+        eprintln!("skipped: {report}");
+        return None;
+    }
+    assert!(out.status.success(), "{report}");
+    Some(report)
+}
+
+/// The JSON and the BIN chunk of a GLB file, parsed here independently of
+/// the library's reader.
+pub fn glb_chunks(bytes: &[u8]) -> (Value, Vec<u8>) {
+    let word = |at: usize| u32::from_le_bytes(bytes[at..at + 4].try_into().unwrap()) as usize;
+    assert_eq!(&bytes[..4], b"glTF");
+    assert_eq!(word(8), bytes.len());
+    let json_len = word(12);
+    assert_eq!(&bytes[16..20], b"JSON");
+    let json = serde_json::from_slice(&bytes[20..20 + json_len]).unwrap();
+    let at = 20 + json_len;
+    if at == bytes.len() {
+        return (json, Vec::new());
+    }
+    let bin_len = word(at);
+    assert_eq!(&bytes[at + 4..at + 8], b"BIN\0");
+    (json, bytes[at + 8..at + 8 + bin_len].to_vec())
+}
+
+/// The bytes of buffer view `view` of a GLB document (buffer 0, the BIN
+/// chunk), asserting the view is 8-byte aligned and has no stride.
+pub fn glb_view<'a>(json: &Value, bin: &'a [u8], view: &Value) -> &'a [u8] {
+    let v = &json["bufferViews"][view.as_u64().unwrap() as usize];
+    assert_eq!(v["buffer"], 0);
+    assert!(v.get("byteStride").is_none());
+    let offset = v["byteOffset"].as_u64().unwrap_or(0) as usize;
+    assert_eq!(offset % 8, 0, "f64 data 8-byte aligned");
+    &bin[offset..offset + v["byteLength"].as_u64().unwrap() as usize]
+}
+
+/// Little-endian f64s, decoded here.
+pub fn le_f64s(bytes: &[u8]) -> Vec<f64> {
+    assert_eq!(bytes.len() % 8, 0);
+    bytes
+        .chunks_exact(8)
+        .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
+        .collect()
+}
