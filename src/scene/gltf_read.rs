@@ -260,7 +260,8 @@ impl Reader<'_> {
             let path = format!("meshes[{}].primitives[{}]", mesh.index(), prim.index());
             let material = prim.material().index().map_or(0, |k| k + 1);
             let extras = &self.raw["meshes"][mesh.index()]["primitives"][prim.index()]["extras"];
-            let surfaces = gltf_extras::parse(extras, &format!("{path}.extras"))
+            let views = gltf_buffers::Views::new(&self.raw["bufferViews"], &self.buffers);
+            let surfaces = gltf_extras::parse(extras, &format!("{path}.extras"), &views)
                 .map_err(|(p, kind)| self.cx.err(p, kind))?;
             for (s, spath) in surfaces.into_iter().flatten() {
                 for d in self.surface_data(s, &spath)? {
@@ -286,6 +287,32 @@ impl Reader<'_> {
         let Some(ext) = self.gpu_instancing(i) else {
             return Ok(vec![*world]);
         };
+        // The exact placements patchtrace writes beside the f32 attributes.
+        let extras = &self.raw["nodes"][i]["extras"]["patchtrace"]["placements"];
+        if !extras.is_null() {
+            let path = format!("nodes[{i}].extras.patchtrace.placements.bufferView");
+            let view = extras["bufferView"]
+                .as_u64()
+                .ok_or_else(|| self.cx.invalid(&path, "expected a buffer view index"))?;
+            let views = gltf_buffers::Views::new(&self.raw["bufferViews"], &self.buffers);
+            let bytes = views
+                .f64_data(view, 128)
+                .map_err(|(_, what)| self.cx.invalid(&path, what))?;
+            let values: Vec<f64> = gltf_buffers::f64s_le(bytes).collect();
+            return values
+                .chunks_exact(16)
+                .enumerate()
+                .map(|(k, m)| {
+                    let m = DMat4::from_cols_slice(m);
+                    if !m.is_finite() {
+                        return Err(self
+                            .cx
+                            .invalid(&path, format!("placement {k} is not finite")));
+                    }
+                    Ok(*world * m)
+                })
+                .collect();
+        }
         let path = format!("nodes[{i}].extensions.EXT_mesh_gpu_instancing.attributes");
         let attr = |key: &str| -> Result<Option<Vec<glam::DVec4>>, LoadError> {
             let Some(a) = ext["attributes"].get(key) else {
@@ -413,7 +440,8 @@ impl Reader<'_> {
                 let path = format!("meshes[{}].primitives[{}]", m.index(), prim.index());
                 let material = prim.material().index().map_or(0, |k| k + 1);
                 let extras = &self.raw["meshes"][m.index()]["primitives"][prim.index()]["extras"];
-                let surfaces = gltf_extras::parse(extras, &format!("{path}.extras"))
+                let views = gltf_buffers::Views::new(&self.raw["bufferViews"], &self.buffers);
+                let surfaces = gltf_extras::parse(extras, &format!("{path}.extras"), &views)
                     .map_err(|(p, kind)| self.cx.err(p, kind))?;
                 match surfaces {
                     Some(list) => {
