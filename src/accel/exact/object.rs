@@ -280,6 +280,14 @@ impl ObjectAccel {
                 }
                 h.map(|h| patch_hit(p, h))
             }
+            // No grid: a cone over the whole patch may still prove the ray
+            // leaves it for good (§5's skip at the patch's scale).
+            Some(hybrid)
+                if self.opts.self_skip && hybrid.leaves_once(&self.patches, p, traced.ray.d) =>
+            {
+                ctx.stats.self_avoided += 1;
+                None
+            }
             _ => self.test_prim(self.prim_of_patch(p), traced, tmax, ctx),
         }
     }

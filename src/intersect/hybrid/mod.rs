@@ -20,7 +20,7 @@ mod seed;
 
 pub use seed::Coherence;
 
-use super::obstruction::{ObstructionGrid, Segment, WalkScratch};
+use super::obstruction::{CrossingCone, ObstructionGrid, Segment, WalkScratch};
 use super::{newton, NewtonOptions, NewtonOutcome, PatchHit, RayFrame};
 use crate::geometry::{BoxRay, Ray};
 use crate::scene::topology::{shared_edges, Neighbours};
@@ -50,6 +50,9 @@ pub struct Hybrid {
     /// Per patch and edge, the patch that shares it, for carrying Newton
     /// seeds across (empty when only §5 is wanted).
     neighbours: Vec<Neighbours>,
+    /// Per patch, the crossing cone of its whole net, made on first use:
+    /// what lets a ray leaving a patch without a grid skip its self-test.
+    cones: Vec<OnceLock<CrossingCone>>,
     /// Newton's variant, iteration cap and tolerance (also the clipping
     /// tolerance of the grid walks).
     newton: NewtonOptions,
@@ -116,6 +119,7 @@ impl Hybrid {
     pub fn new(patches: &[ScenePatch], newton: NewtonOptions, neighbours: bool) -> Self {
         let np = patches.len();
         let grids = (0..np).map(|_| OnceLock::new()).collect();
+        let cones = (0..np).map(|_| OnceLock::new()).collect();
         let allowed = (0..np.div_ceil(64))
             .map(|_| AtomicU64::new(u64::MAX))
             .collect();
@@ -139,8 +143,22 @@ impl Hybrid {
             allowed,
             gap,
             neighbours,
+            cones,
             newton,
         }
+    }
+
+    /// Whether a ray along `d` leaving patch `p` (from a hit on it) meets
+    /// the patch nowhere else: the whole patch's crossing cone proves it
+    /// crosses at most once, and the crossing it leaves from is that one.
+    /// For a patch without a grid, so its self-test is a dot product, not a
+    /// clip that converges onto the root it leaves from; `false` when the
+    /// cone proves nothing.
+    pub fn leaves_once(&self, patches: &[ScenePatch], p: u32, d: glam::DVec3) -> bool {
+        let p = p as usize;
+        self.cones[p]
+            .get_or_init(|| CrossingCone::of_patch(&patches[p].patch))
+            .single_crossing(d)
     }
 
     /// Build every grid not built yet, in parallel (`patches` are the ones
@@ -196,6 +214,7 @@ impl Hybrid {
             + self.allowed.len() * size_of::<AtomicU64>()
             + self.gap.len() * size_of::<f64>()
             + self.neighbours.len() * size_of::<Neighbours>()
+            + self.cones.len() * size_of::<OnceLock<CrossingCone>>()
     }
 
     /// Patch `p`'s grid, built now if no ray needed it before.
