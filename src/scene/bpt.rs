@@ -19,16 +19,32 @@
 //! The parser never reserves memory from a declared count: a file declaring
 //! 10¹⁵ surfaces, or a NURBS net of 10⁸ × 10⁸ points, fails with a
 //! "truncated" error at the end of the text it actually has.
+//!
+//! Reading is fast (over 100 MB/s): the text is taken a block of whole
+//! lines at a time (a file is read a megabyte at a time, so that its text is
+//! never all in memory beside the surfaces); each block's lines are split
+//! into tokens in one pass over its bytes and their numbers parsed (by
+//! `str::parse`, correctly rounded), the costly part, which needs nothing
+//! from the lines before; then the grammar walks the prepared lines in file
+//! order, so the error reported is the first in the file, as a reader going
+//! line by line finds it.
+mod parser;
+#[cfg(test)]
+mod reference;
+mod source;
+#[cfg(test)]
+mod tests;
+mod tokens;
+mod write;
 
-use super::atomic::write_atomically;
-use super::error::{LoadError, LoadErrorKind, WriteError};
-use crate::surface::{SurfaceError, MAX_DEGREE};
-use patchtrace_model::{NurbsData, PatchData, SurfaceData};
-use std::fmt::Write as _;
+use super::error::{LoadError, LoadErrorKind};
+use patchtrace_model::SurfaceData;
+use source::{ReadLines, Sizes, TextLines};
 use std::path::Path;
+pub use write::{bpt_to_string, write_bpt};
 
-/// Longest token quoted verbatim in an error message.
-const MAX_QUOTED: usize = 40;
+/// Bytes read from a patch file at a time by [`read_bpt`].
+const READ_CHUNK: usize = 1 << 20;
 
 /// Parse the text of a patch file; `file` only names it in errors.
 ///
@@ -50,454 +66,36 @@ const MAX_QUOTED: usize = 40;
 /// point that overflows when premultiplied by its weight, and data after the
 /// last declared surface.
 pub fn parse_bpt(text: &str, file: impl AsRef<Path>) -> Result<Vec<SurfaceData>, LoadError> {
-    Parser {
-        lines: Lines::new(text),
-        file: file.as_ref(),
-    }
-    .parse()
+    parse_text(text, file.as_ref(), Sizes::DEFAULT)
+}
+
+/// [`parse_bpt`], preparing blocks of `sizes`.
+fn parse_text(text: &str, file: &Path, sizes: Sizes) -> Result<Vec<SurfaceData>, LoadError> {
+    parser::parse(TextLines::new(text, sizes), file)
 }
 
 /// Read and parse a patch file.
 ///
+/// The file is read a megabyte at a time and parsed as it comes, so the
+/// whole text is never in memory beside the surfaces.
+///
 /// # Errors
 /// As [`parse_bpt`], and [`LoadErrorKind::Io`] when the file cannot be read
-/// or is not UTF-8.
+/// or is not UTF-8 (that error, at the line of the first invalid byte, takes
+/// precedence over any other in the file).
 pub fn read_bpt(path: &Path) -> Result<Vec<SurfaceData>, LoadError> {
-    let bytes = std::fs::read(path).map_err(|e| {
+    read_file(path, READ_CHUNK, Sizes::DEFAULT)
+}
+
+/// [`read_bpt`], reading `chunk` bytes at a time and preparing blocks of
+/// `sizes`.
+fn read_file(path: &Path, chunk: usize, sizes: Sizes) -> Result<Vec<SurfaceData>, LoadError> {
+    let f = std::fs::File::open(path).map_err(|e| {
         LoadError::new(
             path,
             super::Location::File,
             LoadErrorKind::Io(e.to_string()),
         )
     })?;
-    let text = String::from_utf8(bytes).map_err(|e| {
-        let line = 1 + e.as_bytes()[..e.utf8_error().valid_up_to()]
-            .iter()
-            .filter(|&&b| b == b'\n')
-            .count();
-        LoadError::at_line(
-            path,
-            line,
-            LoadErrorKind::Io("the file is not valid UTF-8 text".into()),
-        )
-    })?;
-    parse_bpt(&text, path)
-}
-
-/// Non-blank lines of the file as tokens, with their 1-based line numbers.
-struct Lines<'a> {
-    iter: std::iter::Enumerate<std::str::Lines<'a>>,
-    /// Line number just past the last line read (where "end of file" is).
-    end_line: usize,
-}
-
-impl<'a> Lines<'a> {
-    fn new(text: &'a str) -> Self {
-        Lines {
-            iter: text.lines().enumerate(),
-            end_line: 1,
-        }
-    }
-
-    fn next(&mut self) -> Option<(usize, Vec<&'a str>)> {
-        for (i, line) in self.iter.by_ref() {
-            self.end_line = i + 2;
-            let content = line.split('#').next().unwrap_or("");
-            let tokens: Vec<&str> = content
-                .split(|c: char| c == ',' || c.is_whitespace())
-                .filter(|t| !t.is_empty())
-                .collect();
-            if !tokens.is_empty() {
-                return Some((i + 1, tokens));
-            }
-        }
-        None
-    }
-}
-
-struct Parser<'a> {
-    lines: Lines<'a>,
-    file: &'a Path,
-}
-
-impl<'a> Parser<'a> {
-    fn err(&self, line: usize, kind: LoadErrorKind) -> LoadError {
-        LoadError::at_line(self.file, line, kind)
-    }
-
-    /// The next non-blank line, or a "truncated" error saying what was due.
-    fn expect_line(
-        &mut self,
-        what: impl FnOnce() -> String,
-    ) -> Result<(usize, Vec<&'a str>), LoadError> {
-        match self.lines.next() {
-            Some(l) => Ok(l),
-            None => Err(self.err(self.lines.end_line, LoadErrorKind::Truncated(what()))),
-        }
-    }
-
-    fn parse(mut self) -> Result<Vec<SurfaceData>, LoadError> {
-        let (line, tokens) = self.expect_line(|| "the number of surfaces".into())?;
-        if tokens.len() != 1 {
-            return Err(self.err(
-                line,
-                syntax("a single number, the surface count", fields(tokens.len())),
-            ));
-        }
-        let count = integer(tokens[0]).map_err(|k| self.err(line, k))?;
-        // Grows with the surfaces actually read, never with the declared count.
-        let mut out = Vec::new();
-        for k in 0..count {
-            out.push(self.surface(k, count)?);
-        }
-        if let Some((line, _)) = self.lines.next() {
-            return Err(self.err(line, LoadErrorKind::TrailingData(count)));
-        }
-        Ok(out)
-    }
-
-    fn surface(&mut self, k: u64, count: u64) -> Result<SurfaceData, LoadError> {
-        let of = format!("surface {} of {count}", k + 1);
-        let (line, t) = self.expect_line(|| format!("the header of {of}"))?;
-        let header = format!("a surface header `n m` or `nurbs p q nu nv` ({of})");
-        if t[0].eq_ignore_ascii_case("nurbs") {
-            if t.len() != 5 {
-                return Err(self.err(
-                    line,
-                    syntax(&header, format!("`nurbs` and {} number(s)", t.len() - 1)),
-                ));
-            }
-            let int = |s| integer(s).map_err(|e| self.err(line, e));
-            let (p, q, nu, nv) = (int(t[1])?, int(t[2])?, int(t[3])?, int(t[4])?);
-            let (p, q) = (self.degree(line, p)?, self.degree(line, q)?);
-            return self.nurbs(line, &of, (p, q), (nu, nv));
-        }
-        if t.len() != 2 {
-            let looks_like_point =
-                (3..=4).contains(&t.len()) && t.iter().all(|s| s.parse::<f64>().is_ok());
-            let found = if looks_like_point {
-                format!(
-                    "{} numbers (more control points than the previous surface's degrees call for?)",
-                    t.len()
-                )
-            } else {
-                fields(t.len())
-            };
-            return Err(self.err(line, syntax(&header, found)));
-        }
-        let n = integer(t[0]).map_err(|e| self.err(line, e))?;
-        let m = integer(t[1]).map_err(|e| self.err(line, e))?;
-        let (n, m) = (self.degree(line, n)?, self.degree(line, m)?);
-        let total = (n + 1) * (m + 1);
-        let mut points = Vec::with_capacity(total);
-        let mut first_point_line = 0;
-        for i in 0..total {
-            let (line, pt) =
-                self.point(|| format!("control point {} of {total} of {of}", i + 1))?;
-            if i == 0 {
-                first_point_line = line;
-            }
-            points.push(pt);
-        }
-        let data = PatchData {
-            degree: (n, m),
-            points,
-        };
-        // The per-token checks above leave only a point whose premultiplied
-        // form overflows.
-        data.validate()
-            .map_err(|e| self.err(first_point_line, LoadErrorKind::Surface(e)))?;
-        Ok(SurfaceData::Bezier(data))
-    }
-
-    fn nurbs(
-        &mut self,
-        header_line: usize,
-        of: &str,
-        (p, q): (usize, usize),
-        (nu, nv): (u64, u64),
-    ) -> Result<SurfaceData, LoadError> {
-        for (dir, n, d) in [("u", nu, p), ("v", nv, q)] {
-            if n < d as u64 + 1 {
-                return Err(self.err(
-                    header_line,
-                    LoadErrorKind::Invalid(format!(
-                        "{n} control points in {dir} is too few for degree {d} (need at least {})",
-                        d + 1
-                    )),
-                ));
-            }
-        }
-        let total = nu.checked_mul(nv);
-        let sizes = (
-            usize::try_from(nu),
-            usize::try_from(nv),
-            total.map(usize::try_from),
-        );
-        let (Ok(nu), Ok(nv), Some(Ok(total))) = sizes else {
-            return Err(self.err(
-                header_line,
-                LoadErrorKind::Invalid(format!("a net of {nu} × {nv} control points is too large")),
-            ));
-        };
-        // nu, nv ≤ usize::MAX / 2 here (their product fits), so no overflow.
-        let (lu, knots_u) = self.knots(of, "u", nu + p + 1)?;
-        let (lv, knots_v) = self.knots(of, "v", nv + q + 1)?;
-        let mut points = Vec::new();
-        let mut first_point_line = 0;
-        for i in 0..total {
-            let (line, pt) =
-                self.point(|| format!("control point {} of {total} of {of}", i + 1))?;
-            if i == 0 {
-                first_point_line = line;
-            }
-            points.push(pt);
-        }
-        let data = NurbsData {
-            degree: (p, q),
-            count: (nu, nv),
-            knots_u,
-            knots_v,
-            points,
-        };
-        // Per-token checks above leave knot-vector shape (and premultiplied
-        // overflow) to the model's validation.
-        if let Err(e) = data.validate() {
-            let line = match &e {
-                SurfaceError::Knots { dir: "u", .. } => lu,
-                SurfaceError::Knots { .. } => lv,
-                _ => first_point_line,
-            };
-            return Err(self.err(line, LoadErrorKind::Surface(e)));
-        }
-        Ok(SurfaceData::Nurbs(data))
-    }
-
-    fn knots(&mut self, of: &str, dir: &str, want: usize) -> Result<(usize, Vec<f64>), LoadError> {
-        let (line, t) = self.expect_line(|| format!("the {dir} knot vector of {of}"))?;
-        if t.len() != want {
-            return Err(self.err(
-                line,
-                syntax(
-                    &format!("{want} knots in {dir} ({of})"),
-                    format!("{} number(s)", t.len()),
-                ),
-            ));
-        }
-        let knots = t
-            .iter()
-            .map(|s| number(s))
-            .collect::<Result<Vec<f64>, _>>()
-            .map_err(|e| self.err(line, e))?;
-        Ok((line, knots))
-    }
-
-    fn point(&mut self, what: impl FnOnce() -> String) -> Result<(usize, [f64; 4]), LoadError> {
-        let what = what();
-        let (line, t) = self.expect_line(|| what.clone())?;
-        if !(3..=4).contains(&t.len()) {
-            return Err(self.err(
-                line,
-                syntax(&format!("`x y z` or `x y z w` ({what})"), fields(t.len())),
-            ));
-        }
-        let mut p = [0.0, 0.0, 0.0, 1.0];
-        for (c, s) in p.iter_mut().zip(&t) {
-            *c = number(s).map_err(|e| self.err(line, e))?;
-        }
-        if p[3] <= 0.0 {
-            return Err(self.err(line, LoadErrorKind::Weight(p[3])));
-        }
-        Ok((line, p))
-    }
-
-    fn degree(&self, line: usize, d: u64) -> Result<usize, LoadError> {
-        if (1..=MAX_DEGREE as u64).contains(&d) {
-            Ok(d as usize)
-        } else {
-            Err(self.err(line, LoadErrorKind::Degree(d)))
-        }
-    }
-}
-
-fn syntax(expected: &str, found: String) -> LoadErrorKind {
-    LoadErrorKind::Syntax {
-        expected: expected.to_string(),
-        found,
-    }
-}
-
-fn fields(n: usize) -> String {
-    format!("{n} field(s)")
-}
-
-/// A token for an error message, backquoted and cut to a readable length.
-fn quoted(s: &str) -> String {
-    if s.chars().count() > MAX_QUOTED {
-        let cut: String = s.chars().take(MAX_QUOTED).collect();
-        format!("`{cut}…`")
-    } else {
-        format!("`{s}`")
-    }
-}
-
-fn integer(s: &str) -> Result<u64, LoadErrorKind> {
-    s.parse::<u64>()
-        .map_err(|_| syntax("a non-negative integer", quoted(s)))
-}
-
-fn number(s: &str) -> Result<f64, LoadErrorKind> {
-    let x: f64 = s.parse().map_err(|_| syntax("a number", quoted(s)))?;
-    if x.is_finite() {
-        Ok(x)
-    } else {
-        Err(LoadErrorKind::NonFinite(quoted(s)))
-    }
-}
-
-/// The patch file text for `surfaces`: lossless (every number in its
-/// shortest round-trip form), with a header comment. Polynomial surfaces are
-/// written `x y z`, so a bicubic polynomial set reads as the classic `.bpt`.
-///
-/// ```
-/// use patchtrace::scene::{bpt_to_string, parse_bpt};
-/// use patchtrace_model::{PatchData, SurfaceData};
-/// let s = vec![SurfaceData::Bezier(PatchData {
-///     degree: (1, 1),
-///     points: vec![[0.0, 0.0, 0.0, 1.0], [1.0, 0.0, 0.0, 1.0],
-///                  [0.0, 1.0, 0.1, 1.0], [1.0, 1.0, 1e-300, 0.5]],
-/// })];
-/// assert_eq!(parse_bpt(&bpt_to_string(&s).unwrap(), "x.bpt").unwrap(), s);
-/// ```
-///
-/// # Errors
-/// [`WriteError::Surface`] when a surface is invalid (it would not read back).
-pub fn bpt_to_string(surfaces: &[SurfaceData]) -> Result<String, WriteError> {
-    let mut out = String::new();
-    let _ = writeln!(
-        out,
-        "# patchtrace patch file (.bpt): {} surface(s)",
-        surfaces.len()
-    );
-    out.push_str("# Bézier: `n m`, then (n+1)(m+1) lines `x y z [w]`, u fastest.\n");
-    out.push_str("# NURBS: `nurbs p q nu nv`, u knots, v knots, then nu·nv lines `x y z [w]`.\n");
-    let _ = writeln!(out, "{}", surfaces.len());
-    for (k, s) in surfaces.iter().enumerate() {
-        s.validate().map_err(|source| WriteError::Surface {
-            what: format!("surface {k}"),
-            source,
-        })?;
-        let _ = writeln!(out, "# surface {k}");
-        let points = match s {
-            SurfaceData::Bezier(b) => {
-                let _ = writeln!(out, "{} {}", b.degree.0, b.degree.1);
-                &b.points
-            }
-            SurfaceData::Nurbs(n) => {
-                let _ = writeln!(
-                    out,
-                    "nurbs {} {} {} {}",
-                    n.degree.0, n.degree.1, n.count.0, n.count.1
-                );
-                for knots in [&n.knots_u, &n.knots_v] {
-                    let line: Vec<String> = knots.iter().map(|&x| fmt_f64(x)).collect();
-                    let _ = writeln!(out, "{}", line.join(" "));
-                }
-                &n.points
-            }
-        };
-        let rational = points.iter().any(|p| p[3] != 1.0);
-        for p in points {
-            let n = if rational { 4 } else { 3 };
-            let line: Vec<String> = p[..n].iter().map(|&x| fmt_f64(x)).collect();
-            let _ = writeln!(out, "{}", line.join(" "));
-        }
-    }
-    Ok(out)
-}
-
-/// Write `surfaces` as a patch file (via a temporary file and a rename, so a
-/// failed write never leaves a half-written output).
-///
-/// # Errors
-/// As [`bpt_to_string`], and [`WriteError::Io`].
-pub fn write_bpt(path: &Path, surfaces: &[SurfaceData]) -> Result<(), WriteError> {
-    write_atomically(path, bpt_to_string(surfaces)?.as_bytes())
-}
-
-/// Shortest text that parses back to exactly `x`: plain decimals for
-/// moderate magnitudes (`1`, `0.25`), exponent form otherwise (`1e-300`).
-fn fmt_f64(x: f64) -> String {
-    let a = x.abs();
-    if a == 0.0 || (1e-5..1e16).contains(&a) {
-        format!("{x}")
-    } else {
-        format!("{x:e}")
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn numbers_round_trip() {
-        for x in [
-            0.0,
-            -0.0,
-            1.0,
-            0.1,
-            1.0 / 3.0,
-            1e-300,
-            5e-324,
-            1.7976931348623157e308,
-            -2.5e17,
-            123456.789,
-        ] {
-            let s = fmt_f64(x);
-            assert_eq!(s.parse::<f64>().unwrap().to_bits(), x.to_bits(), "{s}");
-        }
-        assert_eq!(fmt_f64(3.0), "3");
-        assert_eq!(fmt_f64(1e-300), "1e-300");
-    }
-
-    /// Every token is fine, but `w·x` overflows: the reader's validation
-    /// catches it, at the record's first point line, before any builder.
-    #[test]
-    fn premultiplied_overflow_is_a_located_read_error() {
-        let text = "1\n1 1\n0 0 0\n1e300 0 0 1e10\n0 1 0\n1 1 0\n";
-        let e = parse_bpt(text, "o.bpt").unwrap_err();
-        assert_eq!(e.location, super::super::Location::Line(3));
-        assert_eq!(
-            e.kind,
-            LoadErrorKind::Surface(SurfaceError::NonFinite { index: 1 })
-        );
-        assert_eq!(
-            e.to_string(),
-            "o.bpt:3: control point 1 has a NaN or infinite coordinate"
-        );
-        let nurbs = "1\nnurbs 1 1 2 2\n0 0 1 1\n0 0 1 1\n0 0 0\n1 0 0\n0 1 0\n1 1 -1e300 1e300\n";
-        let e = parse_bpt(nurbs, "n.bpt").unwrap_err();
-        assert_eq!(e.location, super::super::Location::Line(5));
-        assert_eq!(
-            e.kind,
-            LoadErrorKind::Surface(SurfaceError::NonFinite { index: 3 })
-        );
-        // Without the overflow both read.
-        assert!(parse_bpt(&text.replace("1e10", "1"), "o.bpt").is_ok());
-        assert!(parse_bpt(&nurbs.replace("1e300\n", "1\n"), "n.bpt").is_ok());
-    }
-
-    #[test]
-    fn the_writer_refuses_what_does_not_validate() {
-        let bad = SurfaceData::Bezier(PatchData {
-            degree: (1, 1),
-            points: vec![[0.0, 0.0, 0.0, 1.0]; 3],
-        });
-        let e = bpt_to_string(&[bad]).unwrap_err();
-        assert_eq!(
-            e.to_string(),
-            "surface 0: expected 4 control points, found 3"
-        );
-    }
+    parser::parse(ReadLines::new(f, path, chunk, sizes), path)
 }
