@@ -25,7 +25,8 @@
 //! never all in memory beside the surfaces); each block's lines are split
 //! into tokens in one pass over its bytes and their numbers parsed (by
 //! `str::parse`, correctly rounded), the costly part, which needs nothing
-//! from the lines before; then the grammar walks the prepared lines in file
+//! from the lines before and so is done on all threads at once, a piece of
+//! the block each; then the grammar walks the prepared lines in file
 //! order, so the error reported is the first in the file, as a reader going
 //! line by line finds it.
 mod parser;

@@ -1,7 +1,7 @@
 //! Where the parser's lines come from: a text in memory, or a file read in
 //! blocks. Either way the text is taken a block of whole lines at a time and
-//! prepared ([`prepare`]); the parser then walks the prepared lines in file
-//! order.
+//! prepared in parallel ([`prepare`]); the parser then walks the prepared
+//! lines in file order.
 //!
 //! Lines are counted as `str::lines` counts them: split at `\n`, a final
 //! line without `\n` counted when it is not empty.
@@ -22,8 +22,8 @@ pub(super) struct Sizes {
 }
 
 impl Sizes {
-    /// What the readers use: blocks of 1 MiB in pieces of 64 KiB. A
-    /// prepared line takes 64 bytes, so a block's
+    /// What the readers use: blocks of 1 MiB in pieces of 64 KiB, so that
+    /// 16 threads have work. A prepared line takes 64 bytes, so a block's
     /// prepared lines take at most 32 MiB (a block of two-byte lines), about
     /// as much as its text for control points.
     pub const DEFAULT: Sizes = Sizes {

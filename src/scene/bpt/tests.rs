@@ -158,7 +158,7 @@ fn random_patches(n: usize, rng: &mut Lcg) -> String {
     s
 }
 
-/// Lines are prepared a piece at a time, each on its own, yet a file with
+/// Lines are prepared a piece at a time, pieces in parallel, yet a file with
 /// two errors in different pieces reports the first, at its line (counted
 /// here by hand), as the old reader did; without errors, the numbers are
 /// those `str::parse` gives.

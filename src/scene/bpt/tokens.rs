@@ -1,11 +1,13 @@
-//! Tokens of a patch-file line, and lines prepared: each non-blank line's
-//! number and, when it reads as one, its control point.
+//! Tokens of a patch-file line, and lines prepared in parallel: each
+//! non-blank line's number and, when it reads as one, its control point.
 //!
 //! Preparing is the costly part of reading (splitting lines into tokens,
-//! parsing numbers) and needs no state from the lines before, so it is done
-//! piece by piece of a block of text, each piece on its own. It never fails:
+//! parsing numbers) and needs no state from the lines before, so the pieces
+//! of a block of text are prepared at once, on all threads. It never fails:
 //! a line that does not read as a control point is left to the parser, which
 //! reads it again from its text and reports what is wrong in file order.
+
+use rayon::prelude::*;
 
 /// What each byte is to the tokenizer: part of a token, a separator (ASCII
 /// whitespace as `char::is_whitespace` has it but `\n`, or a comma), the end
@@ -316,8 +318,8 @@ impl Prepared {
 }
 
 /// The non-blank lines of `text` (whole lines: it ends with `\n` or at the
-/// end of the file), numbered from `before + 1`, prepared in pieces of about
-/// `piece` bytes, each on its own; and how many lines `text` has.
+/// end of the file), numbered from `before + 1`, prepared in parallel in
+/// pieces of about `piece` bytes; and how many lines `text` has.
 pub(super) fn prepare(text: &str, before: usize, piece: usize) -> (Prepared, usize) {
     let mut cuts = vec![0];
     while let Some(&last) = cuts.last() {
@@ -326,10 +328,13 @@ pub(super) fn prepare(text: &str, before: usize, piece: usize) -> (Prepared, usi
         }
         cuts.push(line_end_after(text, last + piece.max(1) - 1));
     }
-    let parts: Vec<(Vec<Line>, usize)> = cuts
-        .windows(2)
-        .map(|w| prepare_piece(&text[w[0]..w[1]], 0))
-        .collect();
+    let parts: Vec<(Vec<Line>, usize)> = if cuts.len() <= 2 {
+        vec![prepare_piece(text, 0)]
+    } else {
+        cuts.par_windows(2)
+            .map(|w| prepare_piece(&text[w[0]..w[1]], 0))
+            .collect()
+    };
     let mut pieces = Vec::with_capacity(parts.len());
     let mut count = before;
     for (&offset, (lines, n)) in cuts.iter().zip(parts) {
@@ -403,6 +408,8 @@ mod tests {
                 assert_eq!(got, want, "piece {piece}");
             }
         }
+        // What the bound on a block's prepared lines in `Sizes` takes.
+        assert_eq!(std::mem::size_of::<Line>(), 64);
         let (mut empty, n) = prepare("", 3, 4);
         assert_eq!((empty.next_line(), n), (None, 0));
         assert_eq!(prepare("\n\n", 0, 1).1, 2);
