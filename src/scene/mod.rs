@@ -89,8 +89,10 @@ pub fn load_scene(path: &Path, opts: &LoadOptions) -> Result<Scene, LoadError> {
             let surfaces = read_bpt(path)?;
             let name = path.file_stem().and_then(|s| s.to_str()).unwrap_or("");
             let mut b = build::SceneBuilder::new(vec![Material::default()]);
-            for (k, s) in surfaces.iter().enumerate() {
-                b.add_surface(s, &glam::DMat4::IDENTITY, 0, name)
+            // By value: each surface's points are freed once its patches are
+            // built, so the data is not held twice.
+            for (k, s) in surfaces.into_iter().enumerate() {
+                b.add_surface(&s, &glam::DMat4::IDENTITY, 0, name)
                     .map_err(|e| {
                         // The parser validated every surface and the identity
                         // cannot overflow; kept so that nothing can panic.
