@@ -248,6 +248,18 @@ fn summary(name: &str, s: &Scene) -> String {
 
 /// A number in at most 6 significant digits, without trailing zeros.
 fn g(x: f64) -> String {
+    // Integers (knot domains are mostly 0 and 1) print as such: what
+    // `rounded` gives them, without the exact-float formatting, which is most
+    // of the time of `info` on a file of many patches.
+    if x.fract() == 0.0 && x.abs() < 1e15 && x != 0.0 {
+        return (x as i64).to_string();
+    }
+    rounded(x)
+}
+
+/// [`g`] for any number: rounded to 6 significant digits, trailing zeros
+/// cut.
+fn rounded(x: f64) -> String {
     if x == 0.0 {
         return "0".into();
     }
@@ -278,4 +290,23 @@ fn v3(v: glam::DVec3) -> String {
 
 fn quoted(name: &str) -> String {
     format!("{name:?}")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Integers take the short way and print as the rounding does.
+    #[test]
+    fn integers_print_as_rounded_numbers() {
+        let mut xs = vec![1e15 - 1.0, -(1e15 - 1.0), 123_456_789.0, 999_999.0, 1e6];
+        xs.extend((-300..=300).map(f64::from));
+        for x in xs {
+            assert_eq!(g(x), rounded(x), "{x}");
+        }
+        assert_eq!(g(1.0), "1");
+        assert_eq!(g(-0.0), "0");
+        assert_eq!(g(0.25), "0.25");
+        assert_eq!(g(1234567.0), "1234567");
+    }
 }
