@@ -139,31 +139,51 @@ fn glb_writes_control_points_and_knots_in_binary_and_reads_them_back_bit_for_bit
     assert_eq!(bytes, gltf_to_bytes(&data, true).unwrap(), "deterministic");
 
     // The file's own bytes, decoded here: every number array of every
-    // surface is a buffer view of f64s equal, bit for bit, to the data.
+    // surface is a buffer view of f64s equal, bit for bit, to the data; a
+    // run of Bézier patches of one degree is one entry ("patches": N) with
+    // their points one after the other in one view.
     let (json, bin) = glb_chunks(&bytes);
     let written = json["meshes"][0]["primitives"][0]["extras"]["patchtrace"]["surfaces"]
         .as_array()
         .unwrap();
-    assert_eq!(written.len(), surfaces.len());
     let same = |a: &[f64], b: &[f64]| {
         a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
     };
-    for (k, (w, s)) in written.iter().zip(&surfaces).enumerate() {
+    let mut k = 0;
+    let mut batched = 0;
+    for w in written {
         let view = |key: &str| le_f64s(glb_view(&json, &bin, &w[key]["bufferView"]));
         let points = view("points");
-        match s {
-            SurfaceData::Bezier(b) => {
+        match &surfaces[k] {
+            SurfaceData::Bezier(_) => {
                 assert_eq!(w["type"], "bezier");
-                assert!(same(&points, b.points.as_flattened()), "surface {k}");
+                let run = w["patches"].as_u64().unwrap_or(1) as usize;
+                assert!(
+                    w.get("patches").is_none() || run >= 2,
+                    "a run of one is a plain entry"
+                );
+                batched += (run > 1) as usize;
+                let want: Vec<f64> = surfaces[k..k + run]
+                    .iter()
+                    .flat_map(|s| match s {
+                        SurfaceData::Bezier(b) => b.points.as_flattened().to_vec(),
+                        SurfaceData::Nurbs(_) => panic!("surface of a Bézier run is NURBS"),
+                    })
+                    .collect();
+                assert!(same(&points, &want), "surfaces {k}..{}", k + run);
+                k += run;
             }
             SurfaceData::Nurbs(n) => {
                 assert_eq!(w["type"], "nurbs");
                 assert!(same(&points, n.points.as_flattened()), "surface {k}");
                 assert!(same(&view("knots_u"), &n.knots_u), "surface {k}");
                 assert!(same(&view("knots_v"), &n.knots_v), "surface {k}");
+                k += 1;
             }
         }
     }
+    assert_eq!(k, surfaces.len());
+    assert!(batched > 0 || !surfaces.windows(2).any(|w| matches!(w, [SurfaceData::Bezier(a), SurfaceData::Bezier(b)] if a.degree == b.degree)));
 
     // Read back: the same pieces, bit for bit, as built from the data here
     // and as read from the JSON-number form.
@@ -494,6 +514,48 @@ fn binary_points_in_a_glb_bin_chunk_with_a_bad_view() {
             "runs past the end of buffer 0 ({} bytes)",
             bin.len()
         )),
+        "{e}"
+    );
+}
+
+/// A Bézier entry holding several patches ("patches": N): read inline as
+/// well as from binary, and refused with its JSON path when the count is
+/// wrong, is not a count, or names a NURBS entry.
+#[test]
+fn a_bezier_entry_with_several_patches() {
+    let d = tmp_dir("batch");
+    let s = "meshes[0].primitives[0].extras.patchtrace.surfaces[0]";
+    // Two bilinear patches inline, the second lifted by 1 in z.
+    let mut two = bilinear_json();
+    let mut pts = two["points"].as_array().unwrap().clone();
+    for p in two["points"].as_array().unwrap() {
+        let mut q = p.as_array().unwrap().clone();
+        q[2] = json!(q[2].as_f64().unwrap() + 1.0);
+        pts.push(json!(q));
+    }
+    two["points"] = json!(pts);
+    two["patches"] = json!(2);
+    let scene = load(&write_json(&d, "two.gltf", &doc_with_surface(two.clone()))).unwrap();
+    assert_eq!(scene.surfaces.len(), 2);
+    let z = |k: usize, i: usize, j: usize| scene.patches[k].patch.euclidean_point(i, j).z;
+    assert_eq!((z(0, 1, 1), z(1, 1, 1), z(1, 0, 0)), (0.5, 1.5, 1.0));
+    for (patches, what) in [
+        (json!(3), "expected 12 control points, found 8"),
+        (json!(0), "expected a patch count of at least 1"),
+        (json!("2"), "expected a patch count of at least 1"),
+    ] {
+        let mut bad = two.clone();
+        bad["patches"] = patches;
+        let e = load(&write_json(&d, "bad.gltf", &doc_with_surface(bad))).unwrap_err();
+        assert!(e.to_string().contains(what), "{e}");
+        assert!(e.to_string().contains(s), "{e}");
+    }
+    let mut nurbs = nurbs_json();
+    nurbs["patches"] = json!(2);
+    let e = load(&write_json(&d, "n.gltf", &doc_with_surface(nurbs))).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("only \"bezier\" entries hold several patches"),
         "{e}"
     );
 }

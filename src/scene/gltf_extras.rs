@@ -12,7 +12,8 @@
 //! the array, `points` may be `{"bufferView": k}`: buffer view `k` then holds
 //! the points as little-endian f64 `[x, y, z, w]`, 32 bytes each, in the same
 //! order; likewise `knots_u` / `knots_v`, 8 bytes per knot (see
-//! `docs/formats.md`). Unknown keys are ignored (room for later versions);
+//! `docs/formats.md`). A Bézier entry with `"patches": N` holds N patches
+//! of its degree, their points one patch after the other. Unknown keys are ignored (room for later versions);
 //! everything else is checked (every inline surface with the model's
 //! `SurfaceData::validate`, nothing split), and every error carries the JSON
 //! path of the offending value.
@@ -70,7 +71,71 @@ pub(crate) fn parse(
     let mut out = Vec::with_capacity(surfaces.len());
     for (k, s) in surfaces.iter().enumerate() {
         let p = format!("{spath}[{k}]");
-        out.push((surface(s, &p, views)?, p));
+        match batch(s, &p, views)? {
+            Some(patches) => out.extend(patches.into_iter().enumerate().map(|(j, d)| {
+                (
+                    ExtraSurface::Inline(SurfaceData::Bezier(d)),
+                    format!("{p} (patch {j})"),
+                )
+            })),
+            None => out.push((surface(s, &p, views)?, p)),
+        }
+    }
+    Ok(Some(out))
+}
+
+/// The patches of a Bézier entry with `"patches": N` (N patches of one
+/// degree, their points one after the other), or `None` for an entry
+/// without the key.
+fn batch(s: &Value, path: &str, views: &Views<'_>) -> Result<Option<Vec<PatchData>>, PathError> {
+    let Some(count) = s.get("patches") else {
+        return Ok(None);
+    };
+    let cpath = format!("{path}.patches");
+    let count = count
+        .as_u64()
+        .filter(|&c| c >= 1)
+        .ok_or_else(|| wrong(cpath.clone(), "a patch count of at least 1", count))?;
+    let o = object(s, path)?;
+    if field(o, path, "type")?.as_str() != Some("bezier") {
+        return Err(invalid(
+            cpath,
+            "only \"bezier\" entries hold several patches".into(),
+        ));
+    }
+    let (n, m) = degrees(field(o, path, "degree")?, &format!("{path}.degree"))?;
+    let per = ((n + 1) * (m + 1)) as u64;
+    let want = count
+        .checked_mul(per)
+        .ok_or_else(|| invalid(cpath.clone(), format!("{count} patches is too many")))?;
+    let pv = field(o, path, "points")?;
+    // The size is checked against the data before anything is allocated
+    // (inline points are there already; binary ones by the view's size).
+    let ppath = format!("{path}.points");
+    let nets: Vec<Vec<[f64; 4]>> = if pv.is_object() {
+        let bytes = binary(pv, &ppath, want, POINT_BYTES, "control points", views)?;
+        bytes
+            .chunks_exact(per as usize * POINT_BYTES)
+            .map(|net| {
+                let f: Vec<f64> = f64s_le(net).collect();
+                f.chunks_exact(4)
+                    .map(|q| [q[0], q[1], q[2], q[3]])
+                    .collect()
+            })
+            .collect()
+    } else {
+        let all = points(pv, &ppath, want, views)?;
+        all.chunks_exact(per as usize).map(<[_]>::to_vec).collect()
+    };
+    let mut out = Vec::with_capacity(count as usize);
+    for (j, points) in nets.into_iter().enumerate() {
+        let data = PatchData {
+            degree: (n, m),
+            points,
+        };
+        data.validate()
+            .map_err(|e| surface_error(&format!("{path} (patch {j})"), e, pv.is_object()))?;
+        out.push(data);
     }
     Ok(Some(out))
 }

@@ -231,8 +231,8 @@ impl Writer {
                 source,
             })?;
             all.push(pieces);
-            surfaces.push(self.surface_json(surface));
         }
+        surfaces.extend(self.surfaces_json(&o.surfaces));
         for m in placements.iter().map(|m| DMat4::from_cols_array(m)) {
             for p in all.iter().flat_map(|p| &p.pieces) {
                 let bb = p.patch.bounds();
@@ -340,6 +340,43 @@ impl Writer {
         let r = accessor(trs.iter().flat_map(|p| p.rotation).collect(), "VEC4", n);
         let s = accessor(trs.iter().flat_map(|p| p.scale).collect(), "VEC3", n);
         json!({"TRANSLATION": t, "ROTATION": r, "SCALE": s})
+    }
+
+    /// The `extras.patchtrace` entries of `surfaces`, in order. In GLB a run
+    /// of Bézier patches of one degree is one entry with `"patches": N` and
+    /// all their points in one buffer view: a million patches cost a few
+    /// bytes of JSON, not a million entries and views.
+    fn surfaces_json(&mut self, surfaces: &[SurfaceData]) -> Vec<Value> {
+        let mut out = Vec::new();
+        let mut k = 0;
+        while k < surfaces.len() {
+            let run = match &surfaces[k] {
+                SurfaceData::Bezier(b) if self.binary => surfaces[k..]
+                    .iter()
+                    .take_while(|s| matches!(s, SurfaceData::Bezier(c) if c.degree == b.degree))
+                    .count(),
+                _ => 1,
+            };
+            if run == 1 {
+                out.push(self.surface_json(&surfaces[k]));
+            } else {
+                let SurfaceData::Bezier(b) = &surfaces[k] else {
+                    unreachable!("runs are of Bézier patches")
+                };
+                let view = self.f64_view(surfaces[k..k + run].iter().flat_map(|s| match s {
+                    SurfaceData::Bezier(p) => p.points.as_flattened().iter().copied(),
+                    SurfaceData::Nurbs(_) => [].iter().copied(),
+                }));
+                out.push(json!({
+                    "type": "bezier",
+                    "degree": [b.degree.0, b.degree.1],
+                    "patches": run,
+                    "points": {"bufferView": view},
+                }));
+            }
+            k += run;
+        }
+        out
     }
 
     /// `extras.patchtrace` entry of one surface: its numbers inline (JSON
