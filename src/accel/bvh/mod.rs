@@ -175,9 +175,7 @@ impl BuildInput<'_> {
             let mut sorted = slice.to_vec();
             let mut right_area = vec![0.0; count];
             for axis in [0usize, 1, 2] {
-                sorted.sort_by(|&a, &b| {
-                    centers[a as usize][axis].total_cmp(&centers[b as usize][axis])
-                });
+                sort_along(&mut sorted, centers, axis);
                 let mut acc = Aabb::EMPTY;
                 for r in (1..count).rev() {
                     acc = acc.union(bounds[sorted[r] as usize]);
@@ -194,9 +192,7 @@ impl BuildInput<'_> {
             }
             if best.0.is_finite() && (best.0 < leaf_cost || count > max_leaf) {
                 let axis = best.1;
-                slice.sort_by(|&a, &b| {
-                    centers[a as usize][axis].total_cmp(&centers[b as usize][axis])
-                });
+                sort_along(slice, centers, axis);
                 split_at = Some(start + best.2);
             }
         } else {
@@ -262,6 +258,28 @@ impl BuildInput<'_> {
             _ => return (leaf, None),
         };
         (leaf, Some(mid))
+    }
+}
+
+/// Sort primitive indices by their centres' coordinate `axis`, ties kept
+/// in their current order: the order a stable `sort_by` with `total_cmp`
+/// gives, from an unstable sort of contiguous (key, position) pairs, which
+/// does not chase every comparison through `centers` (the sweep sorts
+/// dominated million-instance builds).
+fn sort_along(ids: &mut [u32], centers: &[DVec3], axis: usize) {
+    // `f64::total_cmp`'s order as integers.
+    let key = |x: f64| {
+        let b = x.to_bits() as i64;
+        b ^ (((b >> 63) as u64) >> 1) as i64
+    };
+    let mut keyed: Vec<(i64, u32, u32)> = ids
+        .iter()
+        .enumerate()
+        .map(|(pos, &i)| (key(centers[i as usize][axis]), pos as u32, i))
+        .collect();
+    keyed.sort_unstable();
+    for (slot, k) in ids.iter_mut().zip(&keyed) {
+        *slot = k.2;
     }
 }
 

@@ -163,3 +163,39 @@ fn stack_spills_in_order() {
     }
     assert!(st.pop().is_none());
 }
+
+/// The keyed sort orders as a stable `sort_by` with `total_cmp` does, ties
+/// (many here), signed zeros and NaN included.
+#[test]
+fn sort_along_is_the_stable_total_order() {
+    let mut rng = Lcg(7);
+    let specials = [
+        0.0,
+        -0.0,
+        f64::NAN,
+        -f64::NAN,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        1.0,
+        -1.0,
+    ];
+    let centers: Vec<DVec3> = (0..2000)
+        .map(|k| {
+            let c = |rng: &mut Lcg| {
+                if k % 3 == 0 {
+                    specials[(rng.next() * specials.len() as f64) as usize % specials.len()]
+                } else {
+                    (rng.next() * 8.0).floor() - 4.0
+                }
+            };
+            DVec3::new(c(&mut rng), c(&mut rng), c(&mut rng))
+        })
+        .collect();
+    for axis in 0..3 {
+        let mut ids: Vec<u32> = (0..centers.len() as u32).rev().collect();
+        let mut want = ids.clone();
+        want.sort_by(|&a, &b| centers[a as usize][axis].total_cmp(&centers[b as usize][axis]));
+        sort_along(&mut ids, &centers, axis);
+        assert_eq!(ids, want, "axis {axis}");
+    }
+}
