@@ -347,7 +347,7 @@ fn mib(b: u64) -> f64 {
 fn table(scenes: &[SceneSpec], runs: &[Run], a: &BenchScaleArgs) -> String {
     let mut o = format!(
         "first image {r}x{r}, 1 spp, depth 1 with shadows; every run a fresh process\n\
-         | scene | patches placed | backend | load s | setup s | render s | first image s | vs exact | peak RSS MiB | accel bytes/patch |\n\
+         | scene | patches placed | backend | load s | setup s | render s | first image s | vs exact | peak RSS MiB | accel bytes/placed patch |\n\
          |---|---|---|---|---|---|---|---|---|---|\n",
         r = a.resolution
     );
@@ -371,7 +371,7 @@ fn table(scenes: &[SceneSpec], runs: &[Run], a: &BenchScaleArgs) -> String {
         let per_patch = if r.backend == Backend::Exact {
             format!(
                 "{:.0}",
-                r.accel_bytes as f64 / r.patches_stored.max(1) as f64
+                r.accel_bytes as f64 / r.patches_placed.max(1) as f64
             )
         } else {
             "-".into()
