@@ -17,6 +17,17 @@ fn teapot_json() -> Value {
     serde_json::from_slice(&std::fs::read(p).unwrap()).unwrap()
 }
 
+/// A node's `matrix`.
+fn node_matrix(node: &Value) -> DMat4 {
+    let m: Vec<f64> = node["matrix"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    DMat4::from_cols_slice(&m)
+}
+
 /// Three placements of the teapot's node 0: as it is, turned and moved,
 /// and mirrored and shrunk (a placement that turns the surface over).
 fn placements() -> [DMat4; 3] {
@@ -36,16 +47,7 @@ fn placements() -> [DMat4; 3] {
 fn three_teapots(shared: bool) -> Vec<u8> {
     let mut d = teapot_json();
     let node0 = d["nodes"][0].clone();
-    let local = DMat4::from_cols_array(
-        &node0["matrix"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|x| x.as_f64().unwrap())
-            .collect::<Vec<_>>()
-            .try_into()
-            .unwrap(),
-    );
+    let local = node_matrix(&node0);
     let mesh = d["meshes"][0].clone();
     let mut roots: Vec<Value> = d["scenes"][0]["nodes"].as_array().unwrap().clone();
     for (k, m) in placements().iter().enumerate().skip(1) {
@@ -313,16 +315,7 @@ fn gpu_instancing_places_the_mesh_per_instance() {
     assert_eq!(scene.instanced.len(), 1);
     let o = &scene.instanced[0];
     assert_eq!(o.placements.len(), 2);
-    let node = DMat4::from_cols_array(
-        &d["nodes"][0]["matrix"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|x| x.as_f64().unwrap())
-            .collect::<Vec<_>>()
-            .try_into()
-            .unwrap(),
-    );
+    let node = node_matrix(&d["nodes"][0]);
     for (pl, (t, r, s)) in o.placements.iter().zip(&trs) {
         // The accessors hold f32: the placement is the node's matrix times
         // the f32-rounded TRS.

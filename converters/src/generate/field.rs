@@ -3,11 +3,9 @@
 //! stored (distinct patches, as a user's large model is) or one object placed
 //! many times (instancing).
 
-use super::pieces::{ceramic, point_light, Z_UP};
+use super::pieces::{ceramic, fill_light, point_light, Z_UP};
 use glam::{DMat4, DQuat, DVec3};
-use patchtrace_model::{
-    CameraData, LightData, LightKind, ObjectData, PatchData, SceneData, SurfaceData,
-};
+use patchtrace_model::{CameraData, ObjectData, PatchData, SceneData, SurfaceData};
 
 /// How the copies of a field are stored.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -93,14 +91,7 @@ pub fn field_scene(object: &[PatchData], count: usize, layout: FieldLayout) -> S
         camera: Some(camera),
         lights: vec![
             point_light("key", key.to_array(), middle.to_array(), 1.0),
-            LightData {
-                name: "fill".to_string(),
-                kind: LightKind::Directional {
-                    direction: [0.4, -0.8, -0.45],
-                },
-                color: [1.0, 1.0, 1.0],
-                intensity: 0.4,
-            },
+            fill_light(),
         ],
     }
 }

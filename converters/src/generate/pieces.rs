@@ -41,6 +41,18 @@ pub(super) fn point_light(
     }
 }
 
+/// The weak white directional fill light of the teapot scenes.
+pub(super) fn fill_light() -> LightData {
+    LightData {
+        name: "fill".to_string(),
+        kind: LightKind::Directional {
+            direction: [0.4, -0.8, -0.45],
+        },
+        color: [1.0, 1.0, 1.0],
+        intensity: 0.4,
+    }
+}
+
 /// A square floor at height `y`, centred at (`cx`, `cz`): two triangles facing +y.
 pub(super) fn floor(name: &str, half: f64, cx: f64, cz: f64, y: f64, material: usize) -> MeshData {
     MeshData {

@@ -1,9 +1,9 @@
 //! The teapot scene: Newell's teapot (or any z-up patch set) standing on a
 //! floor, the camera fitted to it.
 
-use super::pieces::{bezier_object, ceramic, floor, point_light, teapot_transform};
+use super::pieces::{bezier_object, ceramic, fill_light, floor, point_light, teapot_transform};
 use glam::{DMat4, DVec3};
-use patchtrace_model::{CameraData, LightData, LightKind, MaterialData, PatchData, SceneData};
+use patchtrace_model::{CameraData, MaterialData, PatchData, SceneData};
 
 /// Axis-aligned bounds of the transformed control points (the convex hull
 /// property makes them bounds of the surfaces); `None` if there are no finite
@@ -78,16 +78,6 @@ pub fn teapot_scene(patches: Vec<PatchData>) -> SceneData {
             MaterialData::diffuse("floor", [0.5, 0.5, 0.5], 0.8),
         ],
         camera: Some(view),
-        lights: vec![
-            point_light("key", key, centre, 1.0),
-            LightData {
-                name: "fill".to_string(),
-                kind: LightKind::Directional {
-                    direction: [0.4, -0.8, -0.45],
-                },
-                color: [1.0, 1.0, 1.0],
-                intensity: 0.4,
-            },
-        ],
+        lights: vec![point_light("key", key, centre, 1.0), fill_light()],
     }
 }

@@ -121,6 +121,20 @@ pub const FAN_RAYS: usize = 32;
 /// 4 spp, depth 3: as fast as with every grid up to 2,048).
 pub const GRID_MIN_RAYS: f64 = 1024.0;
 
+/// The world's own patch and hit a secondary ray leaves from, if it leaves
+/// from one.
+fn own_patch(origin: Option<&Hit>) -> Option<(u32, &Hit)> {
+    match origin {
+        Some(
+            h @ Hit {
+                prim: Prim::Patch(p),
+                ..
+            },
+        ) => Some((*p, h)),
+        _ => None,
+    }
+}
+
 /// Patch tests cost about this many box tests (for the SAH).
 const PATCH_COST: f64 = 40.0;
 
@@ -287,15 +301,7 @@ impl ExactAccel {
         ctx.stats.rays += 1;
         ctx.coherence.start_ray();
         ctx.coherence.set_scope(0);
-        let own = match origin {
-            Some(
-                h @ Hit {
-                    prim: Prim::Patch(p),
-                    ..
-                },
-            ) => Some((*p, h)),
-            _ => None,
-        };
+        let own = own_patch(origin);
         // The primitive the previous ray of the scanline hit (a context
         // reused with another accelerator may hold an index of that one's:
         // ignored).
@@ -375,15 +381,7 @@ impl ExactAccel {
     fn any_hit(&self, ray: &Ray, origin: Option<&Hit>, ctx: &mut TraceContext) -> bool {
         ctx.stats.rays += 1;
         let traced = Traced::new(ray, Query::Any);
-        let own = match origin {
-            Some(
-                h @ Hit {
-                    prim: Prim::Patch(p),
-                    ..
-                },
-            ) => Some((*p, h)),
-            _ => None,
-        };
+        let own = own_patch(origin);
         if self.world.occluded(&traced, ray.tmax, own, ctx) {
             return true;
         }
