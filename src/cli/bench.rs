@@ -246,10 +246,10 @@ fn tables34(
     println!("  after improvement   {a2:>8.4}   {a3:>8.4}   {as_:>8.4}");
     let ratio = |x: f64, y: f64| if y > 0.0 { x / y } else { f64::NAN };
     println!(
-        "  speed-up            {:>7.2}x   {:>7.2}x   {:>7.2}x",
-        ratio(b2, a2),
-        ratio(b3, a3),
-        ratio(bs, as_)
+        "  speed-up            {}   {}   {}",
+        speedup(ratio(b2, a2)),
+        speedup(ratio(b3, a3)),
+        speedup(ratio(bs, as_))
     );
     println!(
         "  rays: 2nd {}, 3rd {}, shadow {}",
@@ -270,9 +270,9 @@ fn tables34(
     println!("  rays one by one     {i2:>8.4}   {i3:>8.4}");
     println!("  coherent Newton     {a2:>8.4}   {a3:>8.4}");
     println!(
-        "  speed-up            {:>7.2}x   {:>7.2}x",
-        ratio(i2, a2),
-        ratio(i3, a3)
+        "  speed-up            {}   {}",
+        speedup(ratio(i2, a2)),
+        speedup(ratio(i3, a3))
     );
     let conv = |t: &TraceStats| {
         let h = &t.hybrid;
@@ -397,12 +397,25 @@ fn median(v: &mut [f64]) -> f64 {
     v[v.len() / 2]
 }
 
+/// A speed-up as the tables print it, `-` where there was nothing to time
+/// (no rays of that depth).
+fn speedup(x: f64) -> String {
+    if x.is_finite() {
+        format!("{x:>7.2}x")
+    } else {
+        format!("{:>8}", "-")
+    }
+}
+
 /// Run the benchmark.
 pub fn run(a: BenchArgs) -> anyhow::Result<()> {
-    anyhow::ensure!(
-        a.width > 0 && a.height > 0 && a.reps > 0,
-        "width, height and reps must be positive"
-    );
+    anyhow::ensure!(a.reps > 0, "--reps must be at least 1");
+    super::checks::image(a.width as u64, a.height as u64)?;
+    super::checks::tolerance(a.tolerance)?;
+    super::checks::threads(a.threads)?;
+    for &t in &a.tolerances {
+        super::checks::tolerance(t)?;
+    }
     let scene = load_scene(
         &a.scene,
         &LoadOptions {

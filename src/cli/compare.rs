@@ -65,9 +65,10 @@ pub fn run(a: CompareArgs) -> Result<()> {
     if a.width == Some(0) || a.height == Some(0) {
         bail!("--width and --height must be at least 1");
     }
-    if a.threads == Some(0) {
-        bail!("--threads must be at least 1");
+    if let (Some(w), Some(h)) = (a.width, a.height) {
+        super::checks::image(w as u64, h as u64)?;
     }
+    super::checks::threads(a.threads)?;
     let scene = load_scene(
         &a.scene,
         &LoadOptions {
@@ -75,6 +76,7 @@ pub fn run(a: CompareArgs) -> Result<()> {
         },
     )?;
     let (width, height) = image_size(a.width, a.height, scene.camera_or_framing().aspect);
+    super::checks::image(width as u64, height as u64)?;
     let opts = CompareOptions {
         width,
         height,

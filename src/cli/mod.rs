@@ -2,6 +2,7 @@
 
 pub mod bench;
 pub mod bench_scale;
+pub mod checks;
 pub mod compare;
 pub mod convert;
 pub mod info;

@@ -73,9 +73,7 @@ pub struct RenderArgs {
 pub fn run(a: RenderArgs) -> Result<()> {
     // Fail on a bad output name before spending time on the render.
     ImageFormat::from_path(&a.output)?;
-    if !(a.tolerance.is_finite() && a.tolerance > 0.0) {
-        bail!("--tolerance must be a positive number, not {}", a.tolerance);
-    }
+    super::checks::tolerance(a.tolerance)?;
     if a.spp == 0 {
         bail!("--spp must be at least 1");
     }
@@ -85,9 +83,10 @@ pub fn run(a: RenderArgs) -> Result<()> {
     if a.width == Some(0) || a.height == Some(0) {
         bail!("--width and --height must be at least 1");
     }
-    if a.threads == Some(0) {
-        bail!("--threads must be at least 1");
+    if let (Some(w), Some(h)) = (a.width, a.height) {
+        super::checks::image(w as u64, h as u64)?;
     }
+    super::checks::threads(a.threads)?;
     if !(a.tess_tolerance.is_finite() && a.tess_tolerance > 0.0) {
         bail!(
             "--tess-tolerance must be a positive number, not {}",
@@ -113,6 +112,7 @@ pub fn run(a: RenderArgs) -> Result<()> {
     let patches_placed = scene.patch_count();
     let camera = scene.camera_or_framing();
     let (width, height) = image_size(a.width, a.height, camera.aspect);
+    super::checks::image(width as u64, height as u64)?;
     let accel: Box<dyn Accelerator> = match a.method {
         // The accelerator takes the geometry: the renderer needs only the
         // materials, lights and camera from the scene.

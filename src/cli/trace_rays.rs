@@ -1,7 +1,7 @@
 //! `patchtrace trace-rays SCENE --rays RAYS.jsonl -o HITS.jsonl`: intersect
 //! rays read from a file with a scene, one JSON object per line each way.
 
-use anyhow::{bail, Context};
+use anyhow::Context;
 use glam::DVec3;
 use patchtrace::accel::{
     Accelerator, ExactAccel, ExactOptions, Hit, Method, TraceContext, TraceStats,
@@ -59,9 +59,8 @@ pub struct TraceRaysArgs {
 
 /// Trace the rays.
 pub fn run(a: TraceRaysArgs) -> anyhow::Result<()> {
-    if !(a.tolerance > 0.0 && a.tolerance < 1.0) {
-        bail!("--tolerance must be in (0, 1), got {}", a.tolerance);
-    }
+    super::checks::tolerance(a.tolerance)?;
+    super::checks::threads(a.threads)?;
     let scene = load_scene(
         &a.scene,
         &LoadOptions {

@@ -106,9 +106,8 @@ pub(super) struct Run {
 /// Generate what is missing, run every configuration on every scene, print
 /// the table, write the report and the plot.
 pub fn run(a: BenchScaleArgs) -> Result<()> {
-    if a.resolution == 0 {
-        bail!("--resolution must be at least 1");
-    }
+    super::checks::image(a.resolution as u64, a.resolution as u64)?;
+    super::checks::threads(a.threads)?;
     if !(a.memory_fraction > 0.0) {
         bail!("--memory-fraction must be positive");
     }
