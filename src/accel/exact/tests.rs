@@ -63,3 +63,80 @@ fn memory_counts_what_is_held() {
         grids + patches * per_patch + plan
     );
 }
+
+/// Rays leaving a patch that has no grid: where the whole patch's crossing
+/// cone proves one crossing (a flat patch), the self-test is skipped; where
+/// it cannot (a U-shaped patch, whose inside rays meet the other wall), the
+/// patch is clipped. Either way the answer is clipping's.
+#[test]
+fn the_whole_patch_cone_skips_only_self_tests_clipping_agrees_with() {
+    use crate::surface::RationalBezierPatch;
+    let flat = RationalBezierPatch::from_points(
+        1,
+        1,
+        &[
+            DVec3::new(3.0, 0.0, 0.0),
+            DVec3::new(5.0, 0.0, 0.0),
+            DVec3::new(3.0, 1.0, 0.2),
+            DVec3::new(5.0, 1.0, 0.0),
+        ],
+    )
+    .unwrap();
+    let u_row = [(-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0), (1.0, 1.0)];
+    let u_pts: Vec<DVec3> = [0.0, 1.0]
+        .iter()
+        .flat_map(|&y| u_row.iter().map(move |&(x, z)| DVec3::new(x, y, z)))
+        .collect();
+    let trough = RationalBezierPatch::from_points(3, 1, &u_pts).unwrap();
+    let scene = Scene::from_patches(vec![flat, trough]);
+    let with_skip = ExactAccel::new(&scene, ExactOptions::default());
+    // No grids at all: the cone is the only self-skip left.
+    with_skip.world.plan_grids(|_| false);
+    let plain = ExactAccel::new(
+        &scene,
+        ExactOptions {
+            method: Method::Clip,
+            self_skip: false,
+            ..ExactOptions::default()
+        },
+    );
+    let mut rng = crate::test_rng::Lcg(11);
+    let mut ctx = TraceContext::default();
+    let (mut tests, mut skipped, mut differ, mut self_hits) = (0usize, 0u64, 0usize, 0usize);
+    for (k, sp) in scene.patches.iter().enumerate() {
+        for _ in 0..400 {
+            let (u, v) = (0.05 + 0.9 * rng.next(), 0.05 + 0.9 * rng.next());
+            let p = sp.patch.eval(u, v);
+            let Some(n) = sp.patch.normal(u, v).try_normalize() else {
+                continue;
+            };
+            // A direction off the surface, on either side.
+            let side = if rng.next() < 0.5 { n } else { -n };
+            let w = DVec3::new(rng.next() - 0.5, rng.next() - 0.5, rng.next() - 0.5);
+            let d = (side + w).normalize();
+            if d.dot(side) < 0.2 {
+                continue;
+            }
+            let origin = Hit {
+                t: 0.0,
+                prim: Prim::Patch(k as u32),
+                u,
+                v,
+            };
+            let ray = Ray::with_range(p + 1e-9 * side, d, 0.0, f64::INFINITY);
+            let before = ctx.stats.self_avoided;
+            let a = with_skip.occluded_from(&ray, &origin, &mut ctx);
+            skipped += ctx.stats.self_avoided - before;
+            let b = plain.occluded_from(&ray, &origin, &mut ctx);
+            self_hits += (k == 1 && b) as usize;
+            tests += 1;
+            differ += (a != b) as usize;
+        }
+    }
+    assert!(skipped > 100, "the cone proved only {skipped} crossings");
+    assert!(
+        self_hits > 20,
+        "only {self_hits} rays meet the trough again"
+    );
+    assert_eq!(differ, 0, "{differ} of {tests} differ");
+}
