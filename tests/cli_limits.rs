@@ -227,3 +227,34 @@ fn bench_without_reflections_prints_no_nan() {
     assert!(text.contains("speed-up"), "{text}");
     assert!(!text.contains("NaN"), "{text}");
 }
+
+/// (The OS message is Linux's.)
+#[cfg(target_os = "linux")]
+#[test]
+fn an_output_error_names_the_file_and_the_cause_once() {
+    let missing = out("no-such-dir");
+    for args in [
+        vec![
+            "render",
+            "scenes/teapot.gltf",
+            "-o",
+            &format!("{missing}/x.png"),
+            "--width",
+            "8",
+        ],
+        vec![
+            "convert",
+            "generate",
+            "rings",
+            "-o",
+            &format!("{missing}/r.gltf"),
+        ],
+    ] {
+        let o = run(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+        assert!(err.contains(&format!("{missing}/")), "{args:?}: {err}");
+        let cause = "No such file or directory";
+        assert_eq!(err.matches(cause).count(), 1, "{args:?}: {err}");
+    }
+}

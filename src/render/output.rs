@@ -52,12 +52,14 @@ pub enum OutputError {
         message: String,
     },
     /// The file could not be written or moved into place.
-    #[error("{path}: {source}")]
+    // The cause is part of the message, not a `source()` too: a report of
+    // the error chain would print it twice.
+    #[error("{path}: {error}")]
     Io {
         /// The output path.
         path: PathBuf,
         /// The I/O error.
-        source: std::io::Error,
+        error: std::io::Error,
     },
 }
 
@@ -132,10 +134,10 @@ pub(crate) fn encode_exr(film: &Film) -> Result<Vec<u8>, String> {
 /// [`OutputError::Io`] when creating, writing or renaming fails.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
     crate::scene::write_atomically(path, bytes).map_err(|e| match e {
-        crate::scene::WriteError::Io { path, source } => OutputError::Io { path, source },
+        crate::scene::WriteError::Io { path, error } => OutputError::Io { path, error },
         other => OutputError::Io {
             path: path.to_path_buf(),
-            source: std::io::Error::other(other.to_string()),
+            error: std::io::Error::other(other.to_string()),
         },
     })
 }

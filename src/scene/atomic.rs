@@ -11,9 +11,9 @@ use std::path::Path;
 /// # Errors
 /// [`WriteError::Io`] when creating, writing or renaming fails.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), WriteError> {
-    let io = |source| WriteError::Io {
+    let io = |error| WriteError::Io {
         path: path.to_path_buf(),
-        source,
+        error,
     };
     let name = path
         .file_name()

@@ -42,9 +42,9 @@ pub fn scene_data_from_surfaces(
     let mut b = SceneBuilder::new(vec![Material::default()]);
     for (k, s) in surfaces.iter().enumerate() {
         b.add_surface(s, &m, 0, name)
-            .map_err(|source| WriteError::Surface {
+            .map_err(|error| WriteError::Surface {
                 what: format!("surface {k}"),
-                source,
+                error,
             })?;
     }
     let bounds = b.scene.bounds();

@@ -154,12 +154,14 @@ pub enum WriteError {
     /// The data to write is not a valid surface (bad degree, counts, knots,
     /// non-finite numbers, weights ≤ 0); `what` says which one, like
     /// `objects[1].surfaces[0]`.
-    #[error("{what}: {source}")]
+    // The cause is part of the message, not a `source()` too: a report of
+    // the error chain would print it twice.
+    #[error("{what}: {error}")]
     Surface {
         /// Which surface.
         what: String,
         /// What is wrong with it.
-        source: SurfaceError,
+        error: SurfaceError,
     },
     /// Other invalid data (an index out of range, a non-finite number).
     #[error("{0}")]
@@ -173,11 +175,11 @@ pub enum WriteError {
         expected: &'static str,
     },
     /// Writing or renaming the file failed.
-    #[error("{path}: {source}")]
+    #[error("{path}: {error}")]
     Io {
         /// The file being written.
         path: PathBuf,
         /// The I/O error.
-        source: std::io::Error,
+        error: std::io::Error,
     },
 }

@@ -35,9 +35,9 @@ pub fn bpt_to_string(surfaces: &[SurfaceData]) -> Result<String, WriteError> {
     out.push_str("# NURBS: `nurbs p q nu nv`, u knots, v knots, then nu·nv lines `x y z [w]`.\n");
     let _ = writeln!(out, "{}", surfaces.len());
     for (k, s) in surfaces.iter().enumerate() {
-        s.validate().map_err(|source| WriteError::Surface {
+        s.validate().map_err(|error| WriteError::Surface {
             what: format!("surface {k}"),
-            source,
+            error,
         })?;
         let _ = writeln!(out, "# surface {k}");
         let points = match s {

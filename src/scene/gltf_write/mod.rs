@@ -231,9 +231,9 @@ impl Writer {
         for (s, surface) in o.surfaces.iter().enumerate() {
             // Validated and split once: the pieces make the fallback mesh
             // and bound the object for the camera.
-            let pieces = surface_pieces(surface).map_err(|source| WriteError::Surface {
+            let pieces = surface_pieces(surface).map_err(|error| WriteError::Surface {
                 what: format!("{what}.surfaces[{s}]"),
-                source,
+                error,
             })?;
             all.push(pieces);
         }
