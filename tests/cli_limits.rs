@@ -228,33 +228,84 @@ fn bench_without_reflections_prints_no_nan() {
     assert!(!text.contains("NaN"), "{text}");
 }
 
-/// (The OS message is Linux's.)
+/// Output folders are checked before any work: a missing one is named at
+/// once, for every output of every command (a bad `--stats` path used to
+/// fail only after the whole render).
+#[test]
+fn a_missing_output_folder_is_refused_before_any_work() {
+    let missing = out("no-such-dir");
+    let rays = out("out-rays.jsonl");
+    std::fs::write(&rays, "{\"o\":[0,10,0],\"d\":[0,-1,0]}\n").unwrap();
+    let png = out("ok.png");
+    let cases: Vec<Vec<String>> = vec![
+        vec![
+            "render".into(),
+            "scenes/teapot.gltf".into(),
+            "-o".into(),
+            format!("{missing}/x.png"),
+        ],
+        vec![
+            "render".into(),
+            "scenes/teapot.gltf".into(),
+            "-o".into(),
+            png.clone(),
+            "--stats".into(),
+            format!("{missing}/s.json"),
+        ],
+        vec![
+            "convert".into(),
+            "generate".into(),
+            "rings".into(),
+            "-o".into(),
+            format!("{missing}/r.gltf"),
+        ],
+        vec![
+            "trace-rays".into(),
+            "scenes/teapot.bpt".into(),
+            "--rays".into(),
+            rays.clone(),
+            "-o".into(),
+            format!("{missing}/h.jsonl"),
+        ],
+        vec![
+            "bench".into(),
+            "scenes/teapot.gltf".into(),
+            "--json".into(),
+            format!("{missing}/b.json"),
+        ],
+        vec![
+            "compare".into(),
+            "scenes/teapot.gltf".into(),
+            "--report".into(),
+            format!("{missing}/c.json"),
+        ],
+    ];
+    for args in cases {
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        refused(&args, &format!("the folder {missing} does not exist"));
+    }
+    assert!(
+        !Path::new(&png).exists(),
+        "nothing rendered before the refusal"
+    );
+}
+
+/// An error from the system names the file and its cause once (the cause
+/// used to be printed twice). (The OS message is Linux's.)
 #[cfg(target_os = "linux")]
 #[test]
 fn an_output_error_names_the_file_and_the_cause_once() {
-    let missing = out("no-such-dir");
-    for args in [
-        vec![
-            "render",
-            "scenes/teapot.gltf",
-            "-o",
-            &format!("{missing}/x.png"),
-            "--width",
-            "8",
-        ],
-        vec![
-            "convert",
-            "generate",
-            "rings",
-            "-o",
-            &format!("{missing}/r.gltf"),
-        ],
-    ] {
-        let o = run(&args);
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
-        assert!(err.contains(&format!("{missing}/")), "{args:?}: {err}");
-        let cause = "No such file or directory";
-        assert_eq!(err.matches(cause).count(), 1, "{args:?}: {err}");
-    }
+    // /proc takes no new files, even from root.
+    let o = run(&[
+        "render",
+        "scenes/teapot.gltf",
+        "-o",
+        "/proc/patchtrace-x.png",
+        "--width",
+        "8",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("/proc/patchtrace-x.png"), "{err}");
+    assert_eq!(err.matches("(os error").count(), 1, "{err}");
 }

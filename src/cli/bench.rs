@@ -411,6 +411,9 @@ fn speedup(x: f64) -> String {
 pub fn run(a: BenchArgs) -> anyhow::Result<()> {
     anyhow::ensure!(a.reps > 0, "--reps must be at least 1");
     super::checks::image(a.width as u64, a.height as u64)?;
+    if let Some(j) = &a.json {
+        super::checks::output(j, "the report (--json)")?;
+    }
     super::checks::tolerance(a.tolerance)?;
     super::checks::threads(a.threads)?;
     for &t in &a.tolerances {

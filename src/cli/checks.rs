@@ -59,3 +59,27 @@ pub fn image(width: u64, height: u64) -> Result<()> {
     }
     Ok(())
 }
+
+/// An output file the command will write at the end (`what` names the
+/// option): its folder must exist already, so a long run does not fail
+/// only when it is done.
+///
+/// # Errors
+/// When the folder is missing or is not a folder.
+pub fn output(path: &std::path::Path, what: &str) -> Result<()> {
+    let folder = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => std::path::Path::new("."),
+    };
+    if !folder.is_dir() {
+        bail!(
+            "{}: cannot write {what} there: the folder {} does not exist",
+            path.display(),
+            folder.display()
+        );
+    }
+    if path.is_dir() {
+        bail!("{}: cannot write {what}: it is a folder", path.display());
+    }
+    Ok(())
+}

@@ -69,6 +69,10 @@ pub fn run(a: CompareArgs) -> Result<()> {
         super::checks::image(w as u64, h as u64)?;
     }
     super::checks::threads(a.threads)?;
+    super::checks::output(&a.report, "the report (--report)")?;
+    if let Some(p) = &a.plot {
+        super::checks::output(p, "the plot (--plot)")?;
+    }
     let scene = load_scene(
         &a.scene,
         &LoadOptions {

@@ -68,6 +68,10 @@ pub enum Generated {
 
 /// Run a conversion.
 pub fn run(c: ConvertCommand) -> Result<()> {
+    let (ConvertCommand::Newell { output, .. }
+    | ConvertCommand::Bpt { output, .. }
+    | ConvertCommand::Generate { output, .. }) = &c;
+    super::checks::output(output, "the converted scene")?;
     match c {
         ConvertCommand::Newell { input, output } => {
             let text = std::fs::read_to_string(&input)

@@ -74,6 +74,10 @@ pub fn run(a: RenderArgs) -> Result<()> {
     // Fail on a bad output name before spending time on the render.
     ImageFormat::from_path(&a.output)?;
     super::checks::tolerance(a.tolerance)?;
+    super::checks::output(&a.output, "the image")?;
+    if let Some(s) = &a.stats {
+        super::checks::output(s, "the statistics (--stats)")?;
+    }
     if a.spp == 0 {
         bail!("--spp must be at least 1");
     }

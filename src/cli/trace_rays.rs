@@ -60,6 +60,7 @@ pub struct TraceRaysArgs {
 /// Trace the rays.
 pub fn run(a: TraceRaysArgs) -> anyhow::Result<()> {
     super::checks::tolerance(a.tolerance)?;
+    super::checks::output(&a.output, "the hits")?;
     super::checks::threads(a.threads)?;
     let scene = load_scene(
         &a.scene,

@@ -135,6 +135,15 @@ pub fn run(a: BenchScaleArgs) -> Result<()> {
         });
     }
     std::fs::create_dir_all(&a.dir).with_context(|| format!("creating {}", a.dir.display()))?;
+    // The outputs may be in that folder: checked once it exists.
+    for (p, what) in [
+        (&a.json, "the report (--json)"),
+        (&a.plot, "the plot (--plot)"),
+    ] {
+        if let Some(p) = p {
+            super::checks::output(p, what)?;
+        }
+    }
     let exe = std::env::current_exe().context("finding the patchtrace executable")?;
 
     let mut runs: Vec<Run> = Vec::new();
