@@ -135,6 +135,20 @@ fn own_patch(origin: Option<&Hit>) -> Option<(u32, &Hit)> {
     }
 }
 
+/// The object's patch and hit a secondary ray leaves from, if it leaves
+/// from placement `instance`.
+fn own_in_placement(origin: Option<&Hit>, instance: u32) -> Option<(u32, &Hit)> {
+    match origin {
+        Some(
+            h @ Hit {
+                prim: Prim::Placed { instance: i, prim },
+                ..
+            },
+        ) if *i == instance => Some((*prim, h)),
+        _ => None,
+    }
+}
+
 /// Patch tests cost about this many box tests (for the SAH).
 const PATCH_COST: f64 = 40.0;
 
@@ -338,22 +352,13 @@ impl ExactAccel {
         tmax: f64,
         ctx: &mut TraceContext,
     ) -> Option<Hit> {
-        let own_placed = match origin {
-            Some(
-                h @ Hit {
-                    prim: Prim::Placed { instance, prim },
-                    ..
-                },
-            ) => Some((*instance, *prim, h)),
-            _ => None,
-        };
         let mut best = None;
         self.top.traverse(ray, tmax, |k, tmax| {
             let inst = &self.instances[k];
             let local = inst.object_ray(ray);
             let traced = Traced::new(&local, Query::Closest);
             ctx.coherence.set_scope(k as u32 + 1);
-            let own = own_placed.filter(|o| o.0 == k as u32).map(|o| (o.1, o.2));
+            let own = own_in_placement(origin, k as u32);
             let start = Start {
                 own,
                 ..Start::default()
@@ -388,20 +393,11 @@ impl ExactAccel {
         if self.instances.is_empty() {
             return false;
         }
-        let own_placed = match origin {
-            Some(
-                h @ Hit {
-                    prim: Prim::Placed { instance, prim },
-                    ..
-                },
-            ) => Some((*instance, *prim, h)),
-            _ => None,
-        };
         self.top.any(ray, |k| {
             let inst = &self.instances[k];
             let local = inst.object_ray(ray);
             let traced = Traced::new(&local, Query::Any);
-            let own = own_placed.filter(|o| o.0 == k as u32).map(|o| (o.1, o.2));
+            let own = own_in_placement(origin, k as u32);
             self.objects[inst.object as usize].occluded(&traced, ray.tmax, own, ctx)
         })
     }
