@@ -9,7 +9,7 @@ use common::formats::*;
 use common::rng::Rng;
 use glam::DVec4;
 use patchtrace::scene::{gltf_to_bytes, write_gltf, Location, Scene};
-use patchtrace::surface::{NurbsSurface, RationalBezierPatch};
+use patchtrace::surface::RationalBezierPatch;
 use patchtrace_model::{
     MaterialData, NurbsData, ObjectData, PatchData, SceneData, SurfaceData, IDENTITY,
 };
@@ -88,32 +88,6 @@ fn scene_of(surfaces: Vec<SurfaceData>) -> SceneData {
         materials: vec![MaterialData::diffuse("grey", [0.5; 3], 0.5)],
         ..SceneData::default()
     }
-}
-
-/// The pieces of `surfaces`, built here from the data (object space).
-fn pieces(surfaces: &[SurfaceData]) -> Vec<RationalBezierPatch> {
-    surfaces
-        .iter()
-        .flat_map(|s| match s {
-            SurfaceData::Bezier(b) => {
-                vec![
-                    RationalBezierPatch::from_euclidean(b.degree.0, b.degree.1, &b.points).unwrap(),
-                ]
-            }
-            SurfaceData::Nurbs(n) => NurbsSurface::from_euclidean(
-                n.degree,
-                n.count,
-                n.knots_u.clone(),
-                n.knots_v.clone(),
-                &n.points,
-            )
-            .unwrap()
-            .to_bezier()
-            .into_iter()
-            .map(|p| p.patch)
-            .collect(),
-        })
-        .collect()
 }
 
 fn bits(p: &RationalBezierPatch) -> Vec<[u64; 4]> {

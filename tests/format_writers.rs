@@ -7,7 +7,7 @@ mod common;
 use common::formats::*;
 use glam::{DMat4, DVec3, DVec4};
 use patchtrace::scene::{bpt_to_string, gltf_to_bytes, read_bpt, write_bpt, write_gltf};
-use patchtrace::surface::{NurbsSurface, RationalBezierPatch};
+use patchtrace::surface::RationalBezierPatch;
 use patchtrace_model::{LightKind, MaterialData, ObjectData, SceneData, SurfaceData, IDENTITY};
 use serde_json::Value;
 use std::path::Path;
@@ -47,27 +47,7 @@ fn expected_patches(scene: &SceneData) -> Vec<RationalBezierPatch> {
     for o in &scene.objects {
         let m = DMat4::from_cols_array(&o.transform);
         for s in &o.surfaces {
-            let pieces: Vec<RationalBezierPatch> = match s {
-                SurfaceData::Bezier(b) => {
-                    vec![
-                        RationalBezierPatch::from_euclidean(b.degree.0, b.degree.1, &b.points)
-                            .unwrap(),
-                    ]
-                }
-                SurfaceData::Nurbs(n) => NurbsSurface::from_euclidean(
-                    n.degree,
-                    n.count,
-                    n.knots_u.clone(),
-                    n.knots_v.clone(),
-                    &n.points,
-                )
-                .unwrap()
-                .to_bezier()
-                .into_iter()
-                .map(|p| p.patch)
-                .collect(),
-            };
-            for p in pieces {
+            for p in pieces(std::slice::from_ref(s)) {
                 let h: Vec<DVec4> = p.homogeneous_points().iter().map(|&q| m * q).collect();
                 let (n, mm) = p.degree();
                 out.push(RationalBezierPatch::new(n, mm, h).unwrap());

@@ -398,3 +398,30 @@ pub fn glb_bytes(json: &Value, bin: &[u8]) -> Vec<u8> {
     glb.extend_from_slice(bin);
     glb
 }
+
+/// The pieces of `surfaces`, built here from the data (object space).
+pub fn pieces(surfaces: &[SurfaceData]) -> Vec<patchtrace::surface::RationalBezierPatch> {
+    surfaces
+        .iter()
+        .flat_map(|s| match s {
+            SurfaceData::Bezier(b) => {
+                vec![patchtrace::surface::RationalBezierPatch::from_euclidean(
+                    b.degree.0, b.degree.1, &b.points,
+                )
+                .unwrap()]
+            }
+            SurfaceData::Nurbs(n) => patchtrace::surface::NurbsSurface::from_euclidean(
+                n.degree,
+                n.count,
+                n.knots_u.clone(),
+                n.knots_v.clone(),
+                &n.points,
+            )
+            .unwrap()
+            .to_bezier()
+            .into_iter()
+            .map(|p| p.patch)
+            .collect(),
+        })
+        .collect()
+}
