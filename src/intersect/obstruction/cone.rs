@@ -3,6 +3,7 @@
 //! crosses the piece at most once. Stored in 8 bytes of fixed point.
 
 use super::build::Net;
+use super::extreme::{keep_extreme_rays, ExtremeScratch};
 use crate::geometry::min_num;
 use crate::surface::RationalBezierPatch;
 use glam::DVec3;
@@ -18,9 +19,11 @@ use glam::DVec3;
 /// once. For parameters `a ≠ b`, `G(b) − G(a) = Δu·Ā + Δv·B̄`, with `Ā` a
 /// positive combination of values of `∂P/∂u` and `B̄` of `∂P/∂v` along the
 /// segment, projected. The hodograph of a Bézier net lies in the cone of the
-/// differences of consecutive control points (all pairs `P_kl − P_ij`,
-/// `i < k`, for a rational net: Floater's form of the rational derivative
-/// has non-negative coefficients); when every generator pair has
+/// differences of consecutive control points; for a rational net,
+/// `∂P/∂u = (w·∂H/∂u − ∂w/∂u·H) / w²` (`H` the homogeneous numerator), and
+/// the polynomial in the brackets has Bernstein coefficients that span its
+/// cone and, unlike all pairs of control points, close in on the true
+/// derivative as a piece shrinks; when every generator pair has
 /// `(A × B)·d` of one strict sign, `det(ΠĀ, ΠB̄) ≠ 0` and `G(a) = G(b)`
 /// forces `a = b`. The cone bounds all those cross products, so one dot
 /// product per ray decides.
@@ -48,6 +51,7 @@ impl CrossingCone {
             gu,
             gv,
             crosses,
+            extreme,
         } = scratch;
         points.clear();
         points.extend(net.pts.iter().map(|h| h.truncate() / h.w));
@@ -55,11 +59,11 @@ impl CrossingCone {
         let c = |i: usize, j: usize| points[j * (n + 1) + i];
         let w0 = net.at(0, 0).w;
         let polynomial = net.pts.iter().all(|h| (h.w - w0).abs() <= 1e-12 * w0.abs());
-        // Rational nets: every pair i < k along a direction. With separable
-        // weights (w_ij = a_i b_j: surfaces of revolution, tori, spheres) the
-        // u-curve at any v has control points that mix each column with the
-        // same coefficients, so pairs stay in one row j; otherwise any two
-        // rows mix (and likewise along v).
+        // Rational nets: with separable weights (w_ij = a_i b_j: surfaces of
+        // revolution, tori, spheres) the u-curve at any v has control points
+        // that mix each column with the same coefficients, so the pairs
+        // i < k of one row j span its derivative; otherwise the Bernstein
+        // coefficients of the derivative's numerator do.
         let w = |i: usize, j: usize| net.at(i, j).w;
         let separable = !polynomial
             && (0..=n).all(|i| {
@@ -68,19 +72,33 @@ impl CrossingCone {
                     (w(i, j) - x).abs() <= 1e-12 * w(i, j).abs()
                 })
             });
-        let kind = match (polynomial, separable) {
-            (true, _) => Generators::Consecutive,
-            (false, true) => Generators::SameRow,
-            (false, false) => Generators::AnyRows,
-        };
-        derivative_generators(n, m, kind, c, gu);
-        derivative_generators(m, n, kind, |j, i| c(i, j), gv);
+        if polynomial || separable {
+            let kind = if polynomial {
+                Generators::Consecutive
+            } else {
+                Generators::SameRow
+            };
+            derivative_generators(n, m, kind, c, gu);
+            derivative_generators(m, n, kind, |j, i| c(i, j), gv);
+        } else {
+            // Homogeneous points about the first one, against cancellation.
+            let origin = points[0];
+            let h = |i: usize, j: usize| {
+                let q = net.at(i, j);
+                (q.w * (c(i, j) - origin), q.w)
+            };
+            numerator_generators(n, m, h, gu);
+            numerator_generators(m, n, |j, i| h(i, j), gv);
+        }
         // A zero generator adds nothing to a positive combination.
         gu.retain(|a| *a != DVec3::ZERO);
         gv.retain(|b| *b != DVec3::ZERO);
         if gu.is_empty() || gv.is_empty() {
             return CrossingCone::NONE;
         }
+        // Only the extreme rays of each set span new products.
+        keep_extreme_rays(gu, extreme);
+        keep_extreme_rays(gv, extreme);
         // Every cross product, normalised, lane by lane (the u generators
         // side by side, so the loop runs on vector registers).
         let (ux, uy, uz) = soa(gu, &mut crosses.ux, &mut crosses.uy, &mut crosses.uz);
@@ -159,8 +177,6 @@ enum Generators {
     Consecutive,
     /// Rational with separable weights: every pair `i < k` within a row.
     SameRow,
-    /// Rational: every pair `i < k`, from any two rows.
-    AnyRows,
 }
 
 /// Working buffers of [`CrossingCone::of_patch`], reused across the nodes
@@ -171,6 +187,7 @@ pub(super) struct ConeScratch {
     gu: Vec<DVec3>,
     gv: Vec<DVec3>,
     crosses: CrossBuffers,
+    extreme: ExtremeScratch,
 }
 
 /// The u generators and the unit cross products, component by component.
@@ -227,22 +244,56 @@ fn derivative_generators(
                 }
             }
         }
-        Generators::SameRow | Generators::AnyRows => {
+        Generators::SameRow => {
             for i in 0..along {
                 for k in i + 1..=along {
                     for j in 0..=across {
-                        if let Generators::SameRow = kind {
-                            g.push(at(k, j) - at(i, j));
-                        } else {
-                            for l in 0..=across {
-                                g.push(at(k, l) - at(i, j));
-                            }
-                        }
+                        g.push(at(k, j) - at(i, j));
                     }
                 }
             }
         }
     }
+}
+
+/// The Bernstein coefficients of `w·∂H/∂t − ∂w/∂t·H` (the numerator of a
+/// rational net's derivative along a direction with `along + 1` points, of
+/// degree `(2·along − 1, 2·across)`), into `g` (cleared first), each up to a
+/// positive factor; `at(i, j)` is point `i` along row `j` as `(w·P, w)`.
+fn numerator_generators(
+    along: usize,
+    across: usize,
+    at: impl Fn(usize, usize) -> (DVec3, f64),
+    g: &mut Vec<DVec3>,
+) {
+    let (ku, kv) = (2 * along, 2 * across + 1);
+    g.clear();
+    g.resize(ku * kv, DVec3::ZERO);
+    // The product of w (degree (along, across)) with ∂H/∂t (degree
+    // (along − 1, across)), less ∂w/∂t times H, term by term: the product
+    // of Bernstein polynomials B_i^a·B_k^b is C(a,i)C(b,k)/C(a+b,i+k) times
+    // B_{i+k}^{a+b}, and the common factor 1/C(a+b, i+k) of a coefficient is
+    // dropped (a positive factor leaves its direction).
+    for jl in 0..=across {
+        for jr in 0..=across {
+            let cj = binomial(across, jl) * binomial(across, jr);
+            for il in 0..=along {
+                let (hl, wl) = at(il, jl);
+                let ci = binomial(along, il) * cj;
+                for ir in 0..along {
+                    let (h0, w0) = at(ir, jr);
+                    let (h1, w1) = at(ir + 1, jr);
+                    let term = wl * (h1 - h0) - (w1 - w0) * hl;
+                    g[(jl + jr) * ku + il + ir] += ci * binomial(along - 1, ir) * term;
+                }
+            }
+        }
+    }
+}
+
+/// `C(n, k)` as a float (degrees are small).
+fn binomial(n: usize, k: usize) -> f64 {
+    (0..k).fold(1.0, |c, i| c * (n - i) as f64 / (i + 1) as f64)
 }
 
 /// A crossing cone as stored, in 8 bytes: the axis in fixed point

@@ -27,7 +27,8 @@
 //! voxel lists of `u16`.
 //!
 //! One concept per file: `slab` (oriented-slab boxes, Eq. 10–13), `cone`
-//! (crossing cones, the rigorous Eq. 13), `coarse` (the coarse slab
+//! (crossing cones, the rigorous Eq. 13), `extreme` (the few
+//! generators a cone needs), `coarse` (the coarse slab
 //! boxes a walk tests first), `tree` (the subdivision tree), `build` (the
 //! adaptive subdivision), `cells` (the voxels), `walk` (the grid walk),
 //! `mailbox` and `constants` (every tuning constant, with its measurements).
@@ -37,6 +38,7 @@ mod cells;
 mod coarse;
 mod cone;
 mod constants;
+mod extreme;
 mod mailbox;
 mod slab;
 #[cfg(test)]

@@ -270,3 +270,54 @@ fn weighted_flat_patches_are_as_flat_as_unweighted_ones() {
     .unwrap();
     assert!(ObstructionGrid::build(&bent).sub_patch_count() > 1);
 }
+
+/// A crossing cone holds the true cross product `∂P/∂u × ∂P/∂v` at sampled
+/// points of random rational patches of every degree up to (4, 4), with
+/// weights spanning 1e-2..1e2 (the nets whose generator sets are reduced to
+/// their extreme rays), and of their sub-patches.
+#[test]
+fn crossing_cones_hold_sampled_surface_normals() {
+    let mut rng = Lcg(11);
+    let mut admitted = 0;
+    for case in 0..300 {
+        let (n, m) = (
+            1 + (rng.next() * 4.0) as usize,
+            1 + (rng.next() * 4.0) as usize,
+        );
+        let pts: Vec<[f64; 4]> = (0..(n + 1) * (m + 1))
+            .map(|q| {
+                let (i, j) = (q % (n + 1), q / (n + 1));
+                [
+                    i as f64 / n as f64 + 0.2 * (rng.next() - 0.5),
+                    j as f64 / m as f64 + 0.2 * (rng.next() - 0.5),
+                    0.3 * (rng.next() - 0.5),
+                    10f64.powf(4.0 * rng.next() - 2.0),
+                ]
+            })
+            .collect();
+        let whole = RationalBezierPatch::from_euclidean(n, m, &pts).unwrap();
+        let (u0, v0) = (0.8 * rng.next(), 0.8 * rng.next());
+        let w = 0.2 * rng.next() + 1e-3;
+        for p in [whole.clone(), whole.sub_patch(u0, u0 + w, v0, v0 + w)] {
+            let cone = CrossingCone::of_patch(&p);
+            if cone.sin_half >= 1.0 {
+                continue;
+            }
+            admitted += 1;
+            let cos_half = (1.0 - cone.sin_half * cone.sin_half).sqrt();
+            for k in 0..64 {
+                let (u, v) = ((k % 8) as f64 / 7.0, (k / 8) as f64 / 7.0);
+                let (_, pu, pv) = p.first_derivatives(u, v);
+                let Some(c) = pu.cross(pv).try_normalize() else {
+                    continue;
+                };
+                assert!(
+                    c.dot(cone.axis) >= cos_half - 1e-9,
+                    "case {case}: normal {c} at ({u}, {v}) outside {cone:?} ({})",
+                    c.dot(cone.axis)
+                );
+            }
+        }
+    }
+    assert!(admitted > 100, "only {admitted} cones admit any direction");
+}
