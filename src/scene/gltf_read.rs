@@ -19,7 +19,10 @@
 //!   a ray could hit);
 //! * `Scene::materials[0]` is [`Material::default`], glTF material `k` is
 //!   `Scene::materials[k + 1]`, and primitives without a material use 0;
-//! * the camera is the first perspective camera met in traversal order;
+//! * every node with a camera (perspective or orthographic) gives a camera,
+//!   in traversal order; the first is the default one;
+//! * every world-space control point, vertex, camera and light position must
+//!   lie within ±[`MAX_COORDINATE`](super::MAX_COORDINATE);
 //! * a mesh with exact surfaces that several nodes place (or that a node
 //!   places through `EXT_mesh_gpu_instancing`) is stored once, in object
 //!   space, as an [`InstancedObject`] with one placement per node (or per
@@ -31,7 +34,8 @@ use super::error::{LoadError, LoadErrorKind, Location};
 use super::glb;
 use super::gltf_buffers::{self, Context};
 use super::gltf_extras::{self, ExtraSurface};
-use super::types::{Camera, InstancedObject, Light, Material, Placement, TriangleMesh};
+use super::range;
+use super::types::{Camera, InstancedObject, Light, Material, Placement, Projection, TriangleMesh};
 use super::{bpt, LoadOptions, Scene};
 use glam::{DAffine3, DMat3, DMat4, DQuat, DVec3};
 use gltf::mesh::Mode;
@@ -88,6 +92,8 @@ pub(crate) fn load_gltf_bytes(
         buffers,
         builder: SceneBuilder::new(materials),
         bpt_cache: HashMap::new(),
+        scene_index: opts.scene,
+        object_bounds: Vec::new(),
     };
     r.traverse(&doc)?;
     Ok(r.builder.scene)
@@ -136,11 +142,27 @@ struct Reader<'a> {
     buffers: Vec<Vec<u8>>,
     builder: SceneBuilder,
     bpt_cache: HashMap<PathBuf, Vec<SurfaceData>>,
+    /// The scene asked for ([`LoadOptions::scene`]), else the default.
+    scene_index: Option<usize>,
+    /// Object-space bounds of each instanced object, for placing them.
+    object_bounds: Vec<crate::geometry::Aabb>,
 }
 
 impl Reader<'_> {
     fn traverse(&mut self, doc: &gltf::Document) -> Result<(), LoadError> {
-        let roots: Vec<usize> = match doc.default_scene().or_else(|| doc.scenes().next()) {
+        let chosen = match self.scene_index {
+            Some(k) => Some(doc.scenes().nth(k).ok_or_else(|| {
+                self.cx.invalid(
+                    "scenes",
+                    match doc.scenes().len() {
+                        0 => format!("no scene {k}: the file defines no scenes"),
+                        n => format!("no scene {k}: the file has {n} (0 to {})", n - 1),
+                    },
+                )
+            })?),
+            None => doc.default_scene().or_else(|| doc.scenes().next()),
+        };
+        let roots: Vec<usize> = match chosen {
             Some(s) => s.nodes().map(|n| n.index()).collect(),
             None => {
                 let mut is_child = vec![false; doc.nodes().len()];
@@ -213,6 +235,7 @@ impl Reader<'_> {
                         // Plain triangle primitives of the mesh are copied per
                         // placement, as for a mesh placed once.
                         self.mesh_triangles(node, &mesh, &to_world)?;
+                        self.check_placed(i, o, &to_world)?;
                         let placements = &mut self.builder.scene.instanced[o].placements;
                         order.push((o, placements.len()));
                         placements.push(Placement {
@@ -275,8 +298,25 @@ impl Reader<'_> {
                     )
                     .map_err(|e| self.cx.err(&spath, LoadErrorKind::Surface(e)))?;
                 }
+                if let Some(v) = object
+                    .patches
+                    .iter()
+                    .find_map(|p| range::box_beyond(&p.patch.bounds()))
+                {
+                    return Err(self
+                        .cx
+                        .invalid(&spath, range::beyond_message("the surface", v)));
+                }
             }
         }
+        self.object_bounds.push(
+            object
+                .patches
+                .iter()
+                .fold(crate::geometry::Aabb::EMPTY, |b, p| {
+                    b.union(p.patch.bounds())
+                }),
+        );
         self.builder.scene.instanced.push(object);
         Ok(self.builder.scene.instanced.len() - 1)
     }
@@ -387,6 +427,18 @@ impl Reader<'_> {
                 self.cx
                     .invalid(format!("nodes[{i}].matrix"), "expected 16 numbers")
             })?;
+            // glTF requires a TRS matrix: its last row is 0 0 0 1. Any other
+            // row is projective, and would turn weights to zero or below.
+            if [a[3], a[7], a[11], a[15]] != [0.0, 0.0, 0.0, 1.0] {
+                return Err(self.cx.invalid(
+                    format!("nodes[{i}].matrix"),
+                    format!(
+                        "not an affine transform: its last row (elements 3, 7, 11, 15) is \
+                         [{}, {}, {}, {}], glTF requires [0, 0, 0, 1]",
+                        a[3], a[7], a[11], a[15]
+                    ),
+                ));
+            }
             return Ok(DMat4::from_cols_array(&a));
         }
         let vec3 = |key: &str, default: DVec3| -> Result<DVec3, LoadError> {
@@ -424,11 +476,18 @@ impl Reader<'_> {
     fn visit(&mut self, node: &gltf::Node, world: &DMat4, mesh: bool) -> Result<(), LoadError> {
         let i = node.index();
         if let Some(cam) = node.camera() {
-            if self.builder.scene.camera.is_none() {
-                if let gltf::camera::Projection::Perspective(_) = cam.projection() {
-                    self.builder.scene.camera = Some(self.camera(i, cam.index(), world)?);
-                }
+            let mut c = self.camera(i, cam.index(), world)?;
+            c.name = node
+                .name()
+                .filter(|s| !s.is_empty())
+                .or(cam.name())
+                .unwrap_or("")
+                .to_string();
+            let scene = &mut self.builder.scene;
+            if scene.camera.is_none() {
+                scene.camera = Some(c.clone());
             }
+            scene.cameras.push(c);
         }
         if let Some(light) = node.light() {
             let l = self.light(i, light.index(), light.kind(), world)?;
@@ -446,7 +505,9 @@ impl Reader<'_> {
                 match surfaces {
                     Some(list) => {
                         for (s, spath) in list {
+                            let first = self.builder.scene.patches.len();
                             self.add_surfaces(s, &spath, world, material, &name)?;
+                            self.check_surfaces(i, first, &spath)?;
                         }
                     }
                     None => self.add_mesh(&prim, &path, world, material, &name)?,
@@ -574,10 +635,21 @@ impl Reader<'_> {
         if triangles.is_empty() {
             return Ok(());
         }
-        let positions = positions
+        let positions: Vec<DVec3> = positions
             .iter()
             .map(|&p| world.transform_point3(p))
             .collect();
+        // Every vertex, used by a triangle or not: the scene's bounds hold
+        // them all.
+        if let Some(k) = positions.iter().position(|&p| !range::point_in_range(p)) {
+            let p = positions[k];
+            let what = if p.is_finite() {
+                range::beyond_message(&format!("vertex {k}"), p.abs().max_element())
+            } else {
+                format!("vertex {k} is not finite in world space ({p})")
+            };
+            return Err(self.cx.invalid(format!("{path}.attributes.POSITION"), what));
+        }
         // Normals by the inverse transpose; a singular transform has none.
         let nm = lin.inverse().transpose();
         let normals = normals
@@ -593,21 +665,50 @@ impl Reader<'_> {
         Ok(())
     }
 
+    /// Camera `cam` as node `node` (world transform `world`) places it.
     fn camera(&self, node: usize, cam: usize, world: &DMat4) -> Result<Camera, LoadError> {
-        let p = &self.raw["cameras"][cam]["perspective"];
-        let path = format!("cameras[{cam}].perspective");
-        let yfov = p["yfov"].as_f64().unwrap_or(f64::NAN);
-        if !(yfov > 0.0 && yfov < std::f64::consts::PI) {
-            return Err(self
-                .cx
-                .invalid(format!("{path}.yfov"), "must be in (0, π) radians"));
-        }
-        let aspect = p["aspectRatio"].as_f64();
-        if aspect.is_some_and(|a| !(a > 0.0 && a.is_finite())) {
-            return Err(self
-                .cx
-                .invalid(format!("{path}.aspectRatio"), "must be > 0"));
-        }
+        let c = &self.raw["cameras"][cam];
+        let (projection, aspect) = if c["type"].as_str() == Some("orthographic") {
+            let o = &c["orthographic"];
+            let path = format!("cameras[{cam}].orthographic");
+            let mag = |key: &str| -> Result<f64, LoadError> {
+                o[key]
+                    .as_f64()
+                    .filter(|m| *m > 0.0 && m.is_finite())
+                    .ok_or_else(|| {
+                        self.cx.invalid(
+                            format!("{path}.{key}"),
+                            "must be a number > 0 (half the view's width or height)",
+                        )
+                    })
+            };
+            let (xmag, ymag) = (mag("xmag")?, mag("ymag")?);
+            if !(ymag <= range::MAX_COORDINATE && xmag <= range::MAX_COORDINATE) {
+                return Err(self
+                    .cx
+                    .invalid(path, range::beyond_message("the view", xmag.max(ymag))));
+            }
+            (
+                Projection::Orthographic { half_height: ymag },
+                Some(xmag / ymag).filter(|a| a.is_finite() && *a > 0.0),
+            )
+        } else {
+            let p = &c["perspective"];
+            let path = format!("cameras[{cam}].perspective");
+            let yfov = p["yfov"].as_f64().unwrap_or(f64::NAN);
+            if !(yfov > 0.0 && yfov < std::f64::consts::PI) {
+                return Err(self
+                    .cx
+                    .invalid(format!("{path}.yfov"), "must be in (0, π) radians"));
+            }
+            let aspect = p["aspectRatio"].as_f64();
+            if aspect.is_some_and(|a| !(a > 0.0 && a.is_finite())) {
+                return Err(self
+                    .cx
+                    .invalid(format!("{path}.aspectRatio"), "must be > 0"));
+            }
+            (Projection::Perspective { yfov }, aspect)
+        };
         let position = world.transform_point3(DVec3::ZERO);
         let forward = world.transform_vector3(-DVec3::Z).normalize_or_zero();
         let up = world.transform_vector3(DVec3::Y);
@@ -618,13 +719,53 @@ impl Reader<'_> {
                 "the camera's transform is degenerate",
             ));
         }
+        if !range::point_in_range(position) {
+            return Err(self.cx.invalid(
+                format!("nodes[{node}]"),
+                range::beyond_message("the camera's position", position.abs().max_element()),
+            ));
+        }
         Ok(Camera {
             position,
             forward,
             up,
-            yfov,
+            projection,
             aspect,
+            name: String::new(),
         })
+    }
+
+    /// The surfaces node `node` just added (its patches from `first` on,
+    /// from the entry at `path`) must lie within the traced range.
+    fn check_surfaces(&self, node: usize, first: usize, path: &str) -> Result<(), LoadError> {
+        match self.builder.scene.patches[first..]
+            .iter()
+            .find_map(|p| range::box_beyond(&p.patch.bounds()))
+        {
+            Some(v) => Err(self.cx.invalid(
+                path,
+                range::beyond_message(&format!("placed by nodes[{node}], the surface"), v),
+            )),
+            None => Ok(()),
+        }
+    }
+
+    /// Instanced object `o` placed by node `node` at `to_world` must lie
+    /// within the traced range.
+    fn check_placed(&self, node: usize, o: usize, to_world: &DMat4) -> Result<(), LoadError> {
+        let object = &self.builder.scene.instanced[o];
+        let placed = match affine(to_world) {
+            Some(a) => self.object_bounds[o].transformed(&a),
+            // Refused by the caller, with its own message.
+            None => return Ok(()),
+        };
+        match range::box_beyond(&placed) {
+            Some(v) => Err(self.cx.invalid(
+                format!("nodes[{node}]"),
+                range::beyond_message(&format!("mesh {:?} placed here", object.name), v),
+            )),
+            None => Ok(()),
+        }
     }
 
     fn light(
@@ -642,6 +783,12 @@ impl Reader<'_> {
             return Err(self.cx.invalid(
                 format!("nodes[{node}]"),
                 "the light's transform is degenerate",
+            ));
+        }
+        if !range::point_in_range(position) {
+            return Err(self.cx.invalid(
+                format!("nodes[{node}]"),
+                range::beyond_message("the light's position", position.abs().max_element()),
             ));
         }
         let (position, direction) = (position.to_array(), direction.to_array());

@@ -31,6 +31,7 @@ mod gltf_read;
 mod gltf_write;
 mod json_fmt;
 mod paths;
+mod range;
 pub mod topology;
 mod types;
 
@@ -42,9 +43,10 @@ pub use gltf_write::{gltf_to_bytes, write_gltf};
 /// Where and how a punctual light shines: one type for the data written and
 /// the scene read ([`Light::kind`]).
 pub use patchtrace_model::LightKind;
+pub use range::MAX_COORDINATE;
 pub use types::{
-    Camera, InstancedObject, Light, Material, Placement, Scene, ScenePatch, SurfaceInfo,
-    SurfaceKind, TriangleMesh,
+    Camera, InstancedObject, Light, Material, Placement, Projection, Scene, ScenePatch,
+    SurfaceInfo, SurfaceKind, TriangleMesh,
 };
 
 use std::path::Path;
@@ -56,6 +58,13 @@ pub struct LoadOptions {
     /// folder (`../x.bpt`). Off by default, so that opening a scene file can
     /// not make the renderer read arbitrary files. URLs are never fetched.
     pub allow_external_files: bool,
+    /// glTF: the index of the scene (in `scenes`) to load instead of the
+    /// default one. Patch files have one scene and ignore this.
+    pub scene: Option<usize>,
+    /// Patch files: their points are z-up (like Newell's teapot) and are
+    /// turned y-up ([`Z_UP_TO_Y_UP`]) as they load. glTF is y-up by
+    /// definition and ignores this.
+    pub z_up: bool,
 }
 
 /// Load a glTF scene (JSON or GLB, told apart by content) from bytes already
@@ -79,6 +88,17 @@ pub fn load_gltf_bytes(bytes: &[u8], path: &Path, opts: &LoadOptions) -> Result<
 /// A [`LoadError`] naming the file, the location in it (line or JSON path) and
 /// what is wrong; [`LoadErrorKind::UnknownExtension`] for other extensions.
 pub fn load_scene(path: &Path, opts: &LoadOptions) -> Result<Scene, LoadError> {
+    if path.as_os_str() == "-" {
+        return Err(LoadError::new(
+            path,
+            Location::File,
+            LoadErrorKind::Invalid(
+                "cannot read a scene from standard input (its relative files resolve against \
+                 its folder): name a .bpt, .gltf or .glb file"
+                    .into(),
+            ),
+        ));
+    }
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
@@ -88,20 +108,36 @@ pub fn load_scene(path: &Path, opts: &LoadOptions) -> Result<Scene, LoadError> {
         "bpt" => {
             let surfaces = read_bpt(path)?;
             let name = path.file_stem().and_then(|s| s.to_str()).unwrap_or("");
+            let transform = if opts.z_up {
+                glam::DMat4::from_cols_array(&Z_UP_TO_Y_UP)
+            } else {
+                glam::DMat4::IDENTITY
+            };
             let mut b = build::SceneBuilder::new(vec![Material::default()]);
             // By value: each surface's points are freed once its patches are
             // built, so the data is not held twice.
             for (k, s) in surfaces.into_iter().enumerate() {
-                b.add_surface(&s, &glam::DMat4::IDENTITY, 0, name)
-                    .map_err(|e| {
-                        // The parser validated every surface and the identity
-                        // cannot overflow; kept so that nothing can panic.
-                        LoadError::new(
-                            path,
-                            Location::File,
-                            LoadErrorKind::Invalid(format!("surface {k}: {e}")),
-                        )
-                    })?;
+                let first = b.scene.patches.len();
+                b.add_surface(&s, &transform, 0, name).map_err(|e| {
+                    // The parser validated every surface and the identity (or
+                    // a rotation) cannot overflow; kept so that nothing can
+                    // panic.
+                    LoadError::new(
+                        path,
+                        Location::File,
+                        LoadErrorKind::Invalid(format!("surface {k}: {e}")),
+                    )
+                })?;
+                if let Some(v) = b.scene.patches[first..]
+                    .iter()
+                    .find_map(|p| range::box_beyond(&p.patch.bounds()))
+                {
+                    return Err(LoadError::new(
+                        path,
+                        Location::File,
+                        LoadErrorKind::Invalid(range::beyond_message(&format!("surface {k}"), v)),
+                    ));
+                }
             }
             Ok(b.scene)
         }

@@ -109,23 +109,46 @@ impl Default for Material {
     }
 }
 
-/// A pinhole perspective camera.
+/// How a camera projects the scene onto its image.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Projection {
+    /// A pinhole: rays leave the eye, spread over the vertical field of view
+    /// `yfov` (radians, in (0, π)).
+    Perspective {
+        /// Vertical field of view, radians.
+        yfov: f64,
+    },
+    /// Parallel rays along the viewing direction, leaving the camera's plane
+    /// (the plane through its position, orthogonal to `forward`) from a
+    /// rectangle `2 · half_height` high (glTF `ymag` is `half_height`).
+    Orthographic {
+        /// Half the height of the viewed rectangle, in scene units (> 0).
+        half_height: f64,
+    },
+}
+
+/// A camera: a perspective pinhole or an orthographic view.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Camera {
-    /// Eye position.
+    /// Eye position (the centre of the image plane for an orthographic
+    /// camera).
     pub position: DVec3,
     /// Unit viewing direction.
     pub forward: DVec3,
     /// Unit up direction, orthogonal to `forward`.
     pub up: DVec3,
-    /// Vertical field of view, radians.
-    pub yfov: f64,
+    /// Perspective or orthographic, with its vertical extent.
+    pub projection: Projection,
     /// Width / height, when the file fixes it; otherwise the image's.
     pub aspect: Option<f64>,
+    /// The camera's name: its glTF node's, else the glTF camera's (may be
+    /// empty).
+    pub name: String,
 }
 
 impl Camera {
-    /// A camera at `eye` looking at `target`.
+    /// A perspective camera at `eye` looking at `target`, with vertical field
+    /// of view `yfov` (radians).
     ///
     /// `up` need not be orthogonal to the view direction; it must not be
     /// parallel to it (then another up is chosen: [`ViewFrame::new`]). `eye`
@@ -136,8 +159,9 @@ impl Camera {
             position: eye,
             forward: frame.forward,
             up: frame.up,
-            yfov,
+            projection: Projection::Perspective { yfov },
             aspect: None,
+            name: String::new(),
         }
     }
 
@@ -150,13 +174,44 @@ impl Camera {
         Self::look_at(eye, c, DVec3::Y, yfov)
     }
 
+    /// The vertical field of view of a perspective camera (radians); `None`
+    /// for an orthographic one.
+    pub fn yfov(&self) -> Option<f64> {
+        match self.projection {
+            Projection::Perspective { yfov } => Some(yfov),
+            Projection::Orthographic { .. } => None,
+        }
+    }
+
     /// Unit direction of the ray through image-plane point `(x, y)` in
-    /// normalised device coordinates, `x, y ∈ [−1, 1]`, y up.
+    /// normalised device coordinates, `x, y ∈ [−1, 1]`, y up, for an image
+    /// of width / height `aspect`: `forward` for every point of an
+    /// orthographic camera.
     #[inline]
     pub fn direction(&self, x: f64, y: f64, aspect: f64) -> DVec3 {
-        let h = (0.5 * self.yfov).tan();
-        let right = self.forward.cross(self.up);
-        (self.forward + (x * h * aspect) * right + (y * h) * self.up).normalize()
+        match self.projection {
+            Projection::Perspective { yfov } => {
+                let h = (0.5 * yfov).tan();
+                let right = self.forward.cross(self.up);
+                (self.forward + (x * h * aspect) * right + (y * h) * self.up).normalize()
+            }
+            Projection::Orthographic { .. } => self.forward,
+        }
+    }
+
+    /// Where the ray through image-plane point `(x, y)` (as for
+    /// [`Camera::direction`]) starts: the eye for a perspective camera, the
+    /// point `(x · half_height · aspect, y · half_height)` of the camera's
+    /// plane for an orthographic one.
+    #[inline]
+    pub fn origin(&self, x: f64, y: f64, aspect: f64) -> DVec3 {
+        match self.projection {
+            Projection::Perspective { .. } => self.position,
+            Projection::Orthographic { half_height } => {
+                let right = self.forward.cross(self.up);
+                self.position + (x * half_height * aspect) * right + (y * half_height) * self.up
+            }
+        }
     }
 }
 
@@ -217,8 +272,12 @@ pub struct Scene {
     /// Materials; index 0 always exists (the default material when the file
     /// defines none).
     pub materials: Vec<Material>,
-    /// The file's first perspective camera, if any.
+    /// The camera renderers use unless told otherwise: the file's first
+    /// camera (perspective or orthographic) in traversal order, if any.
     pub camera: Option<Camera>,
+    /// Every camera of the file, in traversal order (one per node with a
+    /// camera; the first is [`Scene::camera`]).
+    pub cameras: Vec<Camera>,
     /// Punctual lights.
     pub lights: Vec<Light>,
 }
@@ -318,6 +377,7 @@ impl Scene {
             meshes: self.meshes.clone(),
             materials: self.materials.clone(),
             camera: self.camera.clone(),
+            cameras: self.cameras.clone(),
             lights: self.lights.clone(),
         };
         for o in &self.instanced {
