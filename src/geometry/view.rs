@@ -13,8 +13,13 @@ pub struct CameraView {
     pub forward: DVec3,
     /// Unit up direction, orthogonal to `forward`.
     pub up: DVec3,
-    /// `tan(yfov / 2)`.
+    /// `tan(yfov / 2)` of a perspective camera (unused by an orthographic
+    /// one).
     pub tan_half_fov: f64,
+    /// `Some(half height)` of the viewed rectangle for an orthographic
+    /// camera (rays along `forward` from the plane through `eye`), `None`
+    /// for a perspective one.
+    pub ortho_half_height: Option<f64>,
     /// Image width in pixels.
     pub width: u32,
     /// Image height in pixels.
@@ -34,7 +39,7 @@ impl CameraView {
     /// use patchtrace::geometry::{Aabb, CameraView};
     /// let view = CameraView {
     ///     eye: DVec3::ZERO, forward: -DVec3::Z, up: DVec3::Y, tan_half_fov: 1.0,
-    ///     width: 100, height: 100, samples_per_pixel: 4,
+    ///     ortho_half_height: None, width: 100, height: 100, samples_per_pixel: 4,
     /// };
     /// // A unit square 10 away, centred: a twentieth of the image side,
     /// // 5 × 5 pixels of 4 samples.
@@ -54,6 +59,9 @@ impl CameraView {
             f64::INFINITY,
             f64::NEG_INFINITY,
         );
+        // Orthographic rays leave the camera's plane forwards: a box wholly
+        // behind it meets none.
+        let mut behind = true;
         for k in 0..8 {
             let c = DVec3::new(
                 if k & 1 == 0 { b.min.x } else { b.max.x },
@@ -61,16 +69,27 @@ impl CameraView {
                 if k & 4 == 0 { b.min.z } else { b.max.z },
             ) - self.eye;
             let z = c.dot(self.forward);
-            if !(z > 0.0) {
-                return all;
-            }
             // Normalised device coordinates in [−1, 1] across the image.
-            let x = c.dot(right) / (z * self.tan_half_fov * aspect);
-            let y = c.dot(self.up) / (z * self.tan_half_fov);
+            let (x, y) = match self.ortho_half_height {
+                Some(h) => {
+                    behind &= !(z > 0.0);
+                    (c.dot(right) / (h * aspect), c.dot(self.up) / h)
+                }
+                None => {
+                    if !(z > 0.0) {
+                        return all;
+                    }
+                    let s = z * self.tan_half_fov;
+                    (c.dot(right) / (s * aspect), c.dot(self.up) / s)
+                }
+            };
             x0 = x0.min(x);
             x1 = x1.max(x);
             y0 = y0.min(y);
             y1 = y1.max(y);
+        }
+        if behind && self.ortho_half_height.is_some() {
+            return 0.0;
         }
         let w = (x1.min(1.0) - x0.max(-1.0)).max(0.0);
         let h = (y1.min(1.0) - y0.max(-1.0)).max(0.0);
@@ -89,6 +108,7 @@ mod tests {
             forward: DVec3::X,
             up: DVec3::Z,
             tan_half_fov: 0.5,
+            ortho_half_height: None,
             width: 200,
             height: 100,
             samples_per_pixel: 2,
@@ -125,5 +145,32 @@ mod tests {
         assert_eq!(at([-1.0, -1.0, -1.0], [1.0, 1.0, 1.0]), all);
         // Nothing: no rays.
         assert_eq!(v.expected_rays(&Aabb::EMPTY), 0.0);
+    }
+
+    /// An orthographic view 4 high (8 wide at 200 × 100): a unit square
+    /// covers 1/8 of the width and 1/4 of the height, wherever it is ahead;
+    /// behind the camera's plane it meets no ray.
+    #[test]
+    fn orthographic_expected_rays_ignore_distance() {
+        let v = CameraView {
+            ortho_half_height: Some(2.0),
+            ..view()
+        };
+        let at = |lo: [f64; 3], hi: [f64; 3]| {
+            let e = v.eye;
+            v.expected_rays(&Aabb::from_points([
+                e + DVec3::from_array(lo),
+                e + DVec3::from_array(hi),
+            ]))
+        };
+        let pixels = (200.0 / 8.0) * (100.0 / 4.0) * 2.0;
+        for x in [1.0, 10.0, 1e6] {
+            let r = at([x, -0.5, -0.5], [x, 0.5, 0.5]);
+            assert!((r - pixels).abs() < 1e-9, "{x}: {r}");
+        }
+        // Straddling the plane: still met; wholly behind: not.
+        let r = at([-1.0, -0.5, -0.5], [1.0, 0.5, 0.5]);
+        assert!((r - pixels).abs() < 1e-9, "{r}");
+        assert_eq!(at([-3.0, -0.5, -0.5], [-1.0, 0.5, 0.5]), 0.0);
     }
 }

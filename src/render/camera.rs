@@ -1,7 +1,7 @@
 //! The pinhole camera as the renderer uses it: image size and pixel → ray.
 
 use crate::geometry::{CameraView, Ray};
-use crate::scene::Camera;
+use crate::scene::{Camera, Projection};
 
 /// The image size used when neither width nor height is given and the camera
 /// fixes no aspect ratio (and the width when only the aspect is known).
@@ -48,8 +48,10 @@ pub fn image_size(width: Option<u32>, height: Option<u32>, aspect: Option<f64>) 
 /// A camera bound to an image size: turns film positions into primary rays.
 ///
 /// The projection uses the image's own aspect ratio (width / height) with the
-/// camera's vertical field of view, so pixels are square even when the image
-/// size does not match the camera's declared aspect ratio.
+/// camera's vertical field of view (or, orthographic, its vertical extent),
+/// so pixels are square even when the image size does not match the
+/// camera's declared aspect ratio: the image then shows more or less of the
+/// scene across than the camera declares, never a squashed view.
 #[derive(Clone, Debug)]
 pub struct RenderCamera {
     camera: Camera,
@@ -91,13 +93,15 @@ impl RenderCamera {
     /// The primary ray through film position `(x, y)`, in pixels from the
     /// image's top-left corner (pixel `(i, j)` covers `[i, i+1] × [j, j+1]`,
     /// its centre is `(i + ½, j + ½)`). The direction is unit length, so `t`
-    /// is the distance from the eye; the ray covers `(0, ∞)`.
+    /// is the distance from the eye (from the camera's plane, for an
+    /// orthographic camera, whose rays leave that plane); the ray covers
+    /// `(0, ∞)`.
     #[inline]
     pub fn ray(&self, x: f64, y: f64) -> Ray {
         let ndc_x = 2.0 * x / self.width as f64 - 1.0;
         let ndc_y = 1.0 - 2.0 * y / self.height as f64;
         Ray::new(
-            self.camera.position,
+            self.camera.origin(ndc_x, ndc_y, self.aspect),
             self.camera.direction(ndc_x, ndc_y, self.aspect),
         )
     }
@@ -109,7 +113,11 @@ impl RenderCamera {
             eye: self.camera.position,
             forward: self.camera.forward,
             up: self.camera.up,
-            tan_half_fov: (0.5 * self.camera.yfov).tan(),
+            tan_half_fov: self.camera.yfov().map_or(0.0, |f| (0.5 * f).tan()),
+            ortho_half_height: match self.camera.projection {
+                Projection::Orthographic { half_height } => Some(half_height),
+                Projection::Perspective { .. } => None,
+            },
             width: self.width,
             height: self.height,
             samples_per_pixel: spp,

@@ -1,6 +1,8 @@
 //! The rendered image: linear colour plus depth, normal and surface-id
 //! channels, row by row from the top.
 
+use super::tonemap::ToneMap;
+
 /// A rendered image with its auxiliary channels, all `width × height`, row
 /// major from the top-left pixel.
 #[derive(Clone, Debug, PartialEq)]
@@ -87,9 +89,16 @@ impl Film {
     /// The colour as 8-bit sRGB, 3 bytes per pixel (clamped to `[0, 1]`
     /// before encoding; NaN becomes 0).
     pub fn to_srgb8(&self) -> Vec<u8> {
+        self.to_srgb8_with(1.0, ToneMap::Clamp)
+    }
+
+    /// The colour as 8-bit sRGB after scaling by `scale` (an exposure,
+    /// [`super::exposure_scale`]) and tone mapping: per channel,
+    /// `encode_srgb8(tonemap(scale · v))`.
+    pub fn to_srgb8_with(&self, scale: f64, tonemap: ToneMap) -> Vec<u8> {
         self.rgb
             .iter()
-            .flat_map(|c| c.map(|v| encode_srgb8(v as f64)))
+            .flat_map(|c| c.map(|v| encode_srgb8(tonemap.apply(scale * v as f64))))
             .collect()
     }
 }

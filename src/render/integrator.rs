@@ -20,6 +20,7 @@
 //! normal `ng` (see [`crate::render::spawn`]). The solid/inside test of glass
 //! uses `ng`, which the scene's patches orient outwards.
 
+use super::environment::Environment;
 use super::light::{headlight, sample_light};
 use super::material::{fresnel_dielectric, reflect, refract, schlick, Bsdf};
 use super::spawn::{spawn_ray, spawn_ray_to};
@@ -28,25 +29,32 @@ use crate::accel::{Accelerator, Hit, SurfaceInteraction, TraceContext};
 use crate::geometry::Ray;
 use crate::scene::{Camera, Light, Material, Scene};
 use glam::DVec3;
+use std::sync::Arc;
 use std::time::Instant;
 
 /// Rays whose contribution to the pixel would be weighted below this are
 /// not traced.
 pub const MIN_WEIGHT: f64 = 1e-3;
 
-/// The colour of rays that leave the scene: a vertical gradient.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Background {
-    /// Radiance looking straight down (and below the horizon, blended).
-    pub nadir: DVec3,
-    /// Radiance looking straight up.
-    pub zenith: DVec3,
+/// What rays that leave the scene see: a vertical gradient (a constant
+/// colour when both ends agree) or an environment image.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Background {
+    /// A vertical gradient.
+    Gradient {
+        /// Radiance looking straight down (and below the horizon, blended).
+        nadir: DVec3,
+        /// Radiance looking straight up.
+        zenith: DVec3,
+    },
+    /// An equirectangular environment (see [`Environment`]).
+    Environment(Arc<Environment>),
 }
 
 impl Default for Background {
     /// A dark grey-blue sky.
     fn default() -> Self {
-        Background {
+        Background::Gradient {
             nadir: DVec3::new(0.035, 0.037, 0.045),
             zenith: DVec3::new(0.13, 0.16, 0.23),
         }
@@ -56,7 +64,7 @@ impl Default for Background {
 impl Background {
     /// A constant background.
     pub fn constant(c: DVec3) -> Self {
-        Background {
+        Background::Gradient {
             nadir: c,
             zenith: c,
         }
@@ -64,9 +72,14 @@ impl Background {
 
     /// The radiance seen along direction `d` (any length).
     pub fn eval(&self, d: DVec3) -> DVec3 {
-        let y = d.normalize_or_zero().y;
-        let t = (0.5 * (y + 1.0)).clamp(0.0, 1.0);
-        self.nadir.lerp(self.zenith, t * t)
+        match self {
+            Background::Gradient { nadir, zenith } => {
+                let y = d.normalize_or_zero().y;
+                let t = (0.5 * (y + 1.0)).clamp(0.0, 1.0);
+                nadir.lerp(*zenith, t * t)
+            }
+            Background::Environment(e) => e.eval(d),
+        }
     }
 }
 

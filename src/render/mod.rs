@@ -24,6 +24,7 @@
 //! [`TraceContext`]: crate::accel::TraceContext
 
 mod camera;
+mod environment;
 mod film;
 mod integrator;
 pub mod light;
@@ -33,14 +34,20 @@ mod progress;
 mod sampler;
 pub mod spawn;
 mod stats;
+mod tonemap;
 
 pub use camera::{image_size, RenderCamera, DEFAULT_SIZE};
+pub use environment::{Environment, EnvironmentError, MAX_ENVIRONMENT_TEXELS};
 pub use film::{encode_srgb8, linear_to_srgb, Film, PixelValue};
 pub use integrator::{Background, CameraSample, ThreadState, Whitted, MIN_WEIGHT};
-pub use output::{write_atomically, write_image, ImageFormat, OutputError};
+pub use output::{
+    encode_image, write_atomically, write_image, write_image_with, ImageFormat, ImageOptions,
+    OutputError,
+};
 pub use progress::{Progress, SHOW_AFTER};
 pub use sampler::{centre_sample, pixel_samples};
 pub use stats::{AccelTime, RayCounts, RayKind, RenderStats, TraceByKind};
+pub use tonemap::{exposure_scale, ToneMap};
 
 use crate::accel::{Accelerator, Hit};
 use crate::geometry::Ray;
@@ -171,7 +178,7 @@ pub fn render(
         accel,
         opts.max_depth,
         opts.ambient,
-        opts.background,
+        opts.background.clone(),
     );
 
     let start = Instant::now();

@@ -3,6 +3,7 @@
 //! holds a truncated image.
 
 use super::film::Film;
+use super::tonemap::{exposure_scale, ToneMap};
 use std::io::Cursor;
 use std::path::{Path, PathBuf};
 
@@ -63,35 +64,81 @@ pub enum OutputError {
     },
 }
 
-/// Write `film` to `path` in the format of its extension.
+/// How the film's linear colour becomes an image file's.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ImageOptions {
+    /// Exposure in stops: colours are scaled by `2^exposure` in both
+    /// formats (EXR values too).
+    pub exposure: f64,
+    /// PNG only: how values above 1 reach `[0, 1]` (EXR keeps them).
+    pub tonemap: ToneMap,
+}
+
+/// Write `film` to `path` in the format of its extension, as it is (no
+/// exposure, clamped PNG).
 ///
 /// # Errors
 /// [`OutputError`] for an unknown extension, an encoder failure or an I/O
 /// failure; the file at `path` is then left as it was.
 pub fn write_image(film: &Film, path: &Path) -> Result<(), OutputError> {
+    write_image_with(film, path, &ImageOptions::default())
+}
+
+/// Write `film` to `path` in the format of its extension, with `opts`'
+/// exposure and tone mapping.
+///
+/// # Errors
+/// As [`write_image`].
+pub fn write_image_with(film: &Film, path: &Path, opts: &ImageOptions) -> Result<(), OutputError> {
     let format = ImageFormat::from_path(path)?;
-    let encode = |message: String| OutputError::Encode {
+    let bytes = encode_image(film, format, opts).map_err(|message| OutputError::Encode {
         path: path.to_path_buf(),
         message,
-    };
-    let bytes = match format {
-        ImageFormat::Png => encode_png(film).map_err(encode)?,
-        ImageFormat::Exr => encode_exr(film).map_err(encode)?,
-    };
+    })?;
     write_atomically(path, &bytes)
 }
 
+/// The bytes of `film` as an image file of `format`, with `opts`' exposure
+/// and tone mapping (what [`write_image_with`] writes; for a stream, such
+/// as standard output).
+///
+/// # Errors
+/// The encoder's message.
+pub fn encode_image(
+    film: &Film,
+    format: ImageFormat,
+    opts: &ImageOptions,
+) -> Result<Vec<u8>, String> {
+    let scale = exposure_scale(opts.exposure);
+    match format {
+        ImageFormat::Png => encode_png_bytes(
+            film.width,
+            film.height,
+            &film.to_srgb8_with(scale, opts.tonemap),
+        ),
+        ImageFormat::Exr if scale == 1.0 => encode_exr(film),
+        ImageFormat::Exr => {
+            let mut f = film.clone();
+            for c in &mut f.rgb {
+                *c = c.map(|v| (scale * v as f64) as f32);
+            }
+            encode_exr(&f)
+        }
+    }
+}
+
 /// The film as PNG bytes (8-bit sRGB).
+#[cfg(test)]
 pub(crate) fn encode_png(film: &Film) -> Result<Vec<u8>, String> {
+    encode_png_bytes(film.width, film.height, &film.to_srgb8())
+}
+
+/// 8-bit RGB pixels as PNG bytes.
+fn encode_png_bytes(width: u32, height: u32, rgb: &[u8]) -> Result<Vec<u8>, String> {
     use image::ImageEncoder;
     let mut out = Vec::new();
     image::codecs::png::PngEncoder::new(&mut out)
-        .write_image(
-            &film.to_srgb8(),
-            film.width,
-            film.height,
-            image::ExtendedColorType::Rgb8,
-        )
+        .write_image(rgb, width, height, image::ExtendedColorType::Rgb8)
         .map_err(|e| e.to_string())?;
     Ok(out)
 }
