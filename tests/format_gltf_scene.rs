@@ -116,7 +116,7 @@ fn gltf_camera_and_lights_follow_their_nodes() {
     assert_eq!(c.position, DVec3::new(0.0, 1.0, 5.0));
     assert!((c.forward - -DVec3::X).length() < 1e-12, "{}", c.forward);
     assert!((c.up - DVec3::Y).length() < 1e-12);
-    assert_eq!((c.yfov, c.aspect), (0.5, None));
+    assert_eq!((c.yfov(), c.aspect), (Some(0.5), None));
     assert_eq!(s.lights.len(), 2);
     let LightKind::Spot {
         position,

@@ -92,7 +92,7 @@ fn check_round_trip(file: &Path, data: &SceneData) {
     let fwd = (DVec3::from_array(cd.target) - DVec3::from_array(cd.eye)).normalize();
     assert!((c.forward - fwd).length() < 1e-15);
     assert!(c.up.dot(c.forward).abs() < 1e-15 && c.up.y > 0.9);
-    assert_eq!((c.yfov, c.aspect), (0.6, Some(1.5)));
+    assert_eq!((c.yfov(), c.aspect), (Some(0.6), Some(1.5)));
     assert_eq!(s.lights.len(), 3);
     // The data's light kind, read back in world space with unit directions.
     assert_eq!(

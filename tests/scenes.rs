@@ -336,7 +336,7 @@ fn cli_convert_reproduces_the_checked_in_scenes() {
     for p in &s.patches {
         for q in p.patch.euclidean_points() {
             let d = (DVec3::new(q[0], q[1], q[2]) - c.position).normalize();
-            assert!(d.dot(c.forward) > (0.5 * c.yfov).cos() * 0.9);
+            assert!(d.dot(c.forward) > (0.5 * c.yfov().unwrap()).cos() * 0.9);
         }
     }
     let _ = std::fs::remove_dir_all(&dir);

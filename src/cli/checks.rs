@@ -60,13 +60,23 @@ pub fn image(width: u64, height: u64) -> Result<()> {
     Ok(())
 }
 
+/// Whether `path` is `-`: standard input or output, where a command
+/// supports it.
+pub fn is_stdio(path: &std::path::Path) -> bool {
+    path.as_os_str() == "-"
+}
+
 /// An output file the command will write at the end (`what` names the
 /// option): its folder must exist already, so a long run does not fail
-/// only when it is done.
+/// only when it is done. `-` is refused: commands that can write to
+/// standard output check for it before calling this.
 ///
 /// # Errors
-/// When the folder is missing or is not a folder.
+/// When the path is `-`, or the folder is missing or is not a folder.
 pub fn output(path: &std::path::Path, what: &str) -> Result<()> {
+    if is_stdio(path) {
+        bail!("-: cannot write {what} to standard output; name a file");
+    }
     let folder = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => std::path::Path::new("."),

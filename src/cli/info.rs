@@ -2,7 +2,7 @@
 
 use anyhow::Result;
 use patchtrace::accel::{ExactAccel, ExactOptions, GridBuild};
-use patchtrace::scene::{load_scene, LightKind, LoadOptions, Scene, SurfaceKind};
+use patchtrace::scene::{load_scene, LightKind, LoadOptions, Projection, Scene, SurfaceKind};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -26,6 +26,7 @@ pub struct InfoArgs {
 pub fn run(a: InfoArgs) -> Result<()> {
     let opts = LoadOptions {
         allow_external_files: a.allow_external_files,
+        ..LoadOptions::default()
     };
     let scene = load_scene(&a.scene, &opts)?;
     print!("{}", summary(&a.scene.display().to_string(), &scene));
@@ -184,21 +185,43 @@ fn summary(name: &str, s: &Scene) -> String {
             m.material
         );
     }
+    let camera_line = |c: &patchtrace::scene::Camera| {
+        let aspect = c.aspect.map_or("from the image".into(), g);
+        let projection = match c.projection {
+            Projection::Perspective { yfov } => {
+                format!(
+                    "perspective yfov {} rad ({}°)",
+                    g(yfov),
+                    g(yfov.to_degrees())
+                )
+            }
+            Projection::Orthographic { half_height } => {
+                format!("orthographic half height {}", g(half_height))
+            }
+        };
+        format!(
+            "position {} forward {} up {} {projection} aspect {aspect}",
+            v3(c.position),
+            v3(c.forward),
+            v3(c.up),
+        )
+    };
     match &s.camera {
         Some(c) => {
-            let aspect = c.aspect.map_or("from the image".into(), g);
-            let _ = writeln!(
-                o,
-                "camera: position {} forward {} up {} yfov {} rad ({}°) aspect {aspect}",
-                v3(c.position),
-                v3(c.forward),
-                v3(c.up),
-                g(c.yfov),
-                g(c.yfov.to_degrees())
-            );
+            let _ = writeln!(o, "camera: {}", camera_line(c));
         }
         None => {
             let _ = writeln!(o, "camera: none (renderers frame the scene)");
+        }
+    }
+    if s.cameras.len() > 1 {
+        let _ = writeln!(
+            o,
+            "cameras: {} (render --camera NAME|INDEX)",
+            s.cameras.len()
+        );
+        for (k, c) in s.cameras.iter().enumerate() {
+            let _ = writeln!(o, "  {k:>4}  {}  {}", quoted(&c.name), camera_line(c));
         }
     }
     let _ = writeln!(o, "lights: {}", s.lights.len());

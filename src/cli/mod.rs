@@ -6,5 +6,7 @@ pub mod checks;
 pub mod compare;
 pub mod convert;
 pub mod info;
+pub mod picture;
 pub mod render;
 pub mod trace_rays;
+pub mod view;

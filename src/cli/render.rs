@@ -5,9 +5,11 @@
 use anyhow::{bail, Context, Result};
 use patchtrace::accel::{Accelerator, ExactAccel, ExactOptions, Method};
 use patchtrace::render::{
-    image_size, render, write_atomically, ImageFormat, Progress, RenderOptions,
+    encode_image, image_size, render, write_atomically, write_image_with, ImageFormat, Progress,
+    RenderOptions,
 };
 use patchtrace::scene::{load_scene, LoadOptions};
+use std::io::{IsTerminal, Write};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -27,7 +29,8 @@ pub enum MethodArg {
 pub struct RenderArgs {
     /// Scene file (.bpt, .gltf or .glb).
     pub scene: PathBuf,
-    /// Output image: .png (8-bit sRGB) or .exr (float RGB, Z, N, surface_id).
+    /// Output image: .png (8-bit sRGB) or .exr (float RGB, Z, N, surface_id);
+    /// `-` writes PNG to standard output.
     #[arg(short, long)]
     pub output: PathBuf,
     /// Image width [default: 512, or from the height and the camera's aspect
@@ -67,14 +70,37 @@ pub struct RenderArgs {
     /// Let the scene reference files outside its folder or by absolute path.
     #[arg(long)]
     pub allow_external_files: bool,
+    /// glTF: render scene INDEX of the file's `scenes` [default: the
+    /// file's default scene].
+    #[arg(long = "scene", value_name = "INDEX")]
+    pub scene_index: Option<usize>,
+    /// Patch files (.bpt): the patches are z-up (like Newell's teapot):
+    /// turn them y-up.
+    #[arg(long)]
+    pub z_up: bool,
+    /// The camera.
+    #[command(flatten)]
+    pub view: super::view::ViewArgs,
+    /// Exposure, tone mapping, background.
+    #[command(flatten)]
+    pub picture: super::picture::PictureArgs,
 }
 
 /// Render the scene and write the image (and the statistics).
 pub fn run(a: RenderArgs) -> Result<()> {
     // Fail on a bad output name before spending time on the render.
-    ImageFormat::from_path(&a.output)?;
+    let to_stdout = super::checks::is_stdio(&a.output);
+    let format = if to_stdout {
+        if std::io::stdout().is_terminal() {
+            bail!("-o -: refusing to write a PNG image to a terminal; redirect standard output or name a file");
+        }
+        ImageFormat::Png
+    } else {
+        let format = ImageFormat::from_path(&a.output)?;
+        super::checks::output(&a.output, "the image")?;
+        format
+    };
     super::checks::tolerance(a.tolerance)?;
-    super::checks::output(&a.output, "the image")?;
     if let Some(s) = &a.stats {
         super::checks::output(s, "the statistics (--stats)")?;
     }
@@ -100,10 +126,25 @@ pub fn run(a: RenderArgs) -> Result<()> {
     if a.method == MethodArg::Embree && !patchtrace::accel::embree_available() {
         bail!("{}", patchtrace::accel::EMBREE_MISSING);
     }
+    let is_bpt = a
+        .scene
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("bpt"));
+    if a.z_up && !is_bpt {
+        bail!("--z-up is for patch files (.bpt); glTF is y-up by definition");
+    }
+    if a.scene_index.is_some() && is_bpt {
+        bail!("--scene is for glTF files; a patch file holds one scene");
+    }
+    a.view.check()?;
+    let image_options = a.picture.image_options()?;
+    let background = a.picture.background()?;
 
     let t_setup = Instant::now();
     let load = LoadOptions {
         allow_external_files: a.allow_external_files,
+        scene: a.scene_index,
+        z_up: a.z_up,
     };
     let mut scene = load_scene(&a.scene, &load)?;
     let load_seconds = t_setup.elapsed().as_secs_f64();
@@ -114,9 +155,12 @@ pub fn run(a: RenderArgs) -> Result<()> {
             .map(|o| o.patches.len())
             .sum::<usize>();
     let patches_placed = scene.patch_count();
-    let camera = scene.camera_or_framing();
+    let camera = a.view.camera(&scene)?;
     let (width, height) = image_size(a.width, a.height, camera.aspect);
     super::checks::image(width as u64, height as u64)?;
+    if let Some(warning) = aspect_warning(camera.aspect, width, height) {
+        eprintln!("warning: {warning}");
+    }
     let accel: Box<dyn Accelerator> = match a.method {
         // The accelerator takes the geometry: the renderer needs only the
         // materials, lights and camera from the scene.
@@ -143,6 +187,7 @@ pub fn run(a: RenderArgs) -> Result<()> {
         spp: a.spp,
         max_depth: a.depth,
         threads: a.threads,
+        background,
         ..RenderOptions::default()
     };
     let progress = Progress::new(height as u64, true);
@@ -151,7 +196,17 @@ pub fn run(a: RenderArgs) -> Result<()> {
     progress.finish();
     let out = out?;
 
-    patchtrace::render::write_image(&out.film, &a.output)?;
+    if to_stdout {
+        let bytes = encode_image(&out.film, format, &image_options)
+            .map_err(|e| anyhow::anyhow!("cannot encode the image: {e}"))?;
+        let mut stdout = std::io::stdout().lock();
+        stdout
+            .write_all(&bytes)
+            .and_then(|()| stdout.flush())
+            .context("writing the image to standard output")?;
+    } else {
+        write_image_with(&out.film, &a.output, &image_options)?;
+    }
     if let Some(path) = &a.stats {
         let mut stats = out.stats.to_json(setup);
         // What the scale benchmark reads: setup split into loading and the
@@ -177,6 +232,27 @@ pub fn run(a: RenderArgs) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// The warning for a camera whose declared aspect ratio the image size does
+/// not follow (both sizes given): the image keeps the camera's vertical
+/// field of view (or extent) and square pixels, so it shows more or less
+/// across than the camera declares. Sizes that are the declared ratio,
+/// rounded, get none.
+fn aspect_warning(aspect: Option<f64>, width: u32, height: u32) -> Option<String> {
+    let a = aspect.filter(|a| a.is_finite() && *a > 0.0)?;
+    if image_size(Some(width), None, Some(a)) == (width, height)
+        || image_size(None, Some(height), Some(a)) == (width, height)
+    {
+        return None;
+    }
+    let image = width as f64 / height as f64;
+    Some(format!(
+        "the camera's aspect ratio is {a} but the image is {width} × {height} ({image:.4}): \
+         rendered with the camera's vertical view and square pixels, so the image shows {} \
+         across than the camera frames",
+        if image < a { "less" } else { "more" }
+    ))
 }
 
 /// The process's peak resident set (`VmHWM` of `/proc/self/status`), where

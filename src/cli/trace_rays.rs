@@ -11,6 +11,7 @@ use patchtrace::scene::{load_scene, write_atomically, LoadOptions};
 use rayon::prelude::*;
 use serde_json::Value;
 use std::fmt::Write as _;
+use std::io::{Read, Write as _};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -37,10 +38,17 @@ impl From<MethodArg> for Method {
 pub struct TraceRaysArgs {
     /// Scene file (.bpt, .gltf or .glb).
     pub scene: PathBuf,
-    /// Rays, one JSON object per line: {"o": [x,y,z], "d": [x,y,z], "tmin": 0, "tmax": 1e300, "line": 7}.
+    /// Rays, one JSON object per line: {"o": [x,y,z], "d": [x,y,z], "tmin": 0,
+    /// "tmax": 1e300, "line": 7} (`-`: standard input). `d` is any finite
+    /// non-zero vector; `t` counts in units of its length; consecutive rays
+    /// with the same `line` are traced in order as one coherent scanline.
     #[arg(long)]
     pub rays: PathBuf,
-    /// Output hits, one JSON object per line, in ray order.
+    /// Output hits, one JSON object per line, in ray order (`-`: standard
+    /// output): {"hit":false}, or {"hit":true,"t":..,"surface":k,"u":..,
+    /// "v":..,"p":[x,y,z],"n":[x,y,z]} with `u`, `v` in the surface's own
+    /// domain and `n` the unit surface normal (∂P/∂u × ∂P/∂v, not turned
+    /// towards the ray); mesh hits have "surface":null and "mesh":k.
     #[arg(short, long)]
     pub output: PathBuf,
     /// Intersection method.
@@ -60,17 +68,30 @@ pub struct TraceRaysArgs {
 /// Trace the rays.
 pub fn run(a: TraceRaysArgs) -> anyhow::Result<()> {
     super::checks::tolerance(a.tolerance)?;
-    super::checks::output(&a.output, "the hits")?;
+    let to_stdout = super::checks::is_stdio(&a.output);
+    if !to_stdout {
+        super::checks::output(&a.output, "the hits")?;
+    }
     super::checks::threads(a.threads)?;
     let scene = load_scene(
         &a.scene,
         &LoadOptions {
             allow_external_files: a.allow_external_files,
+            ..LoadOptions::default()
         },
     )?;
-    let text = std::fs::read_to_string(&a.rays)
-        .with_context(|| format!("cannot read {}", a.rays.display()))?;
-    let (rays, groups) = parse_rays(&text, &a.rays)?;
+    let text = if super::checks::is_stdio(&a.rays) {
+        let mut text = String::new();
+        std::io::stdin()
+            .lock()
+            .read_to_string(&mut text)
+            .context("cannot read the rays from standard input")?;
+        text
+    } else {
+        std::fs::read_to_string(&a.rays)
+            .with_context(|| format!("cannot read {}", a.rays.display()))?
+    };
+    let (rays, scales, groups) = parse_rays(&text, &a.rays)?;
 
     let t0 = Instant::now();
     let accel = ExactAccel::new(
@@ -109,11 +130,19 @@ pub fn run(a: TraceRaysArgs) -> anyhow::Result<()> {
     for (hits, st) in &results {
         stats.add(st);
         for h in hits {
-            write_hit(&mut out, &accel, &rays[k], h.as_ref());
+            write_hit(&mut out, &accel, &rays[k], scales[k], h.as_ref());
             k += 1;
         }
     }
-    write_atomically(&a.output, out.as_bytes())?;
+    if to_stdout {
+        let mut stdout = std::io::stdout().lock();
+        stdout
+            .write_all(out.as_bytes())
+            .and_then(|()| stdout.flush())
+            .context("writing the hits to standard output")?;
+    } else {
+        write_atomically(&a.output, out.as_bytes())?;
+    }
 
     let hits = results
         .iter()
@@ -161,7 +190,9 @@ fn stats_json(s: &TraceStats) -> Value {
     })
 }
 
-fn write_hit(out: &mut String, accel: &ExactAccel, ray: &Ray, h: Option<&Hit>) {
+/// One hit's line; `scale` turns the traced ray's `t` back into units of
+/// the file's direction (see [`parse_rays`]).
+fn write_hit(out: &mut String, accel: &ExactAccel, ray: &Ray, scale: f64, h: Option<&Hit>) {
     let Some(h) = h else {
         out.push_str("{\"hit\":false}\n");
         return;
@@ -179,14 +210,25 @@ fn write_hit(out: &mut String, accel: &ExactAccel, ray: &Ray, h: Option<&Hit>) {
     let _ = writeln!(
         out,
         "{{\"hit\":true,\"t\":{:?},\"surface\":{surface}{mesh},\"u\":{:?},\"v\":{:?},\"p\":[{:?},{:?},{:?}],\"n\":[{:?},{:?},{:?}]}}",
-        h.t, si.uv.0, si.uv.1, p.x, p.y, p.z, si.ns.x, si.ns.y, si.ns.z
+        h.t * scale,
+        si.uv.0,
+        si.uv.1,
+        p.x,
+        p.y,
+        p.z,
+        si.ns.x,
+        si.ns.y,
+        si.ns.z
     );
 }
 
-/// Parse the rays file; returns the rays and the index ranges of scanlines
-/// (consecutive rays with the same `line`; rays without one stand alone).
-fn parse_rays(text: &str, path: &Path) -> anyhow::Result<(Vec<Ray>, Vec<Scanline>)> {
+/// Parse the rays file; returns the rays, the factor of each that turns
+/// its traced `t` into the file's (see [`direction_scale`]), and the index
+/// ranges of scanlines (consecutive rays with the same `line`; rays without
+/// one stand alone).
+fn parse_rays(text: &str, path: &Path) -> anyhow::Result<(Vec<Ray>, Vec<f64>, Vec<Scanline>)> {
     let mut rays = Vec::new();
+    let mut scales = Vec::new();
     let mut groups: Vec<Scanline> = Vec::new();
     let mut last_line: Option<i64> = None;
     for (i, raw) in text.lines().enumerate() {
@@ -229,14 +271,21 @@ fn parse_rays(text: &str, path: &Path) -> anyhow::Result<(Vec<Ray>, Vec<Scanline
         };
         let o = vec3("o")?;
         let d = vec3("d")?;
-        if d.length_squared() == 0.0 || !d.length_squared().is_finite() {
-            return Err(err("`d` must be a non-zero direction".into()));
-        }
+        let e =
+            direction_exponent(d).ok_or_else(|| err("`d` must be a non-zero direction".into()))?;
         let tmin = num("tmin", 0.0)?;
         let tmax = num("tmax", f64::INFINITY)?;
         if !(tmin < tmax) {
             return Err(err(format!(
                 "`tmin` ({tmin}) must be below `tmax` ({tmax})"
+            )));
+        }
+        // Traced along d·2^−e: the file's t is the traced one times 2^−e.
+        let (tmin, tmax) = (times_pow2(tmin, e), times_pow2(tmax, e));
+        if !(tmin < tmax) {
+            return Err(err(format!(
+                "`tmin` and `tmax` times |d| ({:e}) are not finite and distinct",
+                d.abs().max_element()
             )));
         }
         let line = match obj.get("line") {
@@ -247,14 +296,48 @@ fn parse_rays(text: &str, path: &Path) -> anyhow::Result<(Vec<Ray>, Vec<Scanline
             ),
         };
         let k = rays.len();
-        rays.push(Ray::with_range(o, d, tmin, tmax));
+        rays.push(Ray::with_range(
+            o,
+            DVec3::from(d.to_array().map(|c| times_pow2(c, -e))),
+            tmin,
+            tmax,
+        ));
+        scales.push(times_pow2(1.0, -e));
         match (line, last_line, groups.last_mut()) {
             (Some(l), Some(p), Some(g)) if l == p => g.1 = k + 1,
             _ => groups.push((k, k + 1)),
         }
         last_line = line;
     }
-    Ok((rays, groups))
+    Ok((rays, scales, groups))
+}
+
+/// The exponent `e` of the finite direction `d`'s largest component
+/// (`2^e <= max |d_k| < 2^(e+1)`), so that `d·2^−e` (exact) has a finite,
+/// normal squared length; `None` for a zero direction. A ray traced along
+/// `d·2^−e` reaches the file's point `o + t·d` at `t·2^e`, and its hit at
+/// `t'` is the file's `t'·2^−e`.
+fn direction_exponent(d: DVec3) -> Option<i32> {
+    let m = d.abs().max_element();
+    if !(m > 0.0 && m.is_finite()) {
+        return None;
+    }
+    // Subnormals are brought into the normal range first: their exponent
+    // bits undercount.
+    let (m, shift) = if m < f64::MIN_POSITIVE {
+        (times_pow2(m, 64), 64)
+    } else {
+        (m, 0)
+    };
+    Some(((m.to_bits() >> 52) & 0x7ff) as i32 - 1023 - shift)
+}
+
+/// `x · 2^k`, exact unless it overflows or underflows, for `|k|` up to
+/// 2 × 1023 (in two steps: one power of two that large is not a finite
+/// number).
+fn times_pow2(x: f64, k: i32) -> f64 {
+    let half = k / 2;
+    x * 2f64.powi(half) * 2f64.powi(k - half)
 }
 
 /// The index range `(first, end)` of a scanline's rays.

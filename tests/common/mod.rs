@@ -1,4 +1,5 @@
 pub mod brute;
+pub mod cli;
 pub mod formats;
 pub mod hard;
 pub mod hybrid;
