@@ -188,7 +188,7 @@ fn look_at_and_fov_equal_posed_cameras() {
 fn scene_index_picks_the_scene() {
     let dir = tmp_dir("cam-scene");
     let cam = json!({"type": "perspective", "perspective": {"yfov": 0.6, "znear": 0.01}});
-    let mut two = doc(&[cam.clone()], &[("front", 0, json!({}))]);
+    let mut two = doc(&[cam], &[("front", 0, json!({}))]);
     // Scene 1 (nodes 0 and 1): the plane moved 12 to the right, half out
     // of view; scene 0 (nodes 2 and 1): the plane where it is; both seen by
     // the same camera.
