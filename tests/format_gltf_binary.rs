@@ -19,13 +19,14 @@ use serde_json::{json, Value};
 // Round trips through the writer
 // ---------------------------------------------------------------------------
 
-/// An awkward f64: thirds, tiny, huge, subnormal, negative zero.
+/// An awkward f64: thirds, tiny, huge (within the ±1e100 a scene may
+/// span), subnormal, negative zero.
 fn awkward(rng: &mut Rng) -> f64 {
     match rng.below(8) {
         0 => -0.0,
         1 => 5e-324 * (1 + rng.below(9)) as f64,
         2 => rng.range(-1.0, 1.0) * 1e-300,
-        3 => rng.range(-1.0, 1.0) * 1e200,
+        3 => rng.range(-1.0, 1.0) * 1e99,
         4 => (rng.below(100) as f64) / 3.0,
         _ => rng.range(-10.0, 10.0),
     }

@@ -112,7 +112,20 @@ fn gltf_camera_and_lights_follow_their_nodes() {
     ]);
     let d = tmp_dir("camera");
     let s = load(&write_json(&d, "c.gltf", &doc)).unwrap();
-    let c = s.camera.expect("the perspective camera");
+    // Both cameras, in traversal order; the first (orthographic) is the
+    // default.
+    assert_eq!(s.cameras.len(), 2);
+    let o = s.camera.as_ref().expect("the orthographic camera");
+    assert_eq!(o, &s.cameras[0]);
+    assert_eq!(
+        o.projection,
+        patchtrace::scene::Projection::Orthographic { half_height: 1.0 }
+    );
+    assert_eq!(
+        (o.position, o.forward, o.aspect),
+        (DVec3::ZERO, -DVec3::Z, Some(1.0))
+    );
+    let c = s.cameras[1].clone();
     assert_eq!(c.position, DVec3::new(0.0, 1.0, 5.0));
     assert!((c.forward - -DVec3::X).length() < 1e-12, "{}", c.forward);
     assert!((c.up - DVec3::Y).length() < 1e-12);

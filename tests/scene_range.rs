@@ -74,7 +74,19 @@ fn triangle_meshes_beyond_the_range_or_not_finite_are_refused() {
         e.contains("meshes[0].primitives[0].attributes.POSITION: vertex 1 reaches 1e200"),
         "{e}"
     );
-    // A NaN in the f32 positions: its vertex is named.
+    // Two nested scales of 1e200 overflow: the vertex at the origin becomes
+    // 0 · ∞ = NaN in world space, and is named.
+    let mut d = doc_with_primitives(&[Value::Null]);
+    d["nodes"] = json!([
+        {"scale": [1e200, 1e200, 1e200], "children": [1]},
+        {"mesh": 0, "scale": [1e200, 1e200, 1e200]}
+    ]);
+    let e = error("range-overflow", &d);
+    assert!(
+        e.contains("meshes[0].primitives[0].attributes.POSITION: vertex 0 is not finite"),
+        "{e}"
+    );
+    // A NaN in the file's f32 positions is refused by its accessor.
     let mut bytes = Vec::new();
     for p in [[0.0f32, 0.0, 0.0], [1.0, f32::NAN, 0.0], [0.0, 1.0, 0.0]] {
         for c in p {
@@ -97,10 +109,7 @@ fn triangle_meshes_beyond_the_range_or_not_finite_are_refused() {
                        "min": [0, 0, 0], "max": [1, 1, 0]}],
     });
     let e = error("range-nan", &d);
-    assert!(
-        e.contains("meshes[0].primitives[0].attributes.POSITION: vertex 1 is not finite"),
-        "{e}"
-    );
+    assert!(e.contains("accessors[0]: element 1 is not finite"), "{e}");
 }
 
 #[test]
@@ -111,7 +120,7 @@ fn an_instanced_placement_beyond_the_range_is_refused() {
     d["scenes"] = json!([{"nodes": [0, 1]}]);
     let e = error("range-instanced", &d);
     assert!(
-        e.contains("nodes[1]: mesh") && e.contains("placed here reaches 5e200"),
+        e.contains("nodes[1]: mesh") && e.contains("placed here reaches 5.0"),
         "{e}"
     );
 }
