@@ -25,24 +25,32 @@
 
 mod camera;
 mod film;
+mod image_info;
+mod input;
 mod integrator;
 pub mod light;
 pub mod material;
+mod merge;
 mod output;
 mod progress;
 mod sampler;
 pub mod spawn;
 mod stats;
+mod window;
 
 pub use camera::{image_size, RenderCamera, DEFAULT_SIZE};
 pub use film::{encode_srgb8, linear_to_srgb, Film, PixelValue};
+pub use image_info::{ImageInfo, INFO_KEY};
+pub use input::{read_image_file, ImageFile, Pixels, ReadImageError};
 pub use integrator::{Background, CameraSample, ThreadState, Whitted, MIN_WEIGHT};
-pub use output::{write_atomically, write_image, ImageFormat, OutputError};
+pub use merge::{merge_tiles, write_merged, MergeError, Merged};
+pub use output::{write_atomically, write_image, write_image_with_info, ImageFormat, OutputError};
 pub use progress::{Progress, SHOW_AFTER};
 pub use sampler::{centre_sample, pixel_samples};
 pub use stats::{AccelTime, RayCounts, RayKind, RenderStats, TraceByKind};
+pub use window::{PixelWindow, WindowError};
 
-use crate::accel::{Accelerator, Hit};
+use crate::accel::{Accelerator, Hit, FAN_RAYS};
 use crate::geometry::Ray;
 use crate::scene::{Camera, Scene};
 use rayon::prelude::*;
@@ -68,6 +76,10 @@ pub struct RenderOptions {
     pub ambient: f64,
     /// What rays that leave the scene see.
     pub background: Background,
+    /// The pixels to render (a crop window or tile), `None` for the whole
+    /// image. Each pixel comes out bit-identical to the same pixel of the
+    /// whole image.
+    pub window: Option<PixelWindow>,
 }
 
 impl Default for RenderOptions {
@@ -83,6 +95,7 @@ impl Default for RenderOptions {
             jitter: true,
             ambient: 0.03,
             background: Background::default(),
+            window: None,
         }
     }
 }
@@ -106,8 +119,11 @@ pub enum RenderError {
 /// A finished render.
 #[derive(Clone, Debug)]
 pub struct RenderOutput {
-    /// The image and its channels.
+    /// The image and its channels: the window's pixels.
     pub film: Film,
+    /// Where the film lies in the whole image (the whole image without a
+    /// window).
+    pub window: PixelWindow,
     /// Counters and timings.
     pub stats: RenderStats,
 }
@@ -127,10 +143,19 @@ struct Row {
 /// The image depends only on the scene, the camera and the options other than
 /// `threads`: it is bit-identical for every thread count.
 ///
+/// With [`RenderOptions::window`] only the window's rows are rendered, and
+/// its pixels are bit-identical to the same pixels of the whole image (so
+/// tiles rendered apart merge into the whole image). Rows are independent,
+/// but along a row each pixel depends on those left of it (Newton's seeds,
+/// fans of camera rays, coherent secondary rays), so a window's rows are
+/// traced from the image's left edge (and on to the end of the fan holding
+/// the window's last pixel): tiles of whole rows cost nothing extra. The
+/// backend plans for the whole image's view either way.
+///
 /// # Errors
-/// [`RenderError::Options`] for a zero size, sample count or depth, or a
-/// non-finite ambient term; [`RenderError::Threads`] when the worker pool
-/// cannot be started.
+/// [`RenderError::Options`] for a zero size, sample count or depth, a
+/// non-finite ambient term, or a window outside the image;
+/// [`RenderError::Threads`] when the worker pool cannot be started.
 pub fn render(
     scene: &Scene,
     accel: &dyn Accelerator,
@@ -154,6 +179,15 @@ pub fn render(
             "the ambient term must be finite".into(),
         ));
     }
+    let window = opts
+        .window
+        .unwrap_or(PixelWindow::full(opts.width, opts.height));
+    if !window.fits(opts.width, opts.height) {
+        return Err(RenderError::Options(format!(
+            "window {window:?} is empty or not within the {}x{} image",
+            opts.width, opts.height
+        )));
+    }
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(n) = opts.threads {
         builder = builder.num_threads(n);
@@ -176,12 +210,12 @@ pub fn render(
 
     let start = Instant::now();
     let rows: Vec<Row> = pool.install(|| {
-        (0..opts.height)
+        (window.y0..window.y1())
             .into_par_iter()
             .map_init(
                 || ThreadState::new(opts.max_depth),
                 |st, y| {
-                    let row = render_row(&whitted, accel, &cam, opts, y, st);
+                    let row = render_row(&whitted, accel, &cam, opts, y, window, st);
                     if let Some(f) = on_row {
                         f();
                     }
@@ -216,30 +250,47 @@ pub fn render(
     }
     stats.trace = total;
     let film = Film::from_pixels(
-        opts.width,
-        opts.height,
+        window.width,
+        window.height,
         rows.into_iter().flat_map(|r| r.pixels),
     );
-    Ok(RenderOutput { film, stats })
+    Ok(RenderOutput {
+        film,
+        window,
+        stats,
+    })
 }
 
-/// Render image row `y`; the row's counters are taken out of `st` (its
-/// scratch buffers stay for the next row).
+/// The pixels of a row traced for a window ending at column `x1`: up to the
+/// end of the run of [`FAN_RAYS`] rays holding its last sample (or of the
+/// row), so that every run a backend splits the scanline into (fans of
+/// [`FAN_RAYS`], Embree's packets of 16) is the same as in the whole row.
+fn traced_pixels(x1: u32, width: u32, spp: u32) -> u32 {
+    let rays = x1 as u64 * spp as u64;
+    let end = rays.div_ceil(FAN_RAYS as u64) * FAN_RAYS as u64;
+    end.div_ceil(spp as u64).min(width as u64) as u32
+}
+
+/// Render the pixels of `window` in image row `y`; the row's counters are
+/// taken out of `st` (its scratch buffers stay for the next row).
 fn render_row(
     whitted: &Whitted<'_>,
     accel: &dyn Accelerator,
     cam: &RenderCamera,
     opts: &RenderOptions,
     y: u32,
+    window: PixelWindow,
     st: &mut ThreadState,
 ) -> Row {
     st.start_scanline();
     let spp = opts.spp as usize;
-    let n = cam.width() as usize * spp;
+    // The row from its left edge: each pixel depends on those before it.
+    let traced = traced_pixels(window.x1(), cam.width(), opts.spp);
+    let n = traced as usize * spp;
     let mut rays: Vec<Ray> = Vec::with_capacity(n);
-    let mut centre = Vec::with_capacity(cam.width() as usize);
+    let mut centre = Vec::with_capacity(traced as usize);
     let mut samples = Vec::with_capacity(spp);
-    for x in 0..cam.width() {
+    for x in 0..traced {
         pixel_samples(x, y, opts.spp, opts.jitter, &mut samples);
         centre.push(centre_sample(&samples));
         for &(sx, sy) in &samples {
@@ -252,9 +303,11 @@ fn render_row(
     accel.closest_hits(&rays, &mut hits, &mut st.ctx);
     st.time.camera += t0.elapsed();
 
+    // Shade up to the window's end (in order: secondary rays are coherent
+    // too), keeping the window's pixels.
     let mut nonfinite = 0;
-    let mut pixels = Vec::with_capacity(cam.width() as usize);
-    for (x, c) in centre.iter().enumerate() {
+    let mut pixels = Vec::with_capacity(window.width as usize);
+    for (x, c) in centre.iter().enumerate().take(window.x1() as usize) {
         let mut sum = glam::DVec3::ZERO;
         let mut px = PixelValue::MISS;
         for s in 0..spp {
@@ -262,7 +315,7 @@ fn render_row(
             let cs = whitted.camera_sample(&rays[k], hits[k], st);
             if cs.radiance.is_finite() {
                 sum += cs.radiance;
-            } else {
+            } else if x >= window.x0 as usize {
                 nonfinite += 1;
             }
             if s == *c {
@@ -272,7 +325,9 @@ fn render_row(
             }
         }
         px.rgb = (sum / spp as f64).as_vec3().to_array();
-        pixels.push(px);
+        if x >= window.x0 as usize {
+            pixels.push(px);
+        }
     }
     Row {
         pixels,

@@ -3,6 +3,7 @@
 //! holds a truncated image.
 
 use super::film::Film;
+use super::image_info::{ImageInfo, INFO_KEY};
 use std::io::Cursor;
 use std::path::{Path, PathBuf};
 
@@ -69,35 +70,70 @@ pub enum OutputError {
 /// [`OutputError`] for an unknown extension, an encoder failure or an I/O
 /// failure; the file at `path` is then left as it was.
 pub fn write_image(film: &Film, path: &Path) -> Result<(), OutputError> {
+    write_image_with_info(film, None, path)
+}
+
+/// Write `film` to `path` in the format of its extension, described by
+/// `info` (a PNG `tEXt` chunk, an EXR header attribute; see
+/// [`ImageInfo`]). The film holds the pixels of `info.window`: an EXR's
+/// data window is that window, its display window the whole image.
+///
+/// # Errors
+/// As [`write_image`]; [`OutputError::Encode`] too when the film's size is
+/// not the window's.
+pub fn write_image_with_info(
+    film: &Film,
+    info: Option<&ImageInfo>,
+    path: &Path,
+) -> Result<(), OutputError> {
     let format = ImageFormat::from_path(path)?;
     let encode = |message: String| OutputError::Encode {
         path: path.to_path_buf(),
         message,
     };
+    if let Some(i) = info {
+        if (i.window.width, i.window.height) != (film.width, film.height) {
+            return Err(encode(format!(
+                "the film is {} × {} but its window {:?} is not",
+                film.width, film.height, i.window
+            )));
+        }
+    }
     let bytes = match format {
-        ImageFormat::Png => encode_png(film).map_err(encode)?,
-        ImageFormat::Exr => encode_exr(film).map_err(encode)?,
+        ImageFormat::Png => {
+            png_bytes(film.width, film.height, &film.to_srgb8(), info).map_err(encode)?
+        }
+        ImageFormat::Exr => encode_exr(film, info).map_err(encode)?,
     };
     write_atomically(path, &bytes)
 }
 
-/// The film as PNG bytes (8-bit sRGB).
-pub(crate) fn encode_png(film: &Film) -> Result<Vec<u8>, String> {
-    use image::ImageEncoder;
+/// 8-bit RGB pixels (3 bytes each, rows from the top) as PNG bytes, with
+/// `info` in a `tEXt` chunk before the image data.
+pub(crate) fn png_bytes(
+    width: u32,
+    height: u32,
+    rgb8: &[u8],
+    info: Option<&ImageInfo>,
+) -> Result<Vec<u8>, String> {
     let mut out = Vec::new();
-    image::codecs::png::PngEncoder::new(&mut out)
-        .write_image(
-            &film.to_srgb8(),
-            film.width,
-            film.height,
-            image::ExtendedColorType::Rgb8,
-        )
-        .map_err(|e| e.to_string())?;
+    let mut encoder = png::Encoder::new(&mut out, width, height);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    if let Some(i) = info {
+        encoder
+            .add_text_chunk(INFO_KEY.to_string(), i.to_text())
+            .map_err(|e| e.to_string())?;
+    }
+    let mut writer = encoder.write_header().map_err(|e| e.to_string())?;
+    writer.write_image_data(rgb8).map_err(|e| e.to_string())?;
+    writer.finish().map_err(|e| e.to_string())?;
     Ok(out)
 }
 
-/// The film as OpenEXR bytes (one layer, 32-bit float channels).
-pub(crate) fn encode_exr(film: &Film) -> Result<Vec<u8>, String> {
+/// The film as OpenEXR bytes (one layer, 32-bit float channels), placed by
+/// `info`: data window its window, display window the whole image.
+pub(crate) fn encode_exr(film: &Film, info: Option<&ImageInfo>) -> Result<Vec<u8>, String> {
     use exr::prelude::*;
     let size = (film.width as usize, film.height as usize);
     let ch = |name: &str, v: Vec<f32>| AnyChannel::new(name, FlatSamples::F32(v));
@@ -113,14 +149,26 @@ pub(crate) fn encode_exr(film: &Film) -> Result<Vec<u8>, String> {
         ch("surface_id", film.surface_id.clone()),
     ]
     .into();
+    let mut attributes = LayerAttributes::named("patchtrace");
+    let mut display = IntegerBounds::from_dimensions(size);
+    if let Some(i) = info {
+        let at = |v: u32| i32::try_from(v).map_err(|_| format!("offset {v} is too large for EXR"));
+        attributes.layer_position = Vec2(at(i.window.x0)?, at(i.window.y0)?);
+        display = IntegerBounds::from_dimensions((i.width as usize, i.height as usize));
+        let text = Text::new_or_none(i.to_text())
+            .ok_or_else(|| "the image description is not EXR text".to_string())?;
+        attributes
+            .other
+            .insert(Text::from(INFO_KEY), AttributeValue::Text(text));
+    }
     let layer = Layer::new(
         size,
-        LayerAttributes::named("patchtrace"),
+        attributes,
         Encoding::SMALL_LOSSLESS,
         AnyChannels::sort(channels),
     );
     let mut out = Cursor::new(Vec::new());
-    Image::from_layer(layer)
+    Image::new(ImageAttributes::new(display), layer)
         .write()
         .to_buffered(&mut out)
         .map_err(|e| e.to_string())?;
@@ -177,12 +225,12 @@ mod tests {
     #[test]
     fn png_and_exr_round_trip() {
         let f = film();
-        let png = encode_png(&f).unwrap();
+        let png = png_bytes(f.width, f.height, &f.to_srgb8(), None).unwrap();
         let img = image::load_from_memory(&png).unwrap().to_rgb8();
         assert_eq!(img.dimensions(), (3, 2));
         assert_eq!(img.into_raw(), f.to_srgb8());
 
-        let exr_bytes = encode_exr(&f).unwrap();
+        let exr_bytes = encode_exr(&f, None).unwrap();
         use exr::prelude::{read, ReadChannels, ReadLayers};
         let img = read()
             .no_deep_data()

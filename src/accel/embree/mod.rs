@@ -309,6 +309,9 @@ impl Accelerator for EmbreeAccel {
     fn closest_hits(&self, rays: &[Ray], hits: &mut [Option<Hit>], ctx: &mut TraceContext) {
         // Embree's own answer to a coherent batch: 16-wide packets (its
         // fastest path for primary rays, as fans are patchtrace's).
+        // Runs of FAN_RAYS start packets too: the renderer's crop windows
+        // rely on it (`render::traced_pixels`).
+        const _: () = assert!(crate::accel::FAN_RAYS % 16 == 0);
         for (rs, hs) in rays.chunks(16).zip(hits.chunks_mut(16)) {
             self.intersect16(rs, hs, ctx);
         }
