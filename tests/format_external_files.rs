@@ -84,6 +84,7 @@ fn gltf_file_uris_leaving_the_folder_are_refused_unless_allowed() {
             &f,
             &LoadOptions {
                 allow_external_files: true,
+                ..LoadOptions::default()
             },
         )
         .unwrap();
@@ -104,7 +105,8 @@ fn gltf_file_uris_leaving_the_folder_are_refused_unless_allowed() {
             assert!(load_scene(
                 &f,
                 &LoadOptions {
-                    allow_external_files: true
+                    allow_external_files: true,
+                    ..LoadOptions::default()
                 }
             )
             .is_err());

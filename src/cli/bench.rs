@@ -423,6 +423,7 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
         &a.scene,
         &LoadOptions {
             allow_external_files: a.allow_external_files,
+            ..LoadOptions::default()
         },
     )?;
     let pool = rayon::ThreadPoolBuilder::new()

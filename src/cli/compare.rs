@@ -77,6 +77,7 @@ pub fn run(a: CompareArgs) -> Result<()> {
         &a.scene,
         &LoadOptions {
             allow_external_files: a.allow_external_files,
+            ..LoadOptions::default()
         },
     )?;
     let (width, height) = image_size(a.width, a.height, scene.camera_or_framing().aspect);

@@ -26,6 +26,7 @@ pub struct InfoArgs {
 pub fn run(a: InfoArgs) -> Result<()> {
     let opts = LoadOptions {
         allow_external_files: a.allow_external_files,
+        ..LoadOptions::default()
     };
     let scene = load_scene(&a.scene, &opts)?;
     print!("{}", summary(&a.scene.display().to_string(), &scene));

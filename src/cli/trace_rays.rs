@@ -66,6 +66,7 @@ pub fn run(a: TraceRaysArgs) -> anyhow::Result<()> {
         &a.scene,
         &LoadOptions {
             allow_external_files: a.allow_external_files,
+            ..LoadOptions::default()
         },
     )?;
     let text = std::fs::read_to_string(&a.rays)

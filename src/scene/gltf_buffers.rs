@@ -209,6 +209,37 @@ pub(crate) fn read_vec3(
     Ok(v)
 }
 
+/// A `SCALAR` / `FLOAT` accessor (animation key times) as f64 numbers.
+///
+/// # Errors
+/// When the accessor has another type, is sparse, does not fit its buffer,
+/// or holds a non-finite number.
+pub(crate) fn read_f32_scalars(
+    acc: &gltf::Accessor<'_>,
+    buffers: &[Vec<u8>],
+    cx: &Context<'_>,
+) -> Result<Vec<f64>, LoadError> {
+    let path = format!("accessors[{}]", acc.index());
+    if acc.dimensions() != Dimensions::Scalar || acc.data_type() != DataType::F32 {
+        return Err(cx.invalid(
+            path,
+            format!(
+                "expected a SCALAR of FLOAT, found {:?} of {:?}",
+                acc.dimensions(),
+                acc.data_type()
+            ),
+        ));
+    }
+    let v: Vec<f64> = elements(acc, buffers, cx, 4)?
+        .into_iter()
+        .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64)
+        .collect();
+    if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+        return Err(cx.invalid(path, format!("element {i} is not finite")));
+    }
+    Ok(v)
+}
+
 /// A `SCALAR` accessor of unsigned integers (vertex indices).
 ///
 /// # Errors

@@ -29,6 +29,7 @@
 use super::build::{push_surface, SceneBuilder};
 use super::error::{LoadError, LoadErrorKind, Location};
 use super::glb;
+use super::gltf_animation::{self, NodePose};
 use super::gltf_buffers::{self, Context};
 use super::gltf_extras::{self, ExtraSurface};
 use super::types::{Camera, InstancedObject, Light, Material, Placement, TriangleMesh};
@@ -75,6 +76,11 @@ pub(crate) fn load_gltf_bytes(
         allow_external: opts.allow_external_files,
     };
     let buffers = gltf_buffers::load(&doc, blob, &cx)?;
+    // Animated nodes at the time asked for, if one was.
+    let poses = match opts.time {
+        Some(t) => gltf_animation::poses_at(&raw, &doc, &buffers, &cx, t)?,
+        None => HashMap::new(),
+    };
     let mut materials = vec![Material::default()];
     materials.extend(
         doc.materials()
@@ -88,6 +94,7 @@ pub(crate) fn load_gltf_bytes(
         buffers,
         builder: SceneBuilder::new(materials),
         bpt_cache: HashMap::new(),
+        poses,
     };
     r.traverse(&doc)?;
     Ok(r.builder.scene)
@@ -136,6 +143,9 @@ struct Reader<'a> {
     buffers: Vec<Vec<u8>>,
     builder: SceneBuilder,
     bpt_cache: HashMap<PathBuf, Vec<SurfaceData>>,
+    /// The animated nodes' translation, rotation and scale at the time
+    /// loaded (empty without a time).
+    poses: HashMap<usize, NodePose>,
 }
 
 impl Reader<'_> {
@@ -379,8 +389,10 @@ impl Reader<'_> {
         self.doc.accessors().nth(k)
     }
 
-    /// A node's local matrix in f64: `matrix`, or `T·R·S`.
+    /// A node's local matrix in f64: `matrix`, or `T·R·S` (each as animated
+    /// at the time loaded, if it is).
     fn local_transform(&self, i: usize) -> Result<DMat4, LoadError> {
+        let pose = self.poses.get(&i).copied().unwrap_or_default();
         let n = &self.raw["nodes"][i];
         if let Some(m) = n.get("matrix") {
             let a = f64s::<16>(m).ok_or_else(|| {
@@ -400,9 +412,12 @@ impl Reader<'_> {
         };
         let t = vec3("translation", DVec3::ZERO)?;
         let s = vec3("scale", DVec3::ONE)?;
-        let r = match n.get("rotation") {
-            None => DQuat::IDENTITY,
-            Some(v) => {
+        let t = pose.translation.unwrap_or(t);
+        let s = pose.scale.unwrap_or(s);
+        let r = match (pose.rotation, n.get("rotation")) {
+            (Some(q), _) => q,
+            (None, None) => DQuat::IDENTITY,
+            (None, Some(v)) => {
                 let q = f64s::<4>(v)
                     .map(DQuat::from_array)
                     .filter(|q| q.length() > 0.0)

@@ -25,6 +25,7 @@ mod build;
 mod data;
 mod error;
 mod glb;
+mod gltf_animation;
 mod gltf_buffers;
 mod gltf_extras;
 mod gltf_read;
@@ -38,7 +39,7 @@ pub use atomic::write_atomically;
 pub use bpt::{bpt_to_string, parse_bpt, read_bpt, write_bpt};
 pub use data::{scene_data_from_surfaces, Z_UP_TO_Y_UP};
 pub use error::{LoadError, LoadErrorKind, Location, WriteError};
-pub use gltf_write::{gltf_to_bytes, write_gltf};
+pub use gltf_write::{animated_gltf_to_bytes, gltf_to_bytes, write_animated_gltf, write_gltf};
 /// Where and how a punctual light shines: one type for the data written and
 /// the scene read ([`Light::kind`]).
 pub use patchtrace_model::LightKind;
@@ -49,13 +50,18 @@ pub use types::{
 
 use std::path::Path;
 
-/// How permissive loading is.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
+/// How to load a scene: how permissive to be, and at what time.
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct LoadOptions {
     /// Let a scene reference files by absolute path or outside its own
     /// folder (`../x.bpt`). Off by default, so that opening a scene file can
     /// not make the renderer read arbitrary files. URLs are never fetched.
     pub allow_external_files: bool,
+    /// Scene time in seconds at which glTF animations pose their nodes
+    /// (every animation of the file plays at once, from time 0; see
+    /// `docs/formats.md`). `None`: the nodes' own transforms, unanimated.
+    /// Patch files have no animation.
+    pub time: Option<f64>,
 }
 
 /// Load a glTF scene (JSON or GLB, told apart by content) from bytes already
