@@ -22,6 +22,8 @@ enum Command {
     Convert(cli::convert::ConvertCommand),
     /// Render an image (PNG or EXR) of a scene with a Whitted ray tracer.
     Render(cli::render::RenderArgs),
+    /// Merge the tiles of one render (PNG or EXR) into the whole image.
+    Merge(cli::merge::MergeArgs),
     /// Intersect rays read from a JSON-lines file with a scene.
     TraceRays(cli::trace_rays::TraceRaysArgs),
     /// The paper's Tables 1 and 2: pure clipping against the hybrid, side by side.
@@ -40,6 +42,7 @@ fn main() -> ExitCode {
         Command::Info(a) => cli::info::run(a),
         Command::Convert(c) => cli::convert::run(c),
         Command::Render(a) => cli::render::run(a),
+        Command::Merge(a) => cli::merge::run(a),
         Command::TraceRays(a) => cli::trace_rays::run(a),
         Command::Bench(a) => cli::bench::run(a),
         Command::Compare(a) => cli::compare::run(a),

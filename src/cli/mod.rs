@@ -6,5 +6,7 @@ pub mod checks;
 pub mod compare;
 pub mod convert;
 pub mod info;
+pub mod merge;
 pub mod render;
+pub mod tiles;
 pub mod trace_rays;

@@ -5,14 +5,16 @@
 use anyhow::{bail, Context, Result};
 use patchtrace::accel::{Accelerator, ExactAccel, ExactOptions, Method};
 use patchtrace::render::{
-    image_size, render, write_atomically, ImageFormat, Progress, RenderOptions,
+    image_size, render, write_atomically, write_image_with_info, ImageFormat, PixelWindow,
+    Progress, RenderOptions,
 };
 use patchtrace::scene::{load_scene, LoadOptions};
 use std::path::PathBuf;
 use std::time::Instant;
 
 /// Patch intersection method on the command line.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
 pub enum MethodArg {
     /// Coherent Newton + obstruction detection, clipping as fallback.
     Hybrid,
@@ -23,21 +25,54 @@ pub enum MethodArg {
 }
 
 /// Arguments of `render`.
-#[derive(clap::Args)]
+///
+/// Serialized, they are the options an image's description records (see
+/// `tiles::image_info`): every option that can change a pixel must be
+/// serialized, every other one skipped.
+#[derive(clap::Args, serde::Serialize)]
 pub struct RenderArgs {
     /// Scene file (.bpt, .gltf or .glb).
+    #[serde(skip)]
     pub scene: PathBuf,
     /// Output image: .png (8-bit sRGB) or .exr (float RGB, Z, N, surface_id).
     #[arg(short, long)]
+    #[serde(skip)]
     pub output: PathBuf,
     /// Image width [default: 512, or from the height and the camera's aspect
     /// (square without one)].
     #[arg(long)]
+    #[serde(skip)] // the image's size is recorded as rendered
     pub width: Option<u32>,
     /// Image height [default: from the width and the camera's aspect (square
     /// without one), or 512].
     #[arg(long)]
+    #[serde(skip)]
     pub height: Option<u32>,
+    /// Render only this crop window of the image: x0,x1,y0,y1, fractions of
+    /// the image from its top-left corner (pbrt's --cropwindow). Its pixels
+    /// equal those of the whole image; `patchtrace merge` puts windows
+    /// together.
+    #[arg(long, value_parser = super::tiles::parse_crop, allow_hyphen_values = true)]
+    #[serde(skip)]
+    pub crop: Option<super::tiles::Crop>,
+    /// Render only tile I (from 0) of N: strips of whole rows, or pieces of
+    /// rows when N exceeds the height (see docs/farm.md).
+    #[arg(long, value_parser = super::tiles::parse_tile, conflicts_with = "crop")]
+    #[serde(skip)]
+    pub tile: Option<super::tiles::Tile>,
+    /// Scene time in seconds at which glTF animations are evaluated
+    /// [default: the nodes as they stand, unanimated].
+    #[arg(long, conflicts_with_all = ["frame", "fps"], allow_hyphen_values = true)]
+    #[serde(skip)] // recorded as the time rendered
+    pub time: Option<f64>,
+    /// Frame to render (from 0), at time FRAME / FPS.
+    #[arg(long, requires = "fps")]
+    #[serde(skip)]
+    pub frame: Option<u64>,
+    /// Frames per second of --frame.
+    #[arg(long, requires = "frame")]
+    #[serde(skip)]
+    pub fps: Option<f64>,
     /// Samples per pixel (stratified, deterministic jitter).
     #[arg(long, default_value_t = 4)]
     pub spp: u32,
@@ -56,9 +91,11 @@ pub struct RenderArgs {
     pub tess_tolerance: f64,
     /// Worker threads [default: one per core].
     #[arg(long)]
+    #[serde(skip)]
     pub threads: Option<usize>,
     /// Write timings and counters as JSON to this file.
     #[arg(long)]
+    #[serde(skip)]
     pub stats: Option<PathBuf>,
     /// Test secondary rays against their own surface even when the
     /// obstruction test proves it unnecessary (the paper's §5 off).
@@ -66,6 +103,7 @@ pub struct RenderArgs {
     pub no_self_skip: bool,
     /// Let the scene reference files outside its folder or by absolute path.
     #[arg(long)]
+    #[serde(skip)]
     pub allow_external_files: bool,
 }
 
@@ -100,10 +138,12 @@ pub fn run(a: RenderArgs) -> Result<()> {
     if a.method == MethodArg::Embree && !patchtrace::accel::embree_available() {
         bail!("{}", patchtrace::accel::EMBREE_MISSING);
     }
+    let time = super::tiles::scene_time(a.time, a.frame, a.fps)?;
 
     let t_setup = Instant::now();
     let load = LoadOptions {
         allow_external_files: a.allow_external_files,
+        time,
     };
     let mut scene = load_scene(&a.scene, &load)?;
     let load_seconds = t_setup.elapsed().as_secs_f64();
@@ -117,6 +157,15 @@ pub fn run(a: RenderArgs) -> Result<()> {
     let camera = scene.camera_or_framing();
     let (width, height) = image_size(a.width, a.height, camera.aspect);
     super::checks::image(width as u64, height as u64)?;
+    let window = super::tiles::window(a.crop, a.tile, width, height)?;
+    let info = super::tiles::image_info(
+        &a.scene,
+        serde_json::to_value(&a)?,
+        time,
+        width,
+        height,
+        window.unwrap_or(PixelWindow::full(width, height)),
+    )?;
     let accel: Box<dyn Accelerator> = match a.method {
         // The accelerator takes the geometry: the renderer needs only the
         // materials, lights and camera from the scene.
@@ -143,15 +192,16 @@ pub fn run(a: RenderArgs) -> Result<()> {
         spp: a.spp,
         max_depth: a.depth,
         threads: a.threads,
+        window,
         ..RenderOptions::default()
     };
-    let progress = Progress::new(height as u64, true);
+    let progress = Progress::new(info.window.height as u64, true);
     let tick = || progress.row_done();
     let out = render(&scene, accel.as_ref(), &camera, &opts, Some(&tick));
     progress.finish();
     let out = out?;
 
-    patchtrace::render::write_image(&out.film, &a.output)?;
+    write_image_with_info(&out.film, Some(&info), &a.output)?;
     if let Some(path) = &a.stats {
         let mut stats = out.stats.to_json(setup);
         // What the scale benchmark reads: setup split into loading and the
