@@ -2,7 +2,9 @@
 //! they contain matches the facts of the data (`data/newell/README.md`).
 
 use glam::{DMat4, DVec3};
-use patchtrace::scene::{bpt_to_string, gltf_to_bytes, load_scene, read_bpt, LoadOptions, Scene};
+use patchtrace::scene::{
+    animated_gltf_to_bytes, bpt_to_string, gltf_to_bytes, load_scene, read_bpt, LoadOptions, Scene,
+};
 use patchtrace_converters::{generate, newell};
 use patchtrace_model::{PatchData, SurfaceData};
 use std::path::{Path, PathBuf};
@@ -77,6 +79,11 @@ fn gltf_scenes_regenerate_exactly() {
     same_bytes(
         "gallery.gltf",
         &gltf_to_bytes(&generate::gallery_scene(checked_in_teapot()), false).unwrap(),
+    );
+    let (orbit, animations) = generate::teapot_orbit_scene(checked_in_teapot());
+    same_bytes(
+        "teapot-orbit.gltf",
+        &animated_gltf_to_bytes(&orbit, &animations, false).unwrap(),
     );
 }
 
@@ -228,7 +235,7 @@ fn generated_scenes_load() {
 /// `PATCHTRACE_REQUIRE_GLTF_VALIDATOR=1` to fail instead of skipping).
 #[test]
 fn gltf_scenes_pass_the_khronos_validator() {
-    let files: Vec<String> = ["teapot", "rings", "mirrors", "gallery"]
+    let files: Vec<String> = ["teapot", "rings", "mirrors", "gallery", "teapot-orbit"]
         .iter()
         .map(|n| {
             repo("scenes")
@@ -295,6 +302,13 @@ fn cli_convert_reproduces_the_checked_in_scenes() {
     run(&[
         "convert",
         "generate",
+        "orbit",
+        "-o",
+        &out("teapot-orbit.gltf"),
+    ]);
+    run(&[
+        "convert",
+        "generate",
         "gallery",
         "--teapot",
         &checked_in_bpt,
@@ -306,7 +320,13 @@ fn cli_convert_reproduces_the_checked_in_scenes() {
             == std::fs::read(repo("scenes/gallery.gltf")).unwrap(),
         "gallery from --teapot"
     );
-    for n in ["teapot.bpt", "teapot.gltf", "mirrors.gltf", "gallery.gltf"] {
+    for n in [
+        "teapot.bpt",
+        "teapot.gltf",
+        "mirrors.gltf",
+        "gallery.gltf",
+        "teapot-orbit.gltf",
+    ] {
         assert!(
             std::fs::read(dir.join(n)).unwrap() == std::fs::read(repo("scenes").join(n)).unwrap(),
             "{n}"

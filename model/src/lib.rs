@@ -37,10 +37,12 @@
 //! ```
 #![deny(missing_docs)]
 
+mod animation;
 mod camera;
 pub mod check;
 mod data;
 
+pub use animation::{AnimatedProperty, AnimationData, AnimationTarget, ChannelData, Interpolation};
 pub use camera::{framing_eye, ViewFrame};
 pub use check::{SurfaceError, MAX_DEGREE};
 pub use data::{

@@ -2,7 +2,9 @@
 //! glTF.
 
 use anyhow::{bail, Context, Result};
-use patchtrace::scene::{read_bpt, scene_data_from_surfaces, write_bpt, write_gltf, Z_UP_TO_Y_UP};
+use patchtrace::scene::{
+    read_bpt, scene_data_from_surfaces, write_animated_gltf, write_bpt, write_gltf, Z_UP_TO_Y_UP,
+};
 use patchtrace_converters::{generate, newell};
 use patchtrace_model::{PatchData, SurfaceData, IDENTITY};
 use std::path::{Path, PathBuf};
@@ -45,7 +47,7 @@ pub enum ConvertCommand {
         /// `field`: store the teapot once and place it per copy.
         #[arg(long)]
         instanced: bool,
-        /// A teapot patch file for `mirrors` and `gallery` (default: Newell's
+        /// A teapot patch file for `mirrors`, `gallery` and `orbit` (default: Newell's
         /// teapot, built into the binary).
         #[arg(long)]
         teapot: Option<PathBuf>,
@@ -61,6 +63,9 @@ pub enum Generated {
     Mirrors,
     /// Fig. 11: teapot, rings, glass sphere and 14 curved NURBS mirrors.
     Gallery,
+    /// The teapot scene with its camera orbiting the teapot once in 4 s (a
+    /// glTF animation; render it with --time or --frame and --fps).
+    Orbit,
     /// `--count` teapots, each turned and scaled, on a cubic lattice (the
     /// scale benchmark's scenes).
     Field,
@@ -118,6 +123,11 @@ pub fn run(c: ConvertCommand) -> Result<()> {
                 Generated::Rings => generate::rings_scene(),
                 Generated::Mirrors => generate::mirrors_scene(teapot()?),
                 Generated::Gallery => generate::gallery_scene(teapot()?),
+                Generated::Orbit => {
+                    let (data, animations) = generate::teapot_orbit_scene(teapot()?);
+                    write_animated_gltf(&output, &data, &animations)?;
+                    return Ok(());
+                }
                 Generated::Field => {
                     if count == 0 {
                         bail!("--count must be at least 1");

@@ -14,7 +14,8 @@
 //! circles, surfaces of revolution, torus, sphere, flat parallelogram);
 //! `pieces` the parts scenes share (the z-up turn and teapot placement,
 //! clearance, lights, floor, objects, materials); and every generated scene
-//! has a file of its own: `teapot`, `rings` (with the ring layout: chains,
+//! has a file of its own: `teapot`, `orbit` (the teapot with its camera
+//! animated), `rings` (with the ring layout: chains,
 //! towers and gimbals), `mirrors`, `gallery` (with its curved NURBS
 //! mirrors), and `field` (many copies of one object, for the scale
 //! benchmark). A new scene goes in a new file, re-exported here. The unit tests
@@ -23,6 +24,7 @@
 mod field;
 mod gallery;
 mod mirrors;
+mod orbit;
 mod pieces;
 mod quadrics;
 mod rings;
@@ -31,6 +33,7 @@ mod teapot;
 pub use field::{field_scene, FieldLayout};
 pub use gallery::gallery_scene;
 pub use mirrors::mirrors_scene;
+pub use orbit::{teapot_orbit_scene, ORBIT_SECONDS};
 pub use quadrics::{flat_patch, sphere_patches, torus_patches};
 pub use rings::rings_scene;
 pub use teapot::teapot_scene;

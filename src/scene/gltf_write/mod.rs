@@ -28,13 +28,14 @@ use crate::tessellate::{resolution_for_tolerance, tessellate_patch};
 use base64::Engine as _;
 use glam::{DMat4, DVec3};
 use patchtrace_model::{
-    CameraData, LightData, LightKind, MaterialData, MeshData, ObjectData, SceneData, SurfaceData,
-    ViewFrame,
+    AnimationData, CameraData, LightData, LightKind, MaterialData, MeshData, ObjectData, SceneData,
+    SurfaceData, ViewFrame,
 };
 use serde_json::{json, Map, Value};
 use std::collections::BTreeSet;
 use std::path::Path;
 
+mod animation;
 mod exact;
 mod view;
 
@@ -69,6 +70,19 @@ const ELEMENT_ARRAY_BUFFER: u32 = 34963;
 /// [`WriteError::UnknownExtension`] for other extensions, the errors of
 /// [`gltf_to_bytes`], and [`WriteError::Io`].
 pub fn write_gltf(path: &Path, scene: &SceneData) -> Result<(), WriteError> {
+    write_animated_gltf(path, scene, &[])
+}
+
+/// [`write_gltf`] with `animations` moving the camera and objects (see
+/// [`animated_gltf_to_bytes`]).
+///
+/// # Errors
+/// As [`write_gltf`] and [`animated_gltf_to_bytes`].
+pub fn write_animated_gltf(
+    path: &Path,
+    scene: &SceneData,
+    animations: &[AnimationData],
+) -> Result<(), WriteError> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
@@ -83,7 +97,7 @@ pub fn write_gltf(path: &Path, scene: &SceneData) -> Result<(), WriteError> {
             })
         }
     };
-    write_atomically(path, &gltf_to_bytes(scene, binary)?)
+    write_atomically(path, &animated_gltf_to_bytes(scene, animations, binary)?)
 }
 
 /// The bytes of `scene` as a glTF file (`binary`: GLB, else JSON text).
@@ -116,6 +130,25 @@ pub fn write_gltf(path: &Path, scene: &SceneData) -> Result<(), WriteError> {
 /// a material index out of range, a triangle index out of range, or a
 /// non-finite number (JSON cannot hold it).
 pub fn gltf_to_bytes(scene: &SceneData, binary: bool) -> Result<Vec<u8>, WriteError> {
+    animated_gltf_to_bytes(scene, &[], binary)
+}
+
+/// [`gltf_to_bytes`] with glTF animations: each channel's keys in f32
+/// accessors, its node (the camera's, or an object's first placement)
+/// written as translation · rotation · scale whose own values are the first
+/// key's, so that the file unanimated shows the pose at the first key.
+///
+/// # Errors
+/// As [`gltf_to_bytes`], and [`WriteError::Invalid`] for a channel whose
+/// target does not exist, whose keys are not finite, strictly increasing
+/// (in f32) and as many as its interpolation needs, whose node's placement
+/// is not a translation · rotation · scale, or that animates what another
+/// channel does.
+pub fn animated_gltf_to_bytes(
+    scene: &SceneData,
+    animations: &[AnimationData],
+    binary: bool,
+) -> Result<Vec<u8>, WriteError> {
     let mut w = Writer {
         binary,
         ..Writer::default()
@@ -132,6 +165,7 @@ pub fn gltf_to_bytes(scene: &SceneData, binary: bool) -> Result<Vec<u8>, WriteEr
     for (k, l) in scene.lights.iter().enumerate() {
         w.light(k, l)?;
     }
+    let animations = w.animations(animations)?;
     let materials = scene
         .materials
         .iter()
@@ -157,6 +191,7 @@ pub fn gltf_to_bytes(scene: &SceneData, binary: bool) -> Result<Vec<u8>, WriteEr
     put("meshes", std::mem::take(&mut w.meshes));
     put("materials", materials);
     put("cameras", std::mem::take(&mut w.cameras));
+    put("animations", animations);
     put("accessors", std::mem::take(&mut w.accessors));
     put("bufferViews", std::mem::take(&mut w.views));
     if !w.lights.is_empty() {
@@ -211,6 +246,10 @@ struct Writer {
     used: BTreeSet<&'static str>,
     /// World bounds of the objects' pieces' boxes, for the camera.
     surface_bounds: Aabb,
+    /// The camera's node, once written.
+    camera_node: Option<usize>,
+    /// Each object's first node (its `transform`'s), as written.
+    object_nodes: Vec<usize>,
 }
 
 impl Writer {
@@ -298,6 +337,7 @@ impl Writer {
         } else {
             None
         };
+        self.object_nodes.push(self.nodes.len());
         match (trs, mesh_index) {
             (Some(trs), Some(_)) => {
                 let mut n = node(&patchtrace_model::IDENTITY);

@@ -43,6 +43,7 @@ impl Writer {
             "type": "perspective",
             "perspective": {"yfov": c.yfov, "aspectRatio": c.aspect, "znear": znear}
         }));
+        self.camera_node = Some(self.nodes.len());
         self.nodes.push(json!({"name": "camera", "camera": self.cameras.len() - 1, "matrix": nums(&m.to_cols_array())}));
         Ok(())
     }
