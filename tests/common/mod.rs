@@ -1,3 +1,4 @@
+pub mod animation;
 pub mod brute;
 pub mod formats;
 pub mod hard;
