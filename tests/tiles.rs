@@ -290,3 +290,40 @@ fn windows_and_one_pixel_tiles_are_bit_identical_to_the_whole_image() {
     assert_eq!(back.info.window, PixelWindow::full(w, h));
     assert_eq!(back.info.render, render_info);
 }
+
+/// The Embree baseline's windows too: its packets of 16 rays start at the
+/// same rays as in the whole row.
+#[cfg(feature = "embree")]
+#[test]
+fn embree_windows_are_bit_identical_to_the_whole_image() {
+    use patchtrace::accel::EmbreeAccel;
+    let scene = load_scene(
+        Path::new(&repo("scenes/mirrors.gltf")),
+        &LoadOptions::default(),
+    )
+    .unwrap();
+    let accel = EmbreeAccel::new(&scene, 1e-3).unwrap();
+    let camera = scene.camera_or_framing();
+    let opts = |window| RenderOptions {
+        width: 23,
+        height: 7,
+        spp: 4,
+        max_depth: 3,
+        threads: Some(2),
+        window,
+        ..RenderOptions::default()
+    };
+    let whole = render(&scene, &accel, &camera, &opts(None), None)
+        .unwrap()
+        .film;
+    for n in [3u64, 20, 161] {
+        for i in [0, n / 2, n - 1] {
+            let win = PixelWindow::tile(i, n, 23, 7).unwrap();
+            let out = render(&scene, &accel, &camera, &opts(Some(win)), None).unwrap();
+            assert!(
+                bits(&out.film) == bits(&crop(&whole, win)),
+                "tile {i}/{n} {win:?} differs"
+            );
+        }
+    }
+}

@@ -20,6 +20,8 @@
 //! * `Scene::materials[0]` is [`Material::default`], glTF material `k` is
 //!   `Scene::materials[k + 1]`, and primitives without a material use 0;
 //! * the camera is the first perspective camera met in traversal order;
+//! * at a scene time ([`LoadOptions::time`]) the animations set the nodes'
+//!   translation, rotation and scale first (`super::gltf_animation`);
 //! * a mesh with exact surfaces that several nodes place (or that a node
 //!   places through `EXT_mesh_gpu_instancing`) is stored once, in object
 //!   space, as an [`InstancedObject`] with one placement per node (or per
