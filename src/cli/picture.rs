@@ -12,7 +12,7 @@ use std::sync::Arc;
 const MAX_STOPS: f64 = 64.0;
 
 /// Tone mapping on the command line.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
 pub enum ToneMapArg {
     /// Clip to [0, 1].
     #[default]
@@ -34,7 +34,7 @@ impl From<ToneMapArg> for ToneMap {
 }
 
 /// The picture options of `render`.
-#[derive(clap::Args, Clone, Debug, Default)]
+#[derive(clap::Args, Clone, Debug, Default, serde::Serialize)]
 pub struct PictureArgs {
     /// Exposure in stops: colours are scaled by 2^STOPS (in PNG and EXR).
     #[arg(

@@ -11,7 +11,7 @@ use patchtrace_model::ViewFrame;
 const FRAMING_YFOV: f64 = 0.7;
 
 /// The camera options of `render`.
-#[derive(clap::Args, Clone, Debug, Default)]
+#[derive(clap::Args, Clone, Debug, Default, serde::Serialize)]
 pub struct ViewArgs {
     /// Which of the scene's cameras to use: its number (as `info` lists
     /// them, in traversal order) or its name (its node's, else the glTF
