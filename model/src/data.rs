@@ -55,6 +55,105 @@ pub struct MaterialData {
     pub ior: f64,
     /// KHR_materials_volume thickness factor (0 = thin-walled).
     pub thickness: f64,
+    /// Linear emitted radiance, RGB (glTF `emissiveFactor`; 0 = none).
+    pub emissive: [f64; 3],
+    /// The material's textures (none by default).
+    pub textures: MaterialTextures,
+}
+
+/// An encoded image (PNG or JPEG) as the glTF file embeds it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ImageData {
+    /// Image name (may be empty).
+    pub name: String,
+    /// `"image/png"` or `"image/jpeg"`.
+    pub mime_type: String,
+    /// The encoded file's bytes.
+    pub bytes: Vec<u8>,
+}
+
+/// How a texture is addressed outside `[0, 1]` (glTF sampler wrap modes).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum WrapData {
+    /// The texture tiles (glTF 10497, the default).
+    #[default]
+    Repeat,
+    /// Coordinates are clamped to the edge texels (33071).
+    ClampToEdge,
+    /// The texture tiles, every other tile mirrored (33648).
+    MirroredRepeat,
+}
+
+/// How texels are filtered (glTF `magFilter` / `minFilter`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum FilterData {
+    /// Bilinear interpolation of the four nearest texels (the default).
+    #[default]
+    Linear,
+    /// The nearest texel.
+    Nearest,
+}
+
+/// A texture as a material uses it: the image, how it is sampled, and the
+/// `KHR_texture_transform` of its texture coordinates.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TextureData {
+    /// The image.
+    pub image: ImageData,
+    /// Wrap mode along s (u) and t (v).
+    pub wrap: [WrapData; 2],
+    /// Filtering, magnified and minified alike.
+    pub filter: FilterData,
+    /// `KHR_texture_transform` offset, rotation (radians) and scale; `None`
+    /// writes no extension.
+    pub transform: Option<TextureTransformData>,
+}
+
+impl TextureData {
+    /// `image` sampled with glTF's defaults (repeat, linear), untransformed.
+    pub fn new(image: ImageData) -> Self {
+        TextureData {
+            image,
+            wrap: [WrapData::Repeat; 2],
+            filter: FilterData::Linear,
+            transform: None,
+        }
+    }
+}
+
+/// The `KHR_texture_transform` of a texture reference.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TextureTransformData {
+    /// Offset added last.
+    pub offset: [f64; 2],
+    /// Counter-clockwise rotation in radians, after the scale.
+    pub rotation: f64,
+    /// Scale applied first.
+    pub scale: [f64; 2],
+}
+
+/// The textures of a material (glTF's metallic-roughness set).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MaterialTextures {
+    /// `baseColorTexture` (sRGB), times the base colour.
+    pub base_color: Option<TextureData>,
+    /// `metallicRoughnessTexture` (linear; blue = metallic, green =
+    /// roughness), times the factors.
+    pub metallic_roughness: Option<TextureData>,
+    /// `normalTexture` (linear, tangent space) and its `scale`.
+    pub normal: Option<(TextureData, f64)>,
+    /// `emissiveTexture` (sRGB), times the emissive colour.
+    pub emissive: Option<TextureData>,
+}
+
+impl MaterialTextures {
+    /// Whether the material has any texture.
+    pub fn any(&self) -> bool {
+        self.base_color.is_some()
+            || self.metallic_roughness.is_some()
+            || self.normal.is_some()
+            || self.emissive.is_some()
+    }
 }
 
 impl MaterialData {
@@ -68,6 +167,8 @@ impl MaterialData {
             transmission: 0.0,
             ior: 1.5,
             thickness: 0.0,
+            emissive: [0.0; 3],
+            textures: MaterialTextures::default(),
         }
     }
 
@@ -81,6 +182,8 @@ impl MaterialData {
             transmission: 0.0,
             ior: 1.5,
             thickness: 0.0,
+            emissive: [0.0; 3],
+            textures: MaterialTextures::default(),
         }
     }
 
@@ -94,6 +197,8 @@ impl MaterialData {
             transmission: 1.0,
             ior,
             thickness: 1.0,
+            emissive: [0.0; 3],
+            textures: MaterialTextures::default(),
         }
     }
 }
@@ -124,6 +229,9 @@ pub struct MeshData {
     pub positions: Vec<[f64; 3]>,
     /// Unit vertex normals, one per position.
     pub normals: Vec<[f64; 3]>,
+    /// Texture coordinates (glTF `TEXCOORD_0`), one per position, or none
+    /// (empty).
+    pub texcoords: Vec<[f64; 2]>,
     /// Triangles as vertex-index triples (counter-clockwise seen from the front).
     pub triangles: Vec<[u32; 3]>,
     /// Index into [`SceneData::materials`].

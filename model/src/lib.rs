@@ -44,6 +44,7 @@ mod data;
 pub use camera::{framing_eye, ViewFrame};
 pub use check::{SurfaceError, MAX_DEGREE};
 pub use data::{
-    CameraData, LightData, LightKind, MaterialData, MeshData, NurbsData, ObjectData, PatchData,
-    SceneData, SurfaceData, IDENTITY, Z_UP_TO_Y_UP,
+    CameraData, FilterData, ImageData, LightData, LightKind, MaterialData, MaterialTextures,
+    MeshData, NurbsData, ObjectData, PatchData, SceneData, SurfaceData, TextureData,
+    TextureTransformData, WrapData, IDENTITY, Z_UP_TO_Y_UP,
 };

@@ -68,6 +68,8 @@ pub fn scene_data_from_surfaces(
             transmission: d.transmission,
             ior: d.ior,
             thickness: d.thickness,
+            emissive: [0.0; 3],
+            textures: patchtrace_model::MaterialTextures::default(),
         }],
         camera: Some(CameraData {
             eye: cam.position.to_array(),

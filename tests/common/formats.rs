@@ -262,6 +262,7 @@ pub fn sample_scene() -> SceneData {
                 [-5.0, 0.0, 5.0],
             ],
             normals: vec![[0.0, 1.0, 0.0]; 4],
+            texcoords: Vec::new(),
             triangles: vec![[0, 2, 1], [0, 3, 2]],
             material: 2,
         }],

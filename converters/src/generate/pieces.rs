@@ -64,6 +64,7 @@ pub(super) fn floor(name: &str, half: f64, cx: f64, cz: f64, y: f64, material: u
             [cx + half, y, cz - half],
         ],
         normals: vec![[0.0, 1.0, 0.0]; 4],
+        texcoords: Vec::new(),
         // Counter-clockwise seen from above (+y).
         triangles: vec![[0, 1, 2], [0, 2, 3]],
         material,

@@ -26,16 +26,17 @@ use super::json_fmt;
 use crate::geometry::Aabb;
 use crate::tessellate::{resolution_for_tolerance, tessellate_patch};
 use base64::Engine as _;
-use glam::{DMat4, DVec3};
+use glam::{DMat4, DVec2, DVec3};
 use patchtrace_model::{
-    CameraData, LightData, LightKind, MaterialData, MeshData, ObjectData, SceneData, SurfaceData,
-    ViewFrame,
+    CameraData, ImageData, LightData, LightKind, MaterialData, MeshData, ObjectData, SceneData,
+    SurfaceData, ViewFrame,
 };
 use serde_json::{json, Map, Value};
 use std::collections::BTreeSet;
 use std::path::Path;
 
 mod exact;
+mod textures;
 mod view;
 
 use exact::{trs, Trs};
@@ -121,7 +122,11 @@ pub fn gltf_to_bytes(scene: &SceneData, binary: bool) -> Result<Vec<u8>, WriteEr
         ..Writer::default()
     };
     for (k, o) in scene.objects.iter().enumerate() {
-        w.object(k, o, scene.materials.len())?;
+        let textured = scene
+            .materials
+            .get(o.material)
+            .is_some_and(|m| m.textures.any());
+        w.object(k, o, scene.materials.len(), textured)?;
     }
     for (k, m) in scene.meshes.iter().enumerate() {
         w.mesh(k, m, scene.materials.len())?;
@@ -156,6 +161,9 @@ pub fn gltf_to_bytes(scene: &SceneData, binary: bool) -> Result<Vec<u8>, WriteEr
     };
     put("meshes", std::mem::take(&mut w.meshes));
     put("materials", materials);
+    put("textures", std::mem::take(&mut w.textures));
+    put("images", std::mem::take(&mut w.images));
+    put("samplers", std::mem::take(&mut w.samplers));
     put("cameras", std::mem::take(&mut w.cameras));
     put("accessors", std::mem::take(&mut w.accessors));
     put("bufferViews", std::mem::take(&mut w.views));
@@ -211,10 +219,24 @@ struct Writer {
     used: BTreeSet<&'static str>,
     /// World bounds of the objects' pieces' boxes, for the camera.
     surface_bounds: Aabb,
+    textures: Vec<Value>,
+    images: Vec<Value>,
+    samplers: Vec<Value>,
+    /// The image each entry of `images` was written from.
+    image_data: Vec<ImageData>,
 }
 
 impl Writer {
-    fn object(&mut self, k: usize, o: &ObjectData, n_materials: usize) -> Result<(), WriteError> {
+    /// Object `k`; `textured` when its material has a texture (its fallback
+    /// mesh then carries the surfaces' normalised `(u, v)` as `TEXCOORD_0`,
+    /// the default texture mapping of exact surfaces).
+    fn object(
+        &mut self,
+        k: usize,
+        o: &ObjectData,
+        n_materials: usize,
+        textured: bool,
+    ) -> Result<(), WriteError> {
         let what = format!("objects[{k}]");
         check_material(&what, o.material, n_materials)?;
         finite(&format!("{what}.transform"), &o.transform)?;
@@ -225,6 +247,7 @@ impl Writer {
             std::iter::once(&o.transform).chain(&o.instances).collect();
         let mut positions = Vec::new();
         let mut normals = Vec::new();
+        let mut texcoords = Vec::new();
         let mut triangles = Vec::new();
         let mut surfaces = Vec::with_capacity(o.surfaces.len());
         let mut all = Vec::with_capacity(o.surfaces.len());
@@ -257,10 +280,22 @@ impl Writer {
             .fold(Aabb::EMPTY, |b, p| b.union(p.patch.bounds()))
             .diagonal();
         for pieces in &all {
+            let ((u0, u1), (v0, v1)) = pieces.domain;
             for piece in &pieces.pieces {
                 let (nu, nv) = resolution_for_tolerance(&piece.patch, FALLBACK_TOLERANCE * size);
                 let grid = (nu.min(FALLBACK_MAX_GRID), nv.min(FALLBACK_MAX_GRID));
                 let (p, n, t) = tessellate_patch(&piece.patch, grid.0, grid.1);
+                if textured {
+                    // The grid's vertices, u fastest, at the piece's (u, v).
+                    let (pu, pv) = (piece.u_range, piece.v_range);
+                    for j in 0..=grid.1.max(1) {
+                        let v = pv.0 + (pv.1 - pv.0) * j as f64 / grid.1.max(1) as f64;
+                        for i in 0..=grid.0.max(1) {
+                            let u = pu.0 + (pu.1 - pu.0) * i as f64 / grid.0.max(1) as f64;
+                            texcoords.push(DVec2::new((u - u0) / (u1 - u0), (v - v0) / (v1 - v0)));
+                        }
+                    }
+                }
                 let base = u32::try_from(positions.len())
                     .map_err(|_| WriteError::Invalid(format!("{what}: fallback mesh too large")))?;
                 triangles.extend(t.iter().map(|t| t.map(|i| i + base)));
@@ -269,7 +304,8 @@ impl Writer {
             }
         }
         let mesh_index = (!o.surfaces.is_empty()).then(|| {
-            let mut prim = self.primitive(&positions, Some(&normals), &triangles);
+            let st = textured.then_some(texcoords.as_slice());
+            let mut prim = self.primitive(&positions, Some(&normals), st, &triangles);
             prim.insert("material".into(), json!(o.material));
             prim.insert(
                 "extras".into(),
@@ -352,7 +388,16 @@ impl Writer {
                 .map(|&n| DVec3::from_array(n).normalize_or_zero())
                 .collect()
         });
-        let mut prim = self.primitive(&positions, normals.as_deref(), &m.triangles);
+        // Texture coordinates likewise.
+        let texcoords: Option<Vec<DVec2>> = (m.texcoords.len() == m.positions.len())
+            .then(|| m.texcoords.iter().map(|&t| DVec2::from_array(t)).collect());
+        finite(&format!("{what}.texcoords"), m.texcoords.iter().flatten())?;
+        let mut prim = self.primitive(
+            &positions,
+            normals.as_deref(),
+            texcoords.as_deref(),
+            &m.triangles,
+        );
         prim.insert("material".into(), json!(m.material));
         let mut node = Map::new();
         put_name(&mut node, &m.name);
@@ -372,6 +417,7 @@ impl Writer {
         &mut self,
         pos: &[DVec3],
         nrm: Option<&[DVec3]>,
+        st: Option<&[DVec2]>,
         tri: &[[u32; 3]],
     ) -> Map<String, Value> {
         let mut attributes = Map::new();
@@ -381,6 +427,9 @@ impl Writer {
             if n.iter().all(|v| v.length_squared() > 0.5) {
                 attributes.insert("NORMAL".into(), json!(self.vec3(n, false)));
             }
+        }
+        if let Some(st) = st {
+            attributes.insert("TEXCOORD_0".into(), json!(self.vec2(st)));
         }
         let mut prim = Map::new();
         prim.insert("attributes".into(), Value::Object(attributes));
@@ -431,6 +480,26 @@ impl Writer {
             acc["max"] = nums(&hi.map(f64::from));
         }
         self.accessors.push(acc);
+        self.accessors.len() - 1
+    }
+
+    /// A VEC2 FLOAT accessor (texture coordinates).
+    fn vec2(&mut self, v: &[DVec2]) -> usize {
+        let offset = self.bin.len();
+        for p in v {
+            for c in p.as_vec2().to_array() {
+                let c = if c.is_nan() {
+                    0.0
+                } else {
+                    c.clamp(-f32::MAX, f32::MAX)
+                };
+                self.bin.extend_from_slice(&c.to_le_bytes());
+            }
+        }
+        let view = self.view(offset, ARRAY_BUFFER);
+        self.accessors.push(
+            json!({"bufferView": view, "componentType": FLOAT, "count": v.len(), "type": "VEC2"}),
+        );
         self.accessors.len() - 1
     }
 

@@ -107,10 +107,15 @@ impl Writer {
         let [r, g, b] = m.base_color;
         let mut mat = Map::new();
         put_name(&mut mat, &m.name);
-        mat.insert(
-            "pbrMetallicRoughness".into(),
-            json!({"baseColorFactor": [r, g, b, 1.0], "metallicFactor": m.metallic, "roughnessFactor": m.roughness}),
-        );
+        let mut pbr = json!({"baseColorFactor": [r, g, b, 1.0], "metallicFactor": m.metallic, "roughnessFactor": m.roughness});
+        if let Value::Object(pbr) = &mut pbr {
+            self.material_textures(&what, m, &mut mat, pbr)?;
+        }
+        mat.insert("pbrMetallicRoughness".into(), pbr);
+        finite(&format!("{what}.emissive"), &m.emissive)?;
+        if m.emissive != [0.0; 3] {
+            mat.insert("emissiveFactor".into(), nums(&m.emissive));
+        }
         let mut ext = Map::new();
         if m.transmission > 0.0 {
             self.used.insert("KHR_materials_transmission");
