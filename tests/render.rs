@@ -78,6 +78,7 @@ fn add_sphere(s: &mut Scene, centre: DVec3, radius: f64, material: usize) {
             name: "sphere".into(),
             first_patch: s.patches.len(),
             patch_count: 1,
+            texcoord: glam::DAffine2::IDENTITY,
         });
         s.patches.push(ScenePatch {
             patch,
@@ -99,6 +100,8 @@ fn floor(material: usize) -> TriangleMesh {
             DVec3::new(h, 0.0, -h),
         ],
         normals: Some(vec![DVec3::Y; 4]),
+        texcoords: None,
+        tangents: None,
         triangles: vec![[0, 1, 2], [0, 2, 3]],
         material,
     }
@@ -159,6 +162,7 @@ fn two_spheres() -> Scene {
         transmission: 1.0,
         ior: 1.5,
         thickness: 1.0,
+        ..Material::default()
     };
     let mut s = Scene {
         materials: vec![

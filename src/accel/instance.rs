@@ -76,6 +76,8 @@ impl Instance {
             ns,
             surface: si.surface.map(|s| self.first_surface + s),
             p_error,
+            dpds: l * si.dpds,
+            dpdt: l * si.dpdt,
             ..si
         }
     }

@@ -7,6 +7,7 @@ pub mod embree;
 mod exact;
 mod fan;
 mod instance;
+mod texcoord;
 
 pub use crate::intersect::HybridStats;
 pub use bvh::Bvh;
@@ -29,7 +30,7 @@ apt-get install libembree-dev, then cargo build --release --features embree";
 use crate::geometry::{Aabb, CameraView, Ray};
 use crate::intersect::obstruction::GridCounters;
 use crate::intersect::{ClipStats, Coherence};
-use glam::DVec3;
+use glam::{DVec2, DVec3};
 
 /// What a hit struck.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -89,6 +90,15 @@ pub struct SurfaceInteraction {
     /// Conservative bound on the absolute error of `p` per coordinate, for
     /// spawning secondary rays without world-space epsilons.
     pub p_error: f64,
+    /// Texture coordinates `(s, t)`: a mesh's `TEXCOORD_0` (zero without),
+    /// an exact surface's by [`crate::scene::SurfaceInfo::uv_to_st`] (zero
+    /// when the scene has no textured surface).
+    pub st: DVec2,
+    /// `∂P/∂s`: with [`SurfaceInteraction::dpdt`] the tangent frame of
+    /// normal textures (zero where there are no texture coordinates).
+    pub dpds: DVec3,
+    /// `∂P/∂t` (see [`SurfaceInteraction::dpds`]).
+    pub dpdt: DVec3,
 }
 
 /// Counters of the tracing work, mergeable across threads.

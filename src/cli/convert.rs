@@ -61,6 +61,8 @@ pub enum Generated {
     Mirrors,
     /// Fig. 11: teapot, rings, glass sphere and 14 curved NURBS mirrors.
     Gallery,
+    /// Textures: a checker-mapped exact sphere and sheet, a textured floor.
+    Textured,
     /// `--count` teapots, each turned and scaled, on a cubic lattice (the
     /// scale benchmark's scenes).
     Field,
@@ -118,6 +120,7 @@ pub fn run(c: ConvertCommand) -> Result<()> {
                 Generated::Rings => generate::rings_scene(),
                 Generated::Mirrors => generate::mirrors_scene(teapot()?),
                 Generated::Gallery => generate::gallery_scene(teapot()?),
+                Generated::Textured => generate::textured_scene(),
                 Generated::Field => {
                     if count == 0 {
                         bail!("--count must be at least 1");

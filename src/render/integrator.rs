@@ -15,8 +15,12 @@
 //! Whitted tracer cannot focus light through it anyway, and this keeps shadow
 //! rays on the cheap any-hit path).
 //!
-//! Normals: shading uses the exact surface normal `ns`, turned to face the
-//! incoming ray; secondary rays start off the surface along the geometric
+//! Emission (`emissiveFactor`, `emissiveTexture`) adds to what a hit sends
+//! back; emissive surfaces light nothing else (only punctual lights do).
+//! Textured materials are evaluated at each hit ([`crate::render::texture`]).
+//!
+//! Normals: shading uses the exact surface normal `ns` (perturbed by a
+//! normal texture), turned to face the incoming ray; secondary rays start off the surface along the geometric
 //! normal `ng` (see [`crate::render::spawn`]). The solid/inside test of glass
 //! uses `ng`, which the scene's patches orient outwards.
 
@@ -24,6 +28,7 @@ use super::light::{headlight, sample_light};
 use super::material::{fresnel_dielectric, reflect, refract, schlick, Bsdf};
 use super::spawn::{spawn_ray, spawn_ray_to};
 use super::stats::{AccelTime, RayCounts, RayKind};
+use super::texture::textured_inputs;
 use crate::accel::{Accelerator, Hit, SurfaceInteraction, TraceContext};
 use crate::geometry::Ray;
 use crate::scene::{Camera, Light, Material, Scene};
@@ -144,6 +149,8 @@ pub struct Whitted<'a> {
     accel: &'a dyn Accelerator,
     lights: Vec<Light>,
     bsdfs: Vec<Bsdf>,
+    /// The scene's materials (textures, emission).
+    materials: Vec<Material>,
     fallback: Bsdf,
     max_depth: u32,
     ambient: f64,
@@ -174,6 +181,7 @@ impl<'a> Whitted<'a> {
             accel,
             lights,
             bsdfs: scene.materials.iter().map(Bsdf::new).collect(),
+            materials: scene.materials.clone(),
             fallback: Bsdf::new(&Material::default()),
             max_depth: max_depth.max(1),
             ambient,
@@ -266,14 +274,27 @@ impl<'a> Whitted<'a> {
         // Which side of the surface the ray arrives on (front = along ng).
         let front = ng.dot(wo) >= 0.0;
         let ng_f = if front { ng } else { -ng };
-        let n = if ns.dot(wo) < 0.0 { -ns } else { ns };
+        let facing = if ns.dot(wo) < 0.0 { -1.0 } else { 1.0 };
+        let si = SurfaceInteraction { ng, ns, ..si };
+        // The material at this point: its textures, if it has any.
+        let material = self.materials.get(si.material);
+        let textured = material
+            .filter(|m| m.textures.any())
+            .map(|m| textured_inputs(m, &si, ns));
+        let (bsdf, emitted, ns) = match &textured {
+            Some(t) => (&t.bsdf, t.emissive, t.normal),
+            None => (
+                self.bsdfs.get(si.material).unwrap_or(&self.fallback),
+                material.map_or(DVec3::ZERO, |m| m.emissive),
+                ns,
+            ),
+        };
+        let n = facing * ns;
         if let Some(f) = first {
             *f = Some((n, si.surface));
         }
-        let si = SurfaceInteraction { ng, ns, ..si };
-        let bsdf = self.bsdfs.get(si.material).unwrap_or(&self.fallback);
 
-        let mut l = self.ambient * bsdf.diffuse;
+        let mut l = emitted + self.ambient * bsdf.diffuse;
         l += self.direct(&si, &hit, n, ng_f, wo, bsdf, depth, st);
 
         let cos_o = n.dot(wo).clamp(0.0, 1.0);

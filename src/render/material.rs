@@ -63,19 +63,35 @@ impl Bsdf {
     /// Prepare `m`; out-of-range factors are clamped (non-finite ones take
     /// glTF's defaults), an index of refraction below 1 is taken as 1.
     pub fn new(m: &Material) -> Self {
-        let metal = unit_or(m.metallic, 1.0);
-        let transmission = unit_or(m.transmission, 0.0);
-        let rough = unit_or(m.roughness, 1.0).max(MIN_ROUGHNESS);
+        Self::from_factors(
+            m.base_color,
+            m.metallic,
+            m.roughness,
+            m.transmission,
+            m.ior,
+            m.thickness,
+        )
+    }
+
+    /// [`Bsdf::new`] of a material with these factors (the material's own, or
+    /// those its textures give at a shading point).
+    pub fn from_factors(
+        base_color: DVec3,
+        metallic: f64,
+        roughness: f64,
+        transmission: f64,
+        ior: f64,
+        thickness: f64,
+    ) -> Self {
+        let metal = unit_or(metallic, 1.0);
+        let transmission = unit_or(transmission, 0.0);
+        let rough = unit_or(roughness, 1.0).max(MIN_ROUGHNESS);
         let base = DVec3::new(
-            unit_or(m.base_color.x, 1.0),
-            unit_or(m.base_color.y, 1.0),
-            unit_or(m.base_color.z, 1.0),
+            unit_or(base_color.x, 1.0),
+            unit_or(base_color.y, 1.0),
+            unit_or(base_color.z, 1.0),
         );
-        let ior = if m.ior.is_finite() {
-            m.ior.max(1.0)
-        } else {
-            1.5
-        };
+        let ior = if ior.is_finite() { ior.max(1.0) } else { 1.5 };
         let dielectric = 1.0 - metal;
         Bsdf {
             diffuse: base * dielectric * (1.0 - transmission),
@@ -85,7 +101,7 @@ impl Bsdf {
             base,
             f0: ((ior - 1.0) / (ior + 1.0)).powi(2),
             ior,
-            thin: m.thickness.is_nan() || m.thickness <= 0.0,
+            thin: thickness.is_nan() || thickness <= 0.0,
             alpha: rough * rough,
         }
     }

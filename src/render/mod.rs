@@ -33,6 +33,7 @@ mod progress;
 mod sampler;
 pub mod spawn;
 mod stats;
+pub mod texture;
 
 pub use camera::{image_size, RenderCamera, DEFAULT_SIZE};
 pub use film::{encode_srgb8, linear_to_srgb, Film, PixelValue};

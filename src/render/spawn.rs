@@ -84,6 +84,9 @@ mod tests {
             surface: None,
             uv: (0.0, 0.0),
             p_error,
+            st: glam::DVec2::ZERO,
+            dpds: DVec3::ZERO,
+            dpdt: DVec3::ZERO,
         }
     }
 

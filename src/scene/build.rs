@@ -13,7 +13,7 @@
 
 use super::types::{Scene, ScenePatch, SurfaceInfo, SurfaceKind};
 use crate::surface::{BezierPiece, NurbsSurface, RationalBezierPatch, SurfaceError};
-use glam::DMat4;
+use glam::{DAffine2, DMat4};
 use patchtrace_model::SurfaceData;
 
 /// A surface validated and split into Bézier pieces (object space).
@@ -139,6 +139,7 @@ pub(crate) fn push_surface(
         name: name.to_string(),
         first_patch: patches.len(),
         patch_count: pieces.len(),
+        texcoord: DAffine2::IDENTITY,
     });
     patches.extend(pieces);
     Ok(())

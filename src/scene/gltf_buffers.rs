@@ -99,7 +99,7 @@ pub(crate) fn load(
 }
 
 /// The bytes of a base64 `data:` URI.
-fn decode_data_uri(uri: &str) -> Result<Vec<u8>, String> {
+pub(crate) fn decode_data_uri(uri: &str) -> Result<Vec<u8>, String> {
     let Some((head, payload)) = uri.split_once(',') else {
         return Err("a data: URI without a comma".into());
     };
@@ -408,4 +408,52 @@ pub(crate) fn f64s_le(bytes: &[u8]) -> impl Iterator<Item = f64> + '_ {
     bytes
         .chunks_exact(8)
         .map(|c| f64::from_le_bytes(c.try_into().unwrap_or([0; 8])))
+}
+
+/// A `VEC2` accessor of texture coordinates as f64 pairs: `FLOAT`, or
+/// normalised unsigned bytes or shorts (what glTF allows for `TEXCOORD_n`).
+///
+/// # Errors
+/// When the accessor has another type, is sparse, does not fit its buffer,
+/// or holds a non-finite number.
+pub(crate) fn read_texcoords(
+    acc: &gltf::Accessor<'_>,
+    buffers: &[Vec<u8>],
+    cx: &Context<'_>,
+) -> Result<Vec<glam::DVec2>, LoadError> {
+    let path = format!("accessors[{}]", acc.index());
+    let size = match acc.data_type() {
+        DataType::F32 => 4,
+        DataType::U16 if acc.normalized() => 2,
+        DataType::U8 if acc.normalized() => 1,
+        t => {
+            return Err(cx.invalid(
+                path,
+                format!("expected FLOAT (or normalised UNSIGNED_BYTE or UNSIGNED_SHORT) texture coordinates, found {t:?}"),
+            ))
+        }
+    };
+    if acc.dimensions() != Dimensions::Vec2 {
+        return Err(cx.invalid(
+            path,
+            format!("expected a Vec2, found {:?}", acc.dimensions()),
+        ));
+    }
+    let comp = |b: &[u8]| -> f64 {
+        match size {
+            4 => f32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64,
+            2 => u16::from_le_bytes([b[0], b[1]]) as f64 / 65535.0,
+            _ => b[0] as f64 / 255.0,
+        }
+    };
+    let elems = elements(acc, buffers, cx, 2 * size)?;
+    let mut out = Vec::with_capacity(elems.len());
+    for (i, e) in elems.into_iter().enumerate() {
+        let v = glam::DVec2::new(comp(e), comp(&e[size..]));
+        if !v.is_finite() {
+            return Err(cx.invalid(&path, format!("element {i} is not finite")));
+        }
+        out.push(v);
+    }
+    Ok(out)
 }

@@ -20,7 +20,9 @@
 
 use super::error::LoadErrorKind;
 use super::gltf_buffers::{f64s_le, Views, KNOT_BYTES, POINT_BYTES};
+use super::gltf_textures::surface_texcoord;
 use crate::surface::{SurfaceError, MAX_DEGREE};
+use glam::DAffine2;
 use patchtrace_model::{NurbsData, PatchData, SurfaceData};
 use serde_json::Value;
 
@@ -39,14 +41,16 @@ pub(crate) enum ExtraSurface {
 pub(crate) type PathError = (String, LoadErrorKind);
 
 /// The exact surfaces of a primitive whose extras are `extras` (at JSON path
-/// `path`), each with its own JSON path; `None` when there is no
+/// `path`), each with its own JSON path and its entry's texture mapping
+/// (`"texcoord"`, see [`super::gltf_textures::surface_texcoord`]); `None`
+/// when there is no
 /// `patchtrace` key (an ordinary triangle mesh). Binary points and knots are
 /// read from `views`.
 pub(crate) fn parse(
     extras: &Value,
     path: &str,
     views: &Views<'_>,
-) -> Result<Option<Vec<(ExtraSurface, String)>>, PathError> {
+) -> Result<Option<Vec<(ExtraSurface, String, DAffine2)>>, PathError> {
     let Some(pt) = extras.as_object().and_then(|o| o.get("patchtrace")) else {
         return Ok(None);
     };
@@ -71,14 +75,16 @@ pub(crate) fn parse(
     let mut out = Vec::with_capacity(surfaces.len());
     for (k, s) in surfaces.iter().enumerate() {
         let p = format!("{spath}[{k}]");
+        let map = surface_texcoord(s, &p).map_err(|(at, what)| invalid(at, what))?;
         match batch(s, &p, views)? {
             Some(patches) => out.extend(patches.into_iter().enumerate().map(|(j, d)| {
                 (
                     ExtraSurface::Inline(SurfaceData::Bezier(d)),
                     format!("{p} (patch {j})"),
+                    map,
                 )
             })),
-            None => out.push((surface(s, &p, views)?, p)),
+            None => out.push((surface(s, &p, views)?, p, map)),
         }
     }
     Ok(Some(out))

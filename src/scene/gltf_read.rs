@@ -31,9 +31,10 @@ use super::error::{LoadError, LoadErrorKind, Location};
 use super::glb;
 use super::gltf_buffers::{self, Context};
 use super::gltf_extras::{self, ExtraSurface};
+use super::gltf_textures::TextureReader;
 use super::types::{Camera, InstancedObject, Light, Material, Placement, TriangleMesh};
 use super::{bpt, LoadOptions, Scene};
-use glam::{DAffine3, DMat3, DMat4, DQuat, DVec3};
+use glam::{DAffine2, DAffine3, DMat3, DMat4, DQuat, DVec3};
 use gltf::mesh::Mode;
 use patchtrace_model::{LightKind, SurfaceData};
 use serde_json::Value;
@@ -81,6 +82,10 @@ pub(crate) fn load_gltf_bytes(
             .filter_map(|m| m.index())
             .map(|k| material(&raw, k)),
     );
+    let mut textures = TextureReader::new(&cx, &raw, &buffers);
+    for (k, m) in materials.iter_mut().skip(1).enumerate() {
+        textures.complete(k, m)?;
+    }
     let mut r = Reader {
         cx,
         raw: &raw,
@@ -263,7 +268,7 @@ impl Reader<'_> {
             let views = gltf_buffers::Views::new(&self.raw["bufferViews"], &self.buffers);
             let surfaces = gltf_extras::parse(extras, &format!("{path}.extras"), &views)
                 .map_err(|(p, kind)| self.cx.err(p, kind))?;
-            for (s, spath) in surfaces.into_iter().flatten() {
+            for (s, spath, texcoord) in surfaces.into_iter().flatten() {
                 for d in self.surface_data(s, &spath)? {
                     push_surface(
                         &mut object.surfaces,
@@ -274,6 +279,7 @@ impl Reader<'_> {
                         &name,
                     )
                     .map_err(|e| self.cx.err(&spath, LoadErrorKind::Surface(e)))?;
+                    set_texcoord(&mut object.surfaces, texcoord);
                 }
             }
         }
@@ -445,8 +451,8 @@ impl Reader<'_> {
                     .map_err(|(p, kind)| self.cx.err(p, kind))?;
                 match surfaces {
                     Some(list) => {
-                        for (s, spath) in list {
-                            self.add_surfaces(s, &spath, world, material, &name)?;
+                        for (s, spath, texcoord) in list {
+                            self.add_surfaces(s, &spath, world, material, &name, texcoord)?;
                         }
                     }
                     None => self.add_mesh(&prim, &path, world, material, &name)?,
@@ -485,11 +491,13 @@ impl Reader<'_> {
         world: &DMat4,
         material: usize,
         name: &str,
+        texcoord: DAffine2,
     ) -> Result<(), LoadError> {
         for d in &self.surface_data(s, path)? {
             self.builder
                 .add_surface(d, world, material, name)
                 .map_err(|e| self.cx.err(path, LoadErrorKind::Surface(e)))?;
+            set_texcoord(&mut self.builder.scene.surfaces, texcoord);
         }
         Ok(())
     }
@@ -545,6 +553,7 @@ impl Reader<'_> {
             }
             None => None,
         };
+        let (texcoords, tangents) = self.texturing_attributes(prim, path, positions.len())?;
         let indices: Vec<u32> = match prim.indices() {
             Some(acc) => gltf_buffers::read_indices(&acc, &self.buffers, &self.cx)?,
             None => {
@@ -583,14 +592,64 @@ impl Reader<'_> {
         let normals = normals
             .filter(|_| nm.is_finite())
             .map(|ns| ns.iter().map(|&n| (nm * n).normalize_or_zero()).collect());
+        // Tangents by the transform itself; a mirror flips the bitangent.
+        let sign = lin.determinant().signum();
+        let tangents = tangents.map(|ts| {
+            ts.iter()
+                .map(|t| {
+                    let xyz = (lin * t.truncate()).normalize_or_zero();
+                    xyz.extend(if t.w < 0.0 { -sign } else { sign })
+                })
+                .collect()
+        });
         self.builder.scene.meshes.push(TriangleMesh {
             name: name.to_string(),
             positions,
             normals,
+            texcoords,
+            tangents,
             triangles,
             material,
         });
         Ok(())
+    }
+
+    /// A primitive's `TEXCOORD_0` and `TANGENT` (object space), each one per
+    /// position when present.
+    #[allow(clippy::type_complexity)]
+    fn texturing_attributes(
+        &self,
+        prim: &gltf::Primitive,
+        path: &str,
+        n: usize,
+    ) -> Result<(Option<Vec<glam::DVec2>>, Option<Vec<glam::DVec4>>), LoadError> {
+        let count = |what: &str, len: usize| {
+            if len == n {
+                Ok(())
+            } else {
+                Err(self.cx.invalid(
+                    format!("{path}.attributes.{what}"),
+                    format!("{len} elements for {n} positions"),
+                ))
+            }
+        };
+        let texcoords = match prim.get(&gltf::Semantic::TexCoords(0)) {
+            Some(acc) => {
+                let t = gltf_buffers::read_texcoords(&acc, &self.buffers, &self.cx)?;
+                count("TEXCOORD_0", t.len())?;
+                Some(t)
+            }
+            None => None,
+        };
+        let tangents = match prim.get(&gltf::Semantic::Tangents) {
+            Some(acc) => {
+                let t = gltf_buffers::read_vec_n(&acc, 4, &self.buffers, &self.cx)?;
+                count("TANGENT", t.len())?;
+                Some(t)
+            }
+            None => None,
+        };
+        Ok((texcoords, tangents))
     }
 
     fn camera(&self, node: usize, cam: usize, world: &DMat4) -> Result<Camera, LoadError> {
@@ -666,6 +725,13 @@ impl Reader<'_> {
     }
 }
 
+/// Give the surface just pushed its texture mapping.
+fn set_texcoord(surfaces: &mut [super::SurfaceInfo], texcoord: DAffine2) {
+    if let Some(s) = surfaces.last_mut() {
+        s.texcoord = texcoord;
+    }
+}
+
 /// The name a node gives its mesh's surfaces: its own, else the mesh's.
 fn node_name(node: &gltf::Node, mesh: &gltf::Mesh) -> String {
     node.name()
@@ -729,6 +795,8 @@ fn material(raw: &Value, k: usize) -> Material {
         ),
         ior: num(&ext["KHR_materials_ior"]["ior"], 1.5),
         thickness: num(&ext["KHR_materials_volume"]["thicknessFactor"], 0.0),
+        // Emission and textures: `gltf_textures`.
+        ..Material::default()
     }
 }
 

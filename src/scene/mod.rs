@@ -28,9 +28,11 @@ mod glb;
 mod gltf_buffers;
 mod gltf_extras;
 mod gltf_read;
+mod gltf_textures;
 mod gltf_write;
 mod json_fmt;
 mod paths;
+pub mod texture;
 pub mod topology;
 mod types;
 
@@ -38,6 +40,7 @@ pub use atomic::write_atomically;
 pub use bpt::{bpt_to_string, parse_bpt, read_bpt, write_bpt};
 pub use data::{scene_data_from_surfaces, Z_UP_TO_Y_UP};
 pub use error::{LoadError, LoadErrorKind, Location, WriteError};
+pub use gltf_textures::{MAX_SCENE_TEXTURE_PIXELS, MAX_TEXTURE_PIXELS, MAX_TEXTURE_SIDE};
 pub use gltf_write::{gltf_to_bytes, write_gltf};
 /// Where and how a punctual light shines: one type for the data written and
 /// the scene read ([`Light::kind`]).

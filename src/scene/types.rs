@@ -1,8 +1,9 @@
 //! The in-memory scene.
 
+use super::texture::MaterialTexturing;
 use crate::geometry::Aabb;
 use crate::surface::{RationalBezierPatch, SurfaceError};
-use glam::{DAffine3, DMat4, DVec3};
+use glam::{DAffine2, DAffine3, DMat4, DVec2, DVec3, DVec4};
 use patchtrace_model::{framing_eye, LightKind, ViewFrame};
 
 /// Whether an input surface was a single Bézier patch or a NURBS surface.
@@ -32,6 +33,24 @@ pub struct SurfaceInfo {
     pub first_patch: usize,
     /// Number of Bézier pieces it was split into.
     pub patch_count: usize,
+    /// Its texture coordinates: `(s, t)` from `(u, v)` normalised to
+    /// `[0, 1]²` over [`SurfaceInfo::domain`] (the identity unless the file
+    /// maps them; see `docs/formats.md`).
+    pub texcoord: DAffine2,
+}
+
+impl SurfaceInfo {
+    /// The map from the surface's own `(u, v)` to its texture coordinates
+    /// `(s, t)`: normalisation over the domain, then [`SurfaceInfo::texcoord`].
+    pub fn uv_to_st(&self) -> DAffine2 {
+        let ((u0, u1), (v0, v1)) = self.domain;
+        let normalise = DAffine2::from_scale_angle_translation(
+            DVec2::new(1.0 / (u1 - u0), 1.0 / (v1 - v0)),
+            0.0,
+            DVec2::new(-u0 / (u1 - u0), -v0 / (v1 - v0)),
+        );
+        self.texcoord * normalise
+    }
 }
 
 /// A world-space rational Bézier piece of an input surface.
@@ -68,6 +87,12 @@ pub struct TriangleMesh {
     pub positions: Vec<DVec3>,
     /// Unit vertex normals, one per position, when the file has them.
     pub normals: Option<Vec<DVec3>>,
+    /// Texture coordinates (`TEXCOORD_0`), one per position, when the file
+    /// has them.
+    pub texcoords: Option<Vec<DVec2>>,
+    /// Tangents (`TANGENT`: unit `xyz` in world space, `w = ±1` the
+    /// bitangent's sign), one per position, when the file has them.
+    pub tangents: Option<Vec<DVec4>>,
     /// Triangles as vertex-index triples.
     pub triangles: Vec<[u32; 3]>,
     /// Index into [`Scene::materials`].
@@ -91,6 +116,11 @@ pub struct Material {
     pub ior: f64,
     /// Volume thickness (KHR_materials_volume); 0 means thin-walled.
     pub thickness: f64,
+    /// Linear emitted radiance (`emissiveFactor`, times
+    /// `KHR_materials_emissive_strength`).
+    pub emissive: DVec3,
+    /// Its textures.
+    pub textures: MaterialTexturing,
 }
 
 impl Default for Material {
@@ -105,6 +135,8 @@ impl Default for Material {
             transmission: 0.0,
             ior: 1.5,
             thickness: 0.0,
+            emissive: DVec3::ZERO,
+            textures: MaterialTexturing::default(),
         }
     }
 }
@@ -249,6 +281,7 @@ impl Scene {
                 name: String::new(),
                 first_patch: i,
                 patch_count: 1,
+                texcoord: DAffine2::IDENTITY,
             });
             scene.patches.push(ScenePatch {
                 patch,

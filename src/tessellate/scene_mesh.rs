@@ -34,7 +34,8 @@ pub struct TessellatedScene {
     /// Unit vertex normals: the exact surface normal for patch vertices,
     /// the file's normal (or zero when it has none) for mesh vertices.
     pub normals: Vec<DVec3>,
-    /// Piece-local `(u, v)` of each patch vertex (`(0, 0)` for mesh vertices).
+    /// Piece-local `(u, v)` of each patch vertex; for mesh vertices their
+    /// texture coordinates (`TEXCOORD_0`), or `(0, 0)` without.
     pub uv: Vec<(f64, f64)>,
     /// Triangles as vertex-index triples, counter-clockwise seen from the
     /// side `∂P/∂u × ∂P/∂v` points to.
@@ -303,8 +304,14 @@ pub fn tessellate_scene(scene: &Scene, tol_rel: f64) -> TessellatedScene {
                 .normals
                 .extend(std::iter::repeat_n(DVec3::ZERO, mesh.positions.len())),
         }
-        out.uv
-            .extend(std::iter::repeat_n((0.0, 0.0), mesh.positions.len()));
+        match &mesh.texcoords {
+            Some(t) if t.len() == mesh.positions.len() => {
+                out.uv.extend(t.iter().map(|st| (st.x, st.y)));
+            }
+            _ => out
+                .uv
+                .extend(std::iter::repeat_n((0.0, 0.0), mesh.positions.len())),
+        }
         for (ti, t) in mesh.triangles.iter().enumerate() {
             if t.iter().any(|&k| k as usize >= mesh.positions.len()) {
                 continue;
@@ -350,6 +357,7 @@ mod tests {
             name: String::new(),
             first_patch: 0,
             patch_count: patches.len(),
+            texcoord: glam::DAffine2::IDENTITY,
         });
         scene
     }

@@ -66,6 +66,7 @@ pub fn scene_of(surfaces: &[(Vec<PatchData>, DVec3)]) -> Scene {
             name: format!("s{si}"),
             first_patch: first,
             patch_count: patches.len(),
+            texcoord: glam::DAffine2::IDENTITY,
         });
     }
     scene

@@ -21,12 +21,13 @@ mod sys;
 pub use device::EmbreeError;
 
 use super::instance::{largest_stretch, Instance};
+use super::texcoord::{surface_maps, triangle_texture_frame};
 use super::{Accelerator, Hit, Prim, SurfaceInteraction, TraceContext};
 use crate::geometry::{Aabb, Ray};
 use crate::scene::{Scene, ScenePatch};
 use crate::tessellate::{tessellate_scene, TessellatedScene, NO_INDEX};
 use device::{Handles, MemoryCounter, TriangleBuffers};
-use glam::DVec3;
+use glam::{DAffine2, DVec2, DVec3, DVec4};
 use std::sync::atomic::Ordering;
 use std::time::Instant;
 
@@ -43,6 +44,12 @@ struct Tessellated {
     patches: Vec<ScenePatch>,
     /// Material of each surface the pieces name.
     surface_material: Vec<usize>,
+    /// Each surface's map from `(u, v)` to texture coordinates; empty when
+    /// no surface is textured.
+    uv_to_st: Vec<DAffine2>,
+    /// Tangent of each vertex of a plain mesh with `TANGENT`s (zero for
+    /// other vertices); empty when no mesh has them.
+    tangents: Vec<DVec4>,
 }
 
 impl Tessellated {
@@ -60,6 +67,7 @@ impl Tessellated {
         b1: f64,
         b2: f64,
         mesh_material: &[usize],
+        mesh_texcoords: &[bool],
     ) -> SurfaceInteraction {
         let m = &self.mesh;
         let t = tri as usize;
@@ -76,26 +84,47 @@ impl Tessellated {
         let mag = a.abs().max(b.abs()).max(c.abs()).max(p.abs()).max_element();
         let p_error = 8.0 * f32::EPSILON as f64 * mag;
         let patch = m.tri_patch[t];
-        let (material, surface, uv) = if patch == NO_INDEX {
+        let corner_uv = corners.map(|k| m.uv[k as usize]);
+        let (material, surface, uv, frame) = if patch == NO_INDEX {
+            // Plain meshes: their TEXCOORD_0 rides in the tessellation's uv.
             let mesh = m.tri_mesh[t] as usize;
+            let st = mesh_texcoords
+                .get(mesh)
+                .copied()
+                .unwrap_or(false)
+                .then(|| corner_uv.map(|(s, t)| DVec2::new(s, t)));
+            let tangents = (!self.tangents.is_empty())
+                .then(|| corners.map(|k| self.tangents[k as usize]))
+                .filter(|t| t.iter().all(|t| t.w != 0.0));
             (
                 mesh_material.get(mesh).copied().unwrap_or(0),
                 None,
                 (b1, b2),
+                triangle_texture_frame([a, b, c], st, tangents, b1, b2, ns),
             )
         } else {
-            let [ua, ub, uc] = corners.map(|k| m.uv[k as usize]);
+            let [ua, ub, uc] = corner_uv;
             let (u, v) = (
                 b0 * ua.0 + b1 * ub.0 + b2 * uc.0,
                 b0 * ua.1 + b1 * ub.1 + b2 * uc.1,
             );
             let sp = &self.patches[patch as usize];
+            // Texture coordinates at the corners, interpolated as the exact
+            // backend's would be at the same (u, v).
+            let st = self.uv_to_st.get(sp.surface).map(|map| {
+                corner_uv.map(|(u, v)| {
+                    let (u, v) = sp.to_surface_uv(u, v);
+                    map.transform_point2(DVec2::new(u, v))
+                })
+            });
             (
                 self.surface_material[sp.surface],
                 Some(sp.surface),
                 sp.to_surface_uv(u, v),
+                triangle_texture_frame([a, b, c], st, None, b1, b2, ns),
             )
         };
+        let (st, dpds, dpdt) = frame;
         SurfaceInteraction {
             p,
             ng,
@@ -104,8 +133,30 @@ impl Tessellated {
             surface,
             uv,
             p_error,
+            st,
+            dpds,
+            dpdt,
         }
     }
+}
+
+/// The `TANGENT` of each vertex of `mesh` (a tessellation of `scene`'s own
+/// geometry) that comes from a plain mesh with tangents, zero for the other
+/// vertices; empty when no mesh has tangents.
+fn mesh_tangents(scene: &Scene, mesh: &TessellatedScene) -> Vec<DVec4> {
+    if scene.meshes.iter().all(|m| m.tangents.is_none()) {
+        return Vec::new();
+    }
+    // The meshes' vertices follow the patches', mesh by mesh.
+    let mesh_vertices: usize = scene.meshes.iter().map(|m| m.positions.len()).sum();
+    let mut out = vec![DVec4::ZERO; mesh.positions.len() - mesh_vertices];
+    for m in &scene.meshes {
+        match &m.tangents {
+            Some(t) if t.len() == m.positions.len() => out.extend(t),
+            _ => out.extend(std::iter::repeat_n(DVec4::ZERO, m.positions.len())),
+        }
+    }
+    out
 }
 
 /// Embree 3 over a tessellation of the scene.
@@ -121,6 +172,8 @@ pub struct EmbreeAccel {
     instance_of_geometry: Vec<u32>,
     memory: Box<MemoryCounter>,
     mesh_material: Vec<usize>,
+    /// Whether each plain mesh has texture coordinates.
+    mesh_texcoords: Vec<bool>,
     bounds: Aabb,
     tessellation_seconds: f64,
     build_seconds: f64,
@@ -183,9 +236,11 @@ impl EmbreeAccel {
     ) -> Result<Self, EmbreeError> {
         let world = Tessellated {
             buffers: TriangleBuffers::of(&world_mesh)?,
+            tangents: mesh_tangents(scene, &world_mesh),
             mesh: world_mesh,
             patches: scene.patches.clone(),
             surface_material: scene.surfaces.iter().map(|s| s.material).collect(),
+            uv_to_st: surface_maps(&scene.surfaces, &scene.materials),
         };
         let mut objects = Vec::with_capacity(object_meshes.len());
         for (o, mesh) in scene.instanced.iter().zip(object_meshes) {
@@ -194,6 +249,8 @@ impl EmbreeAccel {
                 mesh,
                 patches: o.patches.clone(),
                 surface_material: o.surfaces.iter().map(|s| s.material).collect(),
+                uv_to_st: surface_maps(&o.surfaces, &scene.materials),
+                tangents: Vec::new(),
             });
         }
         let memory = Box::<MemoryCounter>::default();
@@ -234,6 +291,7 @@ impl EmbreeAccel {
             instance_of_geometry,
             memory,
             mesh_material: scene.meshes.iter().map(|m| m.material).collect(),
+            mesh_texcoords: scene.meshes.iter().map(|m| m.texcoords.is_some()).collect(),
             bounds,
             tessellation_seconds: 0.0,
             build_seconds,
@@ -318,12 +376,18 @@ impl Accelerator for EmbreeAccel {
         match hit.prim {
             Prim::Triangle { tri, .. } => {
                 self.world
-                    .interaction(tri, hit.u, hit.v, &self.mesh_material)
+                    .interaction(tri, hit.u, hit.v, &self.mesh_material, &self.mesh_texcoords)
             }
             Prim::Placed { instance, prim } => {
                 let inst = &self.instances[instance as usize];
                 let object = &self.objects[inst.object as usize];
-                let local = object.interaction(prim, hit.u, hit.v, &self.mesh_material);
+                let local = object.interaction(
+                    prim,
+                    hit.u,
+                    hit.v,
+                    &self.mesh_material,
+                    &self.mesh_texcoords,
+                );
                 let mut si = inst.world_interaction(ray, hit.t, local);
                 // Embree placed the ray with an f32 copy of the transform.
                 si.p_error += 8.0 * f32::EPSILON as f64 * si.p.abs().max_element();

@@ -16,6 +16,7 @@ pub use memory::MemoryReport;
 
 use super::fan::RayFan;
 use super::instance::Instance;
+use super::texcoord::surface_maps;
 use super::{Accelerator, Bvh, Hit, Prim, SurfaceInteraction, TraceContext};
 use crate::geometry::{Aabb, CameraView, Ray};
 use crate::intersect::{NewtonVariant, Query};
@@ -121,6 +122,15 @@ pub const FAN_RAYS: usize = 32;
 /// 4 spp, depth 3: as fast as with every grid up to 2,048).
 pub const GRID_MIN_RAYS: f64 = 1024.0;
 
+/// Give the world and each instanced object its surfaces' texture maps
+/// (where a surface's material is textured).
+fn texture_maps(scene: &Scene, world: &mut ObjectAccel, objects: &mut [ObjectAccel]) {
+    world.uv_to_st = surface_maps(&scene.surfaces, &scene.materials);
+    for (o, object) in scene.instanced.iter().zip(objects) {
+        object.uv_to_st = surface_maps(&o.surfaces, &scene.materials);
+    }
+}
+
 /// The world's own patch and hit a secondary ray leaves from, if it leaves
 /// from one.
 fn own_patch(origin: Option<&Hit>) -> Option<(u32, &Hit)> {
@@ -159,17 +169,18 @@ impl ExactAccel {
     /// Build the accelerator (copies the scene's geometry). Obstruction
     /// grids are built as [`ExactOptions::grids`] says.
     pub fn new(scene: &Scene, opts: ExactOptions) -> Self {
-        let world = ObjectAccel::new(
+        let mut world = ObjectAccel::new(
             scene.patches.clone(),
             &scene.surfaces,
             scene.meshes.clone(),
             opts,
         );
-        let objects: Vec<ObjectAccel> = scene
+        let mut objects: Vec<ObjectAccel> = scene
             .instanced
             .iter()
             .map(|o| ObjectAccel::new(o.patches.clone(), &o.surfaces, Vec::new(), opts))
             .collect();
+        texture_maps(scene, &mut world, &mut objects);
         Self::assemble(scene, world, objects, opts)
     }
 
@@ -191,13 +202,13 @@ impl ExactAccel {
     /// assert!(scene.patches.is_empty() && !accel.bounds().is_empty());
     /// ```
     pub fn from_scene(scene: &mut Scene, opts: ExactOptions) -> Self {
-        let world = ObjectAccel::new(
+        let mut world = ObjectAccel::new(
             std::mem::take(&mut scene.patches),
             &scene.surfaces,
             std::mem::take(&mut scene.meshes),
             opts,
         );
-        let objects: Vec<ObjectAccel> = scene
+        let mut objects: Vec<ObjectAccel> = scene
             .instanced
             .iter_mut()
             .map(|o| {
@@ -209,6 +220,7 @@ impl ExactAccel {
                 )
             })
             .collect();
+        texture_maps(scene, &mut world, &mut objects);
         Self::assemble(scene, world, objects, opts)
     }
 
@@ -266,7 +278,8 @@ impl ExactAccel {
                 .iter()
                 .map(|p| size_of::<ScenePatch>() + p.patch.homogeneous_points().len() * 32)
                 .sum::<usize>()
-                + o.surface_material.len() * size_of::<usize>();
+                + o.surface_material.len() * size_of::<usize>()
+                + o.uv_to_st.len() * size_of::<glam::DAffine2>();
             m.meshes += o
                 .meshes
                 .iter()

@@ -4,6 +4,7 @@
 
 use super::{ExactOptions, GridBuild, Method, PATCH_COST};
 use crate::accel::bvh::FanLeaf;
+use crate::accel::texcoord::{surface_frame, triangle_texture_frame};
 use crate::accel::{Bvh, Hit, Prim, SurfaceInteraction, TraceContext};
 use crate::geometry::{Aabb, BoxRay, CameraView, Ray};
 use crate::intersect::obstruction::{refined_bounds, WalkScratch};
@@ -11,7 +12,7 @@ use crate::intersect::{
     clip_patch, triangle::intersect_triangle, Hybrid, HybridScratch, NewtonOptions, PatchHit, Query,
 };
 use crate::scene::{ScenePatch, SurfaceInfo, TriangleMesh};
-use glam::DVec3;
+use glam::{DAffine2, DVec2, DVec3};
 use rayon::prelude::*;
 
 /// The geometry of one object and the structures that trace it.
@@ -19,6 +20,9 @@ pub(super) struct ObjectAccel {
     pub patches: Vec<ScenePatch>,
     /// Material of each of the object's surfaces.
     pub surface_material: Vec<usize>,
+    /// Each surface's map from `(u, v)` to texture coordinates; empty when
+    /// no surface is textured (see [`crate::accel::texcoord::surface_maps`]).
+    pub uv_to_st: Vec<DAffine2>,
     pub meshes: Vec<TriangleMesh>,
     pub prims: Vec<Prim>,
     pub bvh: Bvh,
@@ -115,6 +119,7 @@ impl ObjectAccel {
         ObjectAccel {
             hybrid,
             surface_material: surfaces.iter().map(|s| s.material).collect(),
+            uv_to_st: Vec::new(),
             patches,
             meshes,
             prims,
@@ -363,6 +368,17 @@ impl ObjectAccel {
                 let sp = &self.patches[pi as usize];
                 let p = sp.patch.eval(hit.u, hit.v);
                 let n = sp.patch.normal(hit.u, hit.v);
+                let uv = sp.to_surface_uv(hit.u, hit.v);
+                // Texture coordinates only where a textured material needs them.
+                let (st, dpds, dpdt) = match self.uv_to_st.get(sp.surface) {
+                    Some(map) => {
+                        let (_, du, dv) = sp.patch.first_derivatives(hit.u, hit.v);
+                        let du = du / (sp.u_range.1 - sp.u_range.0);
+                        let dv = dv / (sp.v_range.1 - sp.v_range.0);
+                        surface_frame(map, uv, du, dv)
+                    }
+                    None => (DVec2::ZERO, DVec3::ZERO, DVec3::ZERO),
+                };
                 // Evaluation error: a few ulps of the control points' magnitude
                 // per de Casteljau level, plus the ray/surface gap of the root.
                 let (du, dv) = sp.patch.degree();
@@ -375,8 +391,11 @@ impl ObjectAccel {
                     ns: n,
                     material: self.surface_material[sp.surface],
                     surface: Some(sp.surface),
-                    uv: sp.to_surface_uv(hit.u, hit.v),
+                    uv,
                     p_error,
+                    st,
+                    dpds,
+                    dpdt,
                 }
             }
             Prim::Triangle { mesh, tri } => {
@@ -396,6 +415,7 @@ impl ObjectAccel {
                     None => ng,
                 };
                 let mag = a.abs().max(b.abs()).max(c.abs()).max_element();
+                let (st, dpds, dpdt) = mesh_frame(m, tri as usize, [a, b, c], b1, b2, ns);
                 SurfaceInteraction {
                     p,
                     ng,
@@ -404,10 +424,37 @@ impl ObjectAccel {
                     surface: None,
                     uv: (b1, b2),
                     p_error: 8.0 * f64::EPSILON * mag,
+                    st,
+                    dpds,
+                    dpdt,
                 }
             }
         }
     }
+}
+
+/// Texture coordinates and `∂P/∂s`, `∂P/∂t` at barycentrics `(b1, b2)` of
+/// triangle `tri` (corners `p`) of `m`, whose shading normal there is `ns`.
+fn mesh_frame(
+    m: &TriangleMesh,
+    tri: usize,
+    p: [DVec3; 3],
+    b1: f64,
+    b2: f64,
+    ns: DVec3,
+) -> (DVec2, DVec3, DVec3) {
+    let corners = m.triangles[tri].map(|k| k as usize);
+    let gather = |v: Option<&Vec<DVec2>>| {
+        let v = v?;
+        let [a, b, c] = corners.map(|k| v.get(k).copied());
+        Some([a?, b?, c?])
+    };
+    let st = gather(m.texcoords.as_ref());
+    let tangents = m.tangents.as_ref().and_then(|t| {
+        let [a, b, c] = corners.map(|k| t.get(k).copied());
+        Some([a?, b?, c?])
+    });
+    triangle_texture_frame(p, st, tangents, b1, b2, ns)
 }
 
 /// The hit record of a root on patch `p`.

@@ -21,6 +21,8 @@ fn memory_counts_what_is_held() {
             .map(|i| DVec3::new(i as f64, 0.0, (i % 2) as f64))
             .collect(),
         normals: None,
+        texcoords: None,
+        tangents: None,
         triangles: (0..n as u32 - 2).map(|i| [i, i + 1, i + 2]).collect(),
         material: 0,
     });
