@@ -16,7 +16,8 @@
 //! clearance, lights, floor, objects, materials); and every generated scene
 //! has a file of its own: `teapot`, `rings` (with the ring layout: chains,
 //! towers and gimbals), `mirrors`, `gallery` (with its curved NURBS
-//! mirrors), and `field` (many copies of one object, for the scale
+//! mirrors), `textured` (textured exact surfaces and a textured mesh, with
+//! `png`, the encoder of their small textures), and `field` (many copies of one object, for the scale
 //! benchmark). A new scene goes in a new file, re-exported here. The unit tests
 //! are in `tests/`.
 
@@ -24,16 +25,20 @@ mod field;
 mod gallery;
 mod mirrors;
 mod pieces;
+mod png;
 mod quadrics;
 mod rings;
 mod teapot;
+mod textured;
 
 pub use field::{field_scene, FieldLayout};
 pub use gallery::gallery_scene;
 pub use mirrors::mirrors_scene;
+pub use png::png_rgb8;
 pub use quadrics::{flat_patch, sphere_patches, torus_patches};
 pub use rings::rings_scene;
 pub use teapot::teapot_scene;
+pub use textured::{checker_png, textured_scene};
 
 #[cfg(test)]
 mod tests;
