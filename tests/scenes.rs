@@ -78,6 +78,10 @@ fn gltf_scenes_regenerate_exactly() {
         "gallery.gltf",
         &gltf_to_bytes(&generate::gallery_scene(checked_in_teapot()), false).unwrap(),
     );
+    same_bytes(
+        "textured.gltf",
+        &gltf_to_bytes(&generate::textured_scene(), false).unwrap(),
+    );
 }
 
 /// Indices of patches with a collapsed edge.
@@ -198,6 +202,7 @@ fn generated_scenes_load() {
         ("rings.gltf", 24 * 12, 0),
         ("mirrors.gltf", 2 + 32 + 4 * 12, 0),
         ("gallery.gltf", 14 + 32 + 8 + 3 * 12, 14),
+        ("textured.gltf", 8 + 1, 0),
     ] {
         let s = load(name);
         assert_eq!(s.surfaces.len(), surfaces, "{name}");
@@ -228,7 +233,7 @@ fn generated_scenes_load() {
 /// `PATCHTRACE_REQUIRE_GLTF_VALIDATOR=1` to fail instead of skipping).
 #[test]
 fn gltf_scenes_pass_the_khronos_validator() {
-    let files: Vec<String> = ["teapot", "rings", "mirrors", "gallery"]
+    let files: Vec<String> = ["teapot", "rings", "mirrors", "gallery", "textured"]
         .iter()
         .map(|n| {
             repo("scenes")
@@ -295,6 +300,13 @@ fn cli_convert_reproduces_the_checked_in_scenes() {
     run(&[
         "convert",
         "generate",
+        "textured",
+        "-o",
+        &out("textured.gltf"),
+    ]);
+    run(&[
+        "convert",
+        "generate",
         "gallery",
         "--teapot",
         &checked_in_bpt,
@@ -306,7 +318,13 @@ fn cli_convert_reproduces_the_checked_in_scenes() {
             == std::fs::read(repo("scenes/gallery.gltf")).unwrap(),
         "gallery from --teapot"
     );
-    for n in ["teapot.bpt", "teapot.gltf", "mirrors.gltf", "gallery.gltf"] {
+    for n in [
+        "teapot.bpt",
+        "teapot.gltf",
+        "mirrors.gltf",
+        "gallery.gltf",
+        "textured.gltf",
+    ] {
         assert!(
             std::fs::read(dir.join(n)).unwrap() == std::fs::read(repo("scenes").join(n)).unwrap(),
             "{n}"

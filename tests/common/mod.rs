@@ -3,3 +3,4 @@ pub mod formats;
 pub mod hard;
 pub mod hybrid;
 pub mod rng;
+pub mod textures;
