@@ -19,7 +19,7 @@ use serde_json::{json, Value};
 fn embree_sees_the_texels_and_normals_the_exact_tracer_sees() {
     let texels: Vec<[u8; 3]> = (0..16)
         .map(|k| {
-            if (k % 4 + k / 4) % 2 == 0 {
+            if (k % 4 + k / 4) & 1 == 0 {
                 [230, 220, 200]
             } else {
                 [150, 30, 20]

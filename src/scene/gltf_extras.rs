@@ -37,6 +37,9 @@ pub(crate) enum ExtraSurface {
     File(String),
 }
 
+/// A parsed entry: the surface, its JSON path and its texture mapping.
+pub(crate) type Entry = (ExtraSurface, String, DAffine2);
+
 /// An error at a JSON path.
 pub(crate) type PathError = (String, LoadErrorKind);
 
@@ -50,7 +53,7 @@ pub(crate) fn parse(
     extras: &Value,
     path: &str,
     views: &Views<'_>,
-) -> Result<Option<Vec<(ExtraSurface, String, DAffine2)>>, PathError> {
+) -> Result<Option<Vec<Entry>>, PathError> {
     let Some(pt) = extras.as_object().and_then(|o| o.get("patchtrace")) else {
         return Ok(None);
     };

@@ -616,13 +616,12 @@ impl Reader<'_> {
 
     /// A primitive's `TEXCOORD_0` and `TANGENT` (object space), each one per
     /// position when present.
-    #[allow(clippy::type_complexity)]
     fn texturing_attributes(
         &self,
         prim: &gltf::Primitive,
         path: &str,
         n: usize,
-    ) -> Result<(Option<Vec<glam::DVec2>>, Option<Vec<glam::DVec4>>), LoadError> {
+    ) -> Result<MeshTexturing, LoadError> {
         let count = |what: &str, len: usize| {
             if len == n {
                 Ok(())
@@ -724,6 +723,9 @@ impl Reader<'_> {
         })
     }
 }
+
+/// A primitive's texture coordinates and tangents, when it has them.
+type MeshTexturing = (Option<Vec<glam::DVec2>>, Option<Vec<glam::DVec4>>);
 
 /// Give the surface just pushed its texture mapping.
 fn set_texcoord(surfaces: &mut [super::SurfaceInfo], texcoord: DAffine2) {

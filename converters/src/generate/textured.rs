@@ -15,7 +15,7 @@ use patchtrace_model::{
 /// A `n × n` checker of texels `a` and `b` (`a` at the top-left), as PNG.
 pub fn checker_png(n: u32, a: [u8; 3], b: [u8; 3]) -> Vec<u8> {
     let pixels: Vec<[u8; 3]> = (0..n * n)
-        .map(|k| if (k % n + k / n) % 2 == 0 { a } else { b })
+        .map(|k| if (k % n + k / n) & 1 == 0 { a } else { b })
         .collect();
     png_rgb8(n, n, &pixels)
 }

@@ -80,3 +80,64 @@ pub fn perturbed_normal(ns: DVec3, dpds: DVec3, dpdt: DVec3, texel: DVec4, scale
         .normalize_or(DVec3::Z);
     (local.x * t + local.y * b + local.z * ns).normalize_or(ns)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::render::material::MIN_ROUGHNESS;
+    use crate::scene::texture::{Sampler, Texels, TextureImage, TextureRef};
+    use glam::{DAffine2, DVec2};
+    use std::sync::Arc;
+
+    fn one_texel(rgba: [u8; 4]) -> TextureRef {
+        TextureRef {
+            image: Arc::new(TextureImage {
+                width: 1,
+                height: 1,
+                texels: Texels::Bits8(vec![rgba]),
+            }),
+            sampler: Sampler::default(),
+            transform: DAffine2::IDENTITY,
+            scale: 1.0,
+        }
+    }
+
+    fn hit() -> SurfaceInteraction {
+        SurfaceInteraction {
+            p: DVec3::ZERO,
+            ng: DVec3::Z,
+            ns: DVec3::Z,
+            material: 0,
+            surface: None,
+            uv: (0.0, 0.0),
+            p_error: 0.0,
+            st: DVec2::new(0.3, 0.6),
+            dpds: DVec3::X,
+            dpdt: DVec3::Y,
+        }
+    }
+
+    /// glTF's channels: green scales roughness, blue metallic (red, the
+    /// occlusion of packed textures, and alpha are ignored).
+    #[test]
+    fn metallic_roughness_channels() {
+        let mut m = Material {
+            metallic: 0.8,
+            roughness: 0.5,
+            ..Material::default()
+        };
+        m.textures.metallic_roughness = Some(one_texel([255, 153, 51, 0]));
+        let t = textured_inputs(&m, &hit(), DVec3::Z);
+        let want = Bsdf::from_factors(
+            m.base_color,
+            0.8 * 51.0 / 255.0,
+            0.5 * 153.0 / 255.0,
+            0.0,
+            1.5,
+            0.0,
+        );
+        assert_eq!(t.bsdf, want);
+        assert!(t.bsdf.alpha > MIN_ROUGHNESS * MIN_ROUGHNESS);
+        assert_eq!((t.emissive, t.normal), (DVec3::ZERO, DVec3::Z));
+    }
+}
