@@ -113,3 +113,38 @@ fn a_flat_normal_texel_keeps_the_geometric_normal() {
         assert!(n.dot(DVec3::Z) > 1.0 - 1e-4, "{n}");
     }
 }
+
+/// The square placed twice (an instanced object), the second copy turned a
+/// quarter about z and moved to x ∈ [4, 5]: the same texel, the frame
+/// turned with it (T = R·x = +y, B = R·(−y) = +x), texture coordinates
+/// from the object's own (u, v).
+#[test]
+fn normal_map_on_an_instanced_surface_turns_with_its_placement() {
+    let mut doc = scene_doc([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]], None);
+    let h = std::f64::consts::FRAC_1_SQRT_2;
+    doc["nodes"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!({"mesh": 0, "rotation": [0, 0, h, h], "translation": [5, 0, 0]}));
+    doc["scenes"][0]["nodes"] = json!([0, 1, 2]);
+    let dir = temp_dir("normal-map-instanced");
+    let mut scene = load(&dir, &doc).unwrap();
+    assert_eq!(
+        scene.instanced.len(),
+        1,
+        "the square is one instanced object"
+    );
+    HeadOn::prepare(&mut scene);
+    let accel = exact(&scene);
+    let mut view = HeadOn::new(&scene, &accel, 0.0);
+    let n = tangent_space();
+    let first = (n.x * DVec3::X - n.y * DVec3::Y + n.z * DVec3::Z).normalize();
+    let turned = (n.x * DVec3::Y + n.y * DVec3::X + n.z * DVec3::Z).normalize();
+    for p in probe_points(2) {
+        let got = view.at(p.x, p.y).normal;
+        assert!((got - first).length() < 1e-12, "first copy at {p}: {got}");
+        // (x', y') = (5 − y, x) for the object's (x, y).
+        let got = view.at(5.0 - p.y, p.x).normal;
+        assert!((got - turned).length() < 1e-12, "turned copy at {p}: {got}");
+    }
+}

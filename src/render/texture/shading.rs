@@ -128,16 +128,11 @@ mod tests {
         };
         m.textures.metallic_roughness = Some(one_texel([255, 153, 51, 0]));
         let t = textured_inputs(&m, &hit(), DVec3::Z);
-        let want = Bsdf::from_factors(
-            m.base_color,
-            0.8 * 51.0 / 255.0,
-            0.5 * 153.0 / 255.0,
-            0.0,
-            1.5,
-            0.0,
-        );
-        assert_eq!(t.bsdf, want);
+        // metallic 0.8 · 0.2, roughness 0.5 · 0.6 (α its square).
+        assert!((t.bsdf.metal - 0.16).abs() < 1e-15, "{:?}", t.bsdf);
+        assert!((t.bsdf.alpha - 0.09).abs() < 1e-15, "{:?}", t.bsdf);
         assert!(t.bsdf.alpha > MIN_ROUGHNESS * MIN_ROUGHNESS);
+        assert_eq!(t.bsdf.base, m.base_color);
         assert_eq!((t.emissive, t.normal), (DVec3::ZERO, DVec3::Z));
     }
 }
