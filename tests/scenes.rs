@@ -85,6 +85,10 @@ fn gltf_scenes_regenerate_exactly() {
         "teapot-orbit.gltf",
         &animated_gltf_to_bytes(&orbit, &animations, false).unwrap(),
     );
+    same_bytes(
+        "textured.gltf",
+        &gltf_to_bytes(&generate::textured_scene(), false).unwrap(),
+    );
 }
 
 /// Indices of patches with a collapsed edge.
@@ -205,6 +209,7 @@ fn generated_scenes_load() {
         ("rings.gltf", 24 * 12, 0),
         ("mirrors.gltf", 2 + 32 + 4 * 12, 0),
         ("gallery.gltf", 14 + 32 + 8 + 3 * 12, 14),
+        ("textured.gltf", 8 + 1, 0),
     ] {
         let s = load(name);
         assert_eq!(s.surfaces.len(), surfaces, "{name}");
@@ -235,7 +240,7 @@ fn generated_scenes_load() {
 /// `PATCHTRACE_REQUIRE_GLTF_VALIDATOR=1` to fail instead of skipping).
 #[test]
 fn gltf_scenes_pass_the_khronos_validator() {
-    let files: Vec<String> = ["teapot", "rings", "mirrors", "gallery", "teapot-orbit"]
+    let files: Vec<String> = ["teapot", "rings", "mirrors", "gallery", "teapot-orbit", "textured"]
         .iter()
         .map(|n| {
             repo("scenes")
@@ -309,6 +314,13 @@ fn cli_convert_reproduces_the_checked_in_scenes() {
     run(&[
         "convert",
         "generate",
+        "textured",
+        "-o",
+        &out("textured.gltf"),
+    ]);
+    run(&[
+        "convert",
+        "generate",
         "gallery",
         "--teapot",
         &checked_in_bpt,
@@ -326,6 +338,7 @@ fn cli_convert_reproduces_the_checked_in_scenes() {
         "mirrors.gltf",
         "gallery.gltf",
         "teapot-orbit.gltf",
+        "textured.gltf",
     ] {
         assert!(
             std::fs::read(dir.join(n)).unwrap() == std::fs::read(repo("scenes").join(n)).unwrap(),

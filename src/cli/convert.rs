@@ -66,6 +66,8 @@ pub enum Generated {
     /// The teapot scene with its camera orbiting the teapot once in 4 s (a
     /// glTF animation; render it with --time or --frame and --fps).
     Orbit,
+    /// Textures: a checker-mapped exact sphere and sheet, a textured floor.
+    Textured,
     /// `--count` teapots, each turned and scaled, on a cubic lattice (the
     /// scale benchmark's scenes).
     Field,
@@ -128,6 +130,7 @@ pub fn run(c: ConvertCommand) -> Result<()> {
                     write_animated_gltf(&output, &data, &animations)?;
                     return Ok(());
                 }
+                Generated::Textured => generate::textured_scene(),
                 Generated::Field => {
                     if count == 0 {
                         bail!("--count must be at least 1");

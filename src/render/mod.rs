@@ -39,6 +39,7 @@ pub mod spawn;
 mod stats;
 mod tonemap;
 mod window;
+pub mod texture;
 
 pub use camera::{image_size, RenderCamera, DEFAULT_SIZE};
 pub use environment::{Environment, EnvironmentError, MAX_ENVIRONMENT_TEXELS};

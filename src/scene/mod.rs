@@ -29,10 +29,12 @@ mod gltf_animation;
 mod gltf_buffers;
 mod gltf_extras;
 mod gltf_read;
+mod gltf_textures;
 mod gltf_write;
 mod json_fmt;
 mod paths;
 mod range;
+pub mod texture;
 pub mod topology;
 mod types;
 
@@ -40,6 +42,7 @@ pub use atomic::write_atomically;
 pub use bpt::{bpt_to_string, parse_bpt, read_bpt, write_bpt};
 pub use data::{scene_data_from_surfaces, Z_UP_TO_Y_UP};
 pub use error::{LoadError, LoadErrorKind, Location, WriteError};
+pub use gltf_textures::{MAX_SCENE_TEXTURE_PIXELS, MAX_TEXTURE_PIXELS, MAX_TEXTURE_SIDE};
 pub use gltf_write::{animated_gltf_to_bytes, gltf_to_bytes, write_animated_gltf, write_gltf};
 /// Where and how a punctual light shines: one type for the data written and
 /// the scene read ([`Light::kind`]).

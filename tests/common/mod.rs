@@ -5,3 +5,4 @@ pub mod formats;
 pub mod hard;
 pub mod hybrid;
 pub mod rng;
+pub mod textures;
