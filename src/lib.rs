@@ -20,3 +20,4 @@ pub mod surface;
 pub mod tessellate;
 #[cfg(test)]
 mod test_rng;
+pub mod trim;

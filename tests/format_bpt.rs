@@ -48,6 +48,7 @@ fn bpt_accepts_commas_comments_crlf_blank_lines_and_weights() {
                 [0.0, 1.0, 0.0, 1.0],
                 [1.0, 1.0, 0.0, 2.0]
             ],
+            trim: Vec::new(),
         })]
     );
     let n = parse_bpt(&nurbs_file(|_| {}), "ok.bpt").unwrap();

@@ -64,12 +64,14 @@ fn many_surfaces(n: usize) -> Vec<SurfaceData> {
                     knots_u: knots(&mut rng, nu, p),
                     knots_v: knots(&mut rng, nv, q),
                     points: (0..nu * nv).map(|_| point(&mut rng)).collect(),
+                    trim: Vec::new(),
                 })
             } else {
                 let (n, m) = (1 + rng.below(5), 1 + rng.below(5));
                 SurfaceData::Bezier(PatchData {
                     degree: (n, m),
                     points: (0..(n + 1) * (m + 1)).map(|_| point(&mut rng)).collect(),
+                    trim: Vec::new(),
                 })
             }
         })

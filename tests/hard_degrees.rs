@@ -206,6 +206,7 @@ fn planar_and_bilinear_patches(method: &MethodUnderTest) {
             [0.0, 1.0, 0.0, 1.0],
             [1.0, 1.0, 1.0, 1.0],
         ],
+        trim: Vec::new(),
     };
     let scene = scene_of(&[pd], |p| p);
     let mut e = Engine::new(method, &scene, TOL, 1.5);
@@ -313,6 +314,7 @@ fn elevate(pd: &PatchData, du: usize, dv: usize) -> PatchData {
             .iter()
             .map(|q| [q[0] / q[3], q[1] / q[3], q[2] / q[3], q[3]])
             .collect(),
+        trim: Vec::new(),
     }
 }
 

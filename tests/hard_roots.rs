@@ -130,6 +130,7 @@ fn folded_patch(rng: &mut Rng) -> PatchData {
     PatchData {
         degree: (3, 3),
         points,
+        trim: Vec::new(),
     }
 }
 

@@ -33,6 +33,7 @@ fn fold_patch() -> PatchData {
     PatchData {
         degree: (3, 3),
         points,
+        trim: Vec::new(),
     }
 }
 
@@ -219,6 +220,7 @@ fn eq13_counterexample_on_the_teapot_bottom() {
         t1: h.t * (1.0 - 1e-9),
         own: Some((h.u, h.v)),
         tolerance: 1e-4,
+        trim: None,
     };
     let mut work = WalkScratch {
         clip: &mut sc,

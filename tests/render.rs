@@ -84,6 +84,7 @@ fn add_sphere(s: &mut Scene, centre: DVec3, radius: f64, material: usize) {
             surface: index,
             u_range: (0.0, 1.0),
             v_range: (0.0, 1.0),
+            trim: None,
         });
     }
 }

@@ -54,6 +54,9 @@ pub enum SurfaceError {
         /// What is wrong.
         what: String,
     },
+    /// The trim loops are malformed (see [`crate::trim`]).
+    #[error("trim: {0}")]
+    Trim(crate::trim::TrimError),
 }
 
 /// Check a degree.
@@ -196,7 +199,7 @@ impl crate::PatchData {
     ///
     /// ```
     /// use patchtrace_model::{PatchData, SurfaceError};
-    /// let mut p = PatchData { degree: (1, 1), points: vec![[0.0, 0.0, 0.0, 1.0]; 4] };
+    /// let mut p = PatchData { degree: (1, 1), points: vec![[0.0, 0.0, 0.0, 1.0]; 4], trim: Vec::new() };
     /// assert_eq!(p.validate(), Ok(()));
     /// p.points[2][3] = -1.0;
     /// assert_eq!(p.validate(), Err(SurfaceError::Weight { index: 2, weight: -1.0 }));
@@ -209,14 +212,16 @@ impl crate::PatchData {
     /// [`SurfaceError::Weight`]), a degree outside `1..=15`
     /// ([`SurfaceError::Degree`], u first), a point count other than
     /// `(n + 1)(m + 1)` ([`SurfaceError::PointCount`]), a premultiplied point
-    /// that overflows ([`SurfaceError::NonFinite`]).
+    /// that overflows ([`SurfaceError::NonFinite`]), then the trim
+    /// ([`SurfaceError::Trim`], see [`crate::trim::validate_trim`]).
     pub fn validate(&self) -> Result<(), SurfaceError> {
         let (n, m) = self.degree;
         euclidean_points(&self.points)?;
         degree(n)?;
         degree(m)?;
         point_count((n + 1) * (m + 1), self.points.len())?;
-        premultiplied_points(&self.points)
+        premultiplied_points(&self.points)?;
+        crate::trim::validate_trim(&self.trim, ((0.0, 1.0), (0.0, 1.0))).map_err(SurfaceError::Trim)
     }
 }
 
@@ -232,6 +237,7 @@ impl crate::NurbsData {
     ///     knots_u: vec![0.0, 0.0, 0.5, 1.0, 1.0],
     ///     knots_v: vec![0.0, 0.0, 1.0, 1.0],
     ///     points: vec![[0.0, 0.0, 0.0, 1.0]; 6],
+    ///     trim: Vec::new(),
     /// };
     /// assert_eq!(s.validate(), Ok(()));
     /// s.knots_v = vec![0.0, 0.0, 0.0, 1.0];
@@ -244,7 +250,7 @@ impl crate::NurbsData {
     /// weight ≤ 0 in the points, a degree outside `1..=15` (u first), a
     /// malformed knot vector ([`SurfaceError::Knots`], u first; see
     /// [`knots`]), a point count other than `nu · nv`, a premultiplied point
-    /// that overflows.
+    /// that overflows, then the trim ([`SurfaceError::Trim`]).
     pub fn validate(&self) -> Result<(), SurfaceError> {
         let ((p, q), (nu, nv)) = (self.degree, self.count);
         euclidean_points(&self.points)?;
@@ -253,7 +259,12 @@ impl crate::NurbsData {
         knots("u", &self.knots_u, p, nu)?;
         knots("v", &self.knots_v, q, nv)?;
         point_count(nu.saturating_mul(nv), self.points.len())?;
-        premultiplied_points(&self.points)
+        premultiplied_points(&self.points)?;
+        let domain = (
+            (self.knots_u[p], self.knots_u[nu]),
+            (self.knots_v[q], self.knots_v[nv]),
+        );
+        crate::trim::validate_trim(&self.trim, domain).map_err(SurfaceError::Trim)
     }
 }
 
@@ -290,6 +301,7 @@ mod tests {
         PatchData {
             degree: (n, m),
             points,
+            trim: Vec::new(),
         }
     }
 
@@ -308,6 +320,7 @@ mod tests {
             knots_u: vec![0.0, 0.0, 0.0, 0.5, 1.0, 1.0, 1.0],
             knots_v: vec![0.0, 1.0, 2.0, 3.0, 4.0, 5.0],
             points,
+            trim: Vec::new(),
         }
     }
 
@@ -332,6 +345,7 @@ mod tests {
             knots_u: vec![0.0, 0.0, 0.5, 0.5, 1.0, 1.0],
             knots_v: vec![0.0, 0.0, 1.0, 1.0],
             points: vec![[1.0, 2.0, 3.0, 1.0]; 8],
+            trim: Vec::new(),
         };
         assert_eq!(joint.validate(), Ok(()));
         let mut p = patch(1, 1);

@@ -5,6 +5,8 @@
 //! weight `w`, *not* premultiplied), in the same order as the patch file format:
 //! control point `(i, j)` (i along u, j along v) is at index `j * (n + 1) + i`.
 
+use crate::trim::TrimLoopData;
+
 /// A rational tensor-product Bézier patch as plain numbers.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PatchData {
@@ -12,6 +14,9 @@ pub struct PatchData {
     pub degree: (usize, usize),
     /// `(n + 1) * (m + 1)` points `[x, y, z, w]`, u fastest.
     pub points: Vec<[f64; 4]>,
+    /// Trim loops in `[0, 1]²` (see [`crate::trim`]); empty for the whole
+    /// patch.
+    pub trim: Vec<TrimLoopData>,
 }
 
 /// A NURBS surface as plain numbers.
@@ -27,6 +32,9 @@ pub struct NurbsData {
     pub knots_v: Vec<f64>,
     /// `nu * nv` points `[x, y, z, w]`, u fastest.
     pub points: Vec<[f64; 4]>,
+    /// Trim loops in the knot domain `[U_p, U_nu] × [V_q, V_nv]` (see
+    /// [`crate::trim`]); empty for the whole surface.
+    pub trim: Vec<TrimLoopData>,
 }
 
 /// One exact surface.
@@ -218,3 +226,13 @@ pub const Z_UP_TO_Y_UP: [f64; 16] = [
     0.0, 1.0, 0.0, 0.0, // image of z
     0.0, 0.0, 0.0, 1.0,
 ];
+
+impl SurfaceData {
+    /// The surface's trim loops (empty when it is not trimmed).
+    pub fn trim(&self) -> &[TrimLoopData] {
+        match self {
+            SurfaceData::Bezier(b) => &b.trim,
+            SurfaceData::Nurbs(n) => &n.trim,
+        }
+    }
+}

@@ -21,6 +21,7 @@
 //!     degree: (1, 1),
 //!     points: vec![[0.0, 0.0, 0.0, 1.0], [1.0, 0.0, 0.0, 1.0],
 //!                  [0.0, 1.0, 0.0, 1.0], [1.0, 1.0, 0.0, 1.0]],
+//!     trim: Vec::new(),
 //! };
 //! let scene = SceneData {
 //!     objects: vec![ObjectData {
@@ -40,6 +41,7 @@
 mod camera;
 pub mod check;
 mod data;
+pub mod trim;
 
 pub use camera::{framing_eye, ViewFrame};
 pub use check::{SurfaceError, MAX_DEGREE};
@@ -47,3 +49,4 @@ pub use data::{
     CameraData, LightData, LightKind, MaterialData, MeshData, NurbsData, ObjectData, PatchData,
     SceneData, SurfaceData, IDENTITY, Z_UP_TO_Y_UP,
 };
+pub use trim::{TrimCurveData, TrimError, TrimLoopData, TrimPlace};

@@ -14,7 +14,10 @@
 use super::types::{Scene, ScenePatch, SurfaceInfo, SurfaceKind};
 use crate::surface::{BezierPiece, NurbsSurface, RationalBezierPatch, SurfaceError};
 use glam::DMat4;
-use patchtrace_model::SurfaceData;
+use crate::trim::Trim;
+use patchtrace_model::trim::validate_trim;
+use patchtrace_model::{SurfaceData, TrimLoopData};
+use std::sync::Arc;
 
 /// A surface validated and split into Bézier pieces (object space).
 pub(crate) struct Pieces {
@@ -22,6 +25,8 @@ pub(crate) struct Pieces {
     pub degree: (usize, usize),
     pub domain: ((f64, f64), (f64, f64)),
     pub pieces: Vec<BezierPiece>,
+    /// The trimmed region, when the surface has trim loops.
+    pub trim: Option<Arc<Trim>>,
 }
 
 /// Build `s` and split it into rational Bézier pieces over `[0, 1]²`, each
@@ -42,6 +47,7 @@ pub(crate) fn surface_pieces(s: &SurfaceData) -> Result<Pieces, SurfaceError> {
                     u_range: (0.0, 1.0),
                     v_range: (0.0, 1.0),
                 }],
+                trim: trim_of(&b.trim, ((0.0, 1.0), (0.0, 1.0)))?,
             })
         }
         SurfaceData::Nurbs(n) => {
@@ -57,9 +63,24 @@ pub(crate) fn surface_pieces(s: &SurfaceData) -> Result<Pieces, SurfaceError> {
                 degree: n.degree,
                 domain: surface.domain(),
                 pieces: surface.to_bezier(),
+                trim: trim_of(&n.trim, surface.domain())?,
             })
         }
     }
+}
+
+/// The region of `loops` over `domain`, checked first (the surface
+/// constructors check the rest of what `validate` checks); `None` for no
+/// loops.
+fn trim_of(
+    loops: &[TrimLoopData],
+    domain: ((f64, f64), (f64, f64)),
+) -> Result<Option<Arc<Trim>>, SurfaceError> {
+    if loops.is_empty() {
+        return Ok(None);
+    }
+    validate_trim(loops, domain).map_err(SurfaceError::Trim)?;
+    Ok(Some(Arc::new(Trim::new(loops, domain))))
 }
 
 /// Accumulates surfaces in their documented order.
@@ -129,6 +150,7 @@ pub(crate) fn push_surface(
             surface: index,
             u_range: piece.u_range,
             v_range: piece.v_range,
+            trim: p.trim.clone(),
         });
     }
     surfaces.push(SurfaceInfo {

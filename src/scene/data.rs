@@ -25,6 +25,7 @@ const FRAMING_YFOV: f64 = 0.7;
 /// let s = SurfaceData::Bezier(PatchData {
 ///     degree: (1, 1),
 ///     points: vec![[0.0, 0.0, 0.0, 1.0], [1.0, 0.0, 0.0, 1.0], [0.0, 1.0, 0.0, 1.0], [1.0, 1.0, 0.0, 1.0]],
+///     trim: Vec::new(),
 /// });
 /// let d = scene_data_from_surfaces("square", vec![s], Z_UP_TO_Y_UP).unwrap();
 /// assert_eq!(d.objects.len(), 1);

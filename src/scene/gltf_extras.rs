@@ -21,7 +21,7 @@
 use super::error::LoadErrorKind;
 use super::gltf_buffers::{f64s_le, Views, KNOT_BYTES, POINT_BYTES};
 use crate::surface::{SurfaceError, MAX_DEGREE};
-use patchtrace_model::{NurbsData, PatchData, SurfaceData};
+use patchtrace_model::{NurbsData, PatchData, SurfaceData, TrimCurveData, TrimLoopData, TrimPlace};
 use serde_json::Value;
 
 /// The extras version this reader understands.
@@ -127,11 +127,16 @@ fn batch(s: &Value, path: &str, views: &Views<'_>) -> Result<Option<Vec<PatchDat
         let all = points(pv, &ppath, want, views)?;
         all.chunks_exact(per as usize).map(<[_]>::to_vec).collect()
     };
+    // One trim for every patch of the entry, checked once.
+    let loops = trim(o, path)?;
+    patchtrace_model::trim::validate_trim(&loops, ((0.0, 1.0), (0.0, 1.0)))
+        .map_err(|e| surface_error(path, SurfaceError::Trim(e), false))?;
     let mut out = Vec::with_capacity(count as usize);
     for (j, points) in nets.into_iter().enumerate() {
         let data = PatchData {
             degree: (n, m),
             points,
+            trim: loops.clone(),
         };
         data.validate()
             .map_err(|e| surface_error(&format!("{path} (patch {j})"), e, pv.is_object()))?;
@@ -155,6 +160,7 @@ fn surface(s: &Value, path: &str, views: &Views<'_>) -> Result<ExtraSurface, Pat
             let data = PatchData {
                 degree: (n, m),
                 points,
+                trim: trim(o, path)?,
             };
             // The checks above leave only a point whose premultiplied form
             // overflows (and, for binary points, every number's check).
@@ -226,6 +232,7 @@ fn nurbs(
         knots_u,
         knots_v,
         points,
+        trim: trim(o, path)?,
     };
     data.validate()
         .map_err(|e| surface_error(path, e, pv.is_object()))?;
@@ -246,8 +253,89 @@ fn surface_error(path: &str, e: SurfaceError, binary_points: bool) -> PathError 
         }
         SurfaceError::Degree { .. } => format!("{path}.degree"),
         SurfaceError::PointCount { .. } => format!("{path}.points"),
+        SurfaceError::Trim(t) => trim_path(path, t.place),
     };
     (at, LoadErrorKind::Surface(e))
+}
+
+/// The JSON path of `place` in the `trim` of the surface at `path`.
+fn trim_path(path: &str, place: TrimPlace) -> String {
+    match place {
+        TrimPlace::Loop(l) => format!("{path}.trim[{l}]"),
+        TrimPlace::Curve(l, c) => format!("{path}.trim[{l}][{c}]"),
+        TrimPlace::Degree(l, c) => format!("{path}.trim[{l}][{c}].degree"),
+        TrimPlace::Points(l, c) => format!("{path}.trim[{l}][{c}].points"),
+        TrimPlace::Point(l, c, k) => format!("{path}.trim[{l}][{c}].points[{k}]"),
+        TrimPlace::Knots(l, c) => format!("{path}.trim[{l}][{c}].knots"),
+    }
+}
+
+/// The optional `trim` of the surface object `o` at `path`: loops of
+/// curves `{"degree": p, "points": [[u, v] or [u, v, w], ...], "knots":
+/// [...]}`. Only the JSON shape is checked here; the rules (counts,
+/// weights, closed loops, the domain) are the model's validation's.
+fn trim(o: &serde_json::Map<String, Value>, path: &str) -> Result<Vec<TrimLoopData>, PathError> {
+    let Some(v) = o.get("trim") else {
+        return Ok(Vec::new());
+    };
+    let tpath = format!("{path}.trim");
+    let loops = array(v, &tpath)?;
+    let mut out = Vec::with_capacity(loops.len());
+    for (l, lv) in loops.iter().enumerate() {
+        let lpath = format!("{tpath}[{l}]");
+        let curves = array(lv, &lpath)?;
+        let mut lp = Vec::with_capacity(curves.len());
+        for (c, cv) in curves.iter().enumerate() {
+            let cpath = format!("{lpath}[{c}]");
+            let co = object(cv, &cpath)?;
+            let dv = field(co, &cpath, "degree")?;
+            let dpath = format!("{cpath}.degree");
+            let degree = dv
+                .as_u64()
+                .ok_or_else(|| wrong(dpath.clone(), "an integer", dv))?;
+            if !(1..=MAX_DEGREE as u64).contains(&degree) {
+                return Err((dpath, LoadErrorKind::Degree(degree)));
+            }
+            let ppath = format!("{cpath}.points");
+            let pts = array(field(co, &cpath, "points")?, &ppath)?;
+            let mut points = Vec::with_capacity(pts.len());
+            for (k, pv) in pts.iter().enumerate() {
+                let kpath = format!("{ppath}[{k}]");
+                let q = array(pv, &kpath)?;
+                if !(2..=3).contains(&q.len()) {
+                    return Err(invalid(
+                        kpath,
+                        format!("expected [u, v] or [u, v, w], found {} number(s)", q.len()),
+                    ));
+                }
+                let mut p = [0.0, 0.0, 1.0];
+                for (i, (slot, x)) in p.iter_mut().zip(q).enumerate() {
+                    *slot = number(x, &format!("{kpath}[{i}]"))?;
+                }
+                points.push(p);
+            }
+            let knots = match co.get("knots") {
+                None => None,
+                Some(kv) => {
+                    let kpath = format!("{cpath}.knots");
+                    let k = array(kv, &kpath)?;
+                    Some(
+                        k.iter()
+                            .enumerate()
+                            .map(|(i, x)| number(x, &format!("{kpath}[{i}]")))
+                            .collect::<Result<Vec<f64>, _>>()?,
+                    )
+                }
+            };
+            lp.push(TrimCurveData {
+                degree: degree as usize,
+                points,
+                knots,
+            });
+        }
+        out.push(lp);
+    }
+    Ok(out)
 }
 
 fn knots(

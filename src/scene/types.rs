@@ -2,6 +2,8 @@
 
 use crate::geometry::Aabb;
 use crate::surface::{RationalBezierPatch, SurfaceError};
+use crate::trim::{RectClass, Trim, TrimTest};
+use std::sync::Arc;
 use glam::{DAffine3, DMat4, DVec3};
 use patchtrace_model::{framing_eye, LightKind, ViewFrame};
 
@@ -45,6 +47,9 @@ pub struct ScenePatch {
     pub u_range: (f64, f64),
     /// The piece's v interval in the surface's own domain.
     pub v_range: (f64, f64),
+    /// The surface's trimmed region, shared by its pieces; `None` for an
+    /// untrimmed surface (the whole domain).
+    pub trim: Option<Arc<Trim>>,
 }
 
 impl ScenePatch {
@@ -55,6 +60,21 @@ impl ScenePatch {
             self.u_range.0 + s * (self.u_range.1 - self.u_range.0),
             self.v_range.0 + t * (self.v_range.1 - self.v_range.0),
         )
+    }
+
+    /// The trim as this piece sees it (`None` when the surface is not
+    /// trimmed).
+    #[inline]
+    pub fn trim_test(&self) -> Option<TrimTest<'_>> {
+        self.trim
+            .as_deref()
+            .map(|t| TrimTest::new(t, self.u_range, self.v_range))
+    }
+
+    /// Whether the piece is wholly trimmed away (so no ray can hit it).
+    pub fn trimmed_away(&self) -> bool {
+        self.trim_test()
+            .is_some_and(|t| t.classify(0.0, 1.0, 0.0, 1.0) == RectClass::Out)
     }
 }
 
@@ -255,6 +275,7 @@ impl Scene {
                 surface: i,
                 u_range: (0.0, 1.0),
                 v_range: (0.0, 1.0),
+                trim: None,
             });
         }
         scene

@@ -56,6 +56,7 @@ mod tests {
             knots_u: vec![0.0, 0.0, 0.0, 0.0, 0.5, 1.0, 1.0, 1.0, 1.0],
             knots_v: vec![0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0],
             points,
+            trim: Vec::new(),
         }
     }
 
@@ -67,6 +68,7 @@ mod tests {
         let square = PatchData {
             degree: (1, 1),
             points: vec![[0.0, 0.0, 0.0, 1.0]; 4],
+            trim: Vec::new(),
         };
         patches.push(square.clone());
         for edit in [

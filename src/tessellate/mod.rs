@@ -3,8 +3,10 @@
 //! tessellations for triangle-based baselines.
 
 mod scene_mesh;
+mod trimmed;
 
 pub use scene_mesh::{tessellate_scene, TessellatedScene, NO_INDEX};
+pub use trimmed::tessellate_trimmed_patch;
 
 use crate::surface::RationalBezierPatch;
 use glam::DVec3;

@@ -11,7 +11,11 @@
 //! for. Vertices on a shared edge are evaluated from *one* representative
 //! edge's control points (de Casteljau on the boundary curve alone), at the
 //! same parameters from both sides, so both sides get bit-identical positions
-//! and the mesh has no cracks. T-junctions (an edge shared with two shorter
+//! and the mesh has no cracks. A piece of a trimmed surface keeps its grid's
+//! vertices and adds the trim's (a constrained triangulation in its `(s, t)`
+//! plane, `trimmed.rs`); the vertices a trim adds are evaluated on the
+//! piece, so pieces or faces meeting along a trim curve can differ there by
+//! the flattening's error. T-junctions (an edge shared with two shorter
 //! edges) are not detected; the project's scenes have none.
 
 use super::resolution_for_tolerance;
@@ -246,7 +250,20 @@ pub fn tessellate_scene(scene: &Scene, tol_rel: f64) -> TessellatedScene {
                 }
             }
             let size2 = patch.bounds().extent().length_squared();
-            let triangles = super::grid_triangles(&positions, nu, nv, size2);
+            let triangles = match scene.patches[p].trim_test() {
+                None => super::grid_triangles(&positions, nu, nv, size2),
+                // Trimmed: the grid's vertices and the trim, triangulated.
+                Some(trim) => {
+                    let tol_uv = super::trimmed::trim_tolerance_uv(patch, &trim, tol_abs);
+                    let (all_uv, tris) = super::trimmed::trimmed_grid(nu, nv, &trim, tol_uv);
+                    for &(s, t) in &all_uv[uv.len()..] {
+                        positions.push(patch.eval(s, t));
+                        normals.push(patch.normal(s, t));
+                        uv.push((s, t));
+                    }
+                    super::trimmed::without_zero_area(&positions, tris, size2)
+                }
+            };
             let mut deviation = 0.0f64;
             for t in &triangles {
                 let [x, y, z] = t.map(|k| positions[k as usize]);
@@ -340,6 +357,7 @@ mod tests {
                 surface: 0,
                 u_range: (0.0, 1.0),
                 v_range: (0.0, 1.0),
+                trim: None,
             });
         }
         scene.surfaces.push(SurfaceInfo {

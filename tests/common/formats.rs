@@ -84,6 +84,7 @@ pub fn bezier_square(z: f64) -> SurfaceData {
             [0.0, 1.0, z, 1.0],
             [1.0, 1.0, z, 1.0],
         ],
+        trim: Vec::new(),
     })
 }
 
@@ -211,6 +212,7 @@ pub fn awkward_surfaces() -> Vec<SurfaceData> {
     let bezier = SurfaceData::Bezier(PatchData {
         degree: (3, 2),
         points: points.clone(),
+        trim: Vec::new(),
     });
     let polynomial = bezier_square(0.1 + 0.2);
     let nurbs = SurfaceData::Nurbs(NurbsData {
@@ -219,6 +221,7 @@ pub fn awkward_surfaces() -> Vec<SurfaceData> {
         knots_u: vec![0.0, 0.0, 0.0, 1.0 / 3.0, 1.0, 1.0, 1.0],
         knots_v: vec![-1.5, -1.5, 0.1, 2.0, 2.0],
         points,
+        trim: Vec::new(),
     });
     vec![bezier, polynomial, nurbs]
 }

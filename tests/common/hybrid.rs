@@ -56,6 +56,7 @@ pub fn scene_of(surfaces: &[(Vec<PatchData>, DVec3)]) -> Scene {
                 surface: si,
                 u_range: (0.0, 1.0),
                 v_range: (0.0, 1.0),
+                trim: None,
             });
         }
         scene.surfaces.push(SurfaceInfo {

@@ -146,6 +146,7 @@ fn transformed(p: &PatchData, m: &DMat4) -> PatchData {
                 [x.x, x.y, x.z, q[3]]
             })
             .collect(),
+        trim: p.trim.clone(),
     }
 }
 

@@ -40,6 +40,7 @@ fn curved_mirror(width: f64, height: f64, bow: f64) -> NurbsData {
         knots_u: vec![0.0, 0.0, 0.0, 0.0, 0.5, 1.0, 1.0, 1.0, 1.0],
         knots_v: vec![0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0, 1.0],
         points,
+        trim: Vec::new(),
     }
 }
 

@@ -66,6 +66,7 @@ fn revolve(circle: &[Planar], profile: &[Planar]) -> Vec<PatchData> {
             patches.push(PatchData {
                 degree: (2, 2),
                 points,
+                trim: Vec::new(),
             });
         }
     }
@@ -136,5 +137,6 @@ pub fn flat_patch(origin: [f64; 3], edge_u: [f64; 3], edge_v: [f64; 3]) -> Patch
     PatchData {
         degree: (1, 1),
         points: vec![at(0.0, 0.0), at(1.0, 0.0), at(0.0, 1.0), at(1.0, 1.0)],
+        trim: Vec::new(),
     }
 }

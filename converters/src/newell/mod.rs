@@ -139,6 +139,7 @@ impl NewellNet {
                         [x, y, z, 1.0]
                     })
                     .collect(),
+                trim: Vec::new(),
             })
             .collect()
     }

@@ -63,6 +63,7 @@ fn transpose(p: &PatchData) -> PatchData {
     PatchData {
         degree: p.degree,
         points,
+        trim: Vec::new(),
     }
 }
 

@@ -8,7 +8,7 @@ use crate::accel::{Bvh, Hit, Prim, SurfaceInteraction, TraceContext};
 use crate::geometry::{Aabb, BoxRay, CameraView, Ray};
 use crate::intersect::obstruction::{refined_bounds, WalkScratch};
 use crate::intersect::{
-    clip_patch, triangle::intersect_triangle, Hybrid, HybridScratch, NewtonOptions, PatchHit, Query,
+    clip_patch_trimmed, triangle::intersect_triangle, Hybrid, HybridScratch, NewtonOptions, PatchHit, Query,
 };
 use crate::scene::{ScenePatch, SurfaceInfo, TriangleMesh};
 use glam::DVec3;
@@ -329,8 +329,10 @@ impl ObjectAccel {
                         let br = &traced.br;
                         hybrid.closest_on_patch(&self.patches, p, ray, br, tmax, &mut scratch)
                     }
-                    _ => clip_patch(
+                    _ => clip_patch_trimmed(
                         &self.patches[p as usize].patch,
+                        (0.0, 1.0, 0.0, 1.0),
+                        self.patches[p as usize].trim_test(),
                         &Ray { tmax, ..*ray },
                         self.opts.tolerance,
                         traced.query,

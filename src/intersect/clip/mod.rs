@@ -33,6 +33,7 @@ use super::frame::RayFrame;
 use super::PatchHit;
 use crate::geometry::{max_num, Ray};
 use crate::surface::RationalBezierPatch;
+use crate::trim::TrimTest;
 use glam::DVec4;
 use hull::{clip_interval, euclid, max4, min4, restrict, split_item, Dir, NetBounds};
 use root::{clamp_hit, eval_hit, on_patch, polish, polish_newton, single_root, BEYOND};
@@ -65,6 +66,8 @@ pub struct ClipStats {
     pub by_size: u64,
     /// Calls stopped by the work cap (never expected; reported for audits).
     pub capped: u64,
+    /// Roots rejected because the trim cuts their point away.
+    pub trimmed: u64,
 }
 
 impl ClipStats {
@@ -78,6 +81,7 @@ impl ClipStats {
         self.polished += o.polished;
         self.by_size += o.by_size;
         self.capped += o.capped;
+        self.trimmed += o.trimmed;
     }
 }
 
@@ -152,7 +156,29 @@ pub fn clip_patch_region(
     scratch: &mut ClipScratch,
     stats: &mut ClipStats,
 ) -> Option<PatchHit> {
+    clip_patch_trimmed(patch, region, None, ray, tolerance, query, scratch, stats)
+}
+
+/// [`clip_patch_region`] on a trimmed patch: a root whose parameters fall
+/// outside the trimmed region (`trim`, the patch's view of it, over the
+/// whole patch's `[0, 1]²`) is no hit, and the search goes on for the next
+/// one. A rejected root's box is dropped only when it provably holds no
+/// other root (the one-root test); otherwise it is clipped further.
+#[allow(clippy::too_many_arguments)]
+pub fn clip_patch_trimmed(
+    patch: &RationalBezierPatch,
+    region: (f64, f64, f64, f64),
+    trim: Option<TrimTest>,
+    ray: &Ray,
+    tolerance: f64,
+    query: Query,
+    scratch: &mut ClipScratch,
+    stats: &mut ClipStats,
+) -> Option<PatchHit> {
     stats.calls += 1;
+    // The trim as the region's own [0, 1]² sees it.
+    let trim = trim.map(|t| t.restricted(region));
+    let trimmed_out = |h: &PatchHit| trim.is_some_and(|t| !t.contains(h.u, h.v));
     let frame = RayFrame::new(ray);
     let (n, m) = patch.degree();
     let k = (n + 1) * (m + 1);
@@ -236,6 +262,15 @@ pub fn clip_patch_region(
             // exit) converges to either, and the nearer would be lost.
             if psize <= cv && psize <= it.polish_after {
                 match polish(&scratch.root, n, m, &it, res_floor) {
+                    // Trimmed away: no hit. The box is done if that root is
+                    // its only one; otherwise clipping goes on.
+                    Some(h) if trimmed_out(&h) => {
+                        if single_root(&scratch.root, &mut scratch.region, n, m, &it) {
+                            stats.trimmed += 1;
+                            break Outcome::Empty;
+                        }
+                        it.polish_after = 0.5 * psize;
+                    }
                     Some(h)
                         if query == Query::Any
                             || single_root(&scratch.root, &mut scratch.region, n, m, &it) =>
@@ -269,6 +304,13 @@ pub fn clip_patch_region(
                     // root, box by box.
                     Some(h) if on_patch(h.u, h.v) => {
                         let h = clamp_hit(&scratch.root, n, m, h);
+                        // The piece lies within eps_geo of the ray: its
+                        // root and the piece are one point within
+                        // tolerance, trimmed away or not as the root is.
+                        if trimmed_out(&h) {
+                            stats.trimmed += 1;
+                            break Outcome::Empty;
+                        }
                         let claim = if b.tmin > ray.tmin {
                             h.t.min(b.tmin)
                         } else {
@@ -284,6 +326,10 @@ pub fn clip_patch_region(
                     None => {}
                 }
                 let h = eval_hit(&scratch.root, n, m, u, v);
+                if trimmed_out(&h) {
+                    stats.trimmed += 1;
+                    break Outcome::Empty;
+                }
                 break Outcome::Root(h, false, h.t);
             }
             // One pass: clip u, then v.

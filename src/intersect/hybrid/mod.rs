@@ -25,7 +25,6 @@ use super::{newton, NewtonOptions, NewtonOutcome, PatchHit, RayFrame};
 use crate::geometry::{BoxRay, Ray};
 use crate::scene::topology::{shared_edges, Neighbours};
 use crate::scene::ScenePatch;
-use crate::surface::RationalBezierPatch;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::OnceLock;
@@ -94,6 +93,9 @@ pub struct HybridStats {
     /// Converged runs that left their patch through a shared edge and
     /// converged on the neighbour (counted in `newton_converged` too).
     pub newton_handovers: u64,
+    /// Converged runs whose root the trim cuts away (clipping then looks
+    /// for the closest root it keeps).
+    pub newton_trimmed: u64,
 }
 
 impl HybridStats {
@@ -109,6 +111,7 @@ impl HybridStats {
         self.newton_ill_conditioned += o.newton_ill_conditioned;
         self.newton_no_convergence += o.newton_no_convergence;
         self.newton_handovers += o.newton_handovers;
+        self.newton_trimmed += o.newton_trimmed;
     }
 }
 
@@ -165,7 +168,7 @@ impl Hybrid {
     /// the hybrid was made for).
     pub fn build_all_grids(&self, patches: &[ScenePatch]) {
         self.grids.par_iter().zip(patches).for_each(|(g, sp)| {
-            g.get_or_init(|| Box::new(ObstructionGrid::build(&sp.patch)));
+            g.get_or_init(|| Box::new(ObstructionGrid::build_trimmed(&sp.patch, sp.trim_test())));
         });
     }
 
@@ -219,8 +222,8 @@ impl Hybrid {
 
     /// Patch `p`'s grid, built now if no ray needed it before.
     #[inline]
-    fn grid(&self, patch: &RationalBezierPatch, p: u32) -> &ObstructionGrid {
-        self.grids[p as usize].get_or_init(|| Box::new(build_grid(patch)))
+    fn grid(&self, sp: &ScenePatch, p: u32) -> &ObstructionGrid {
+        self.grids[p as usize].get_or_init(|| Box::new(build_grid(sp)))
     }
 
     /// The closest root on patch `p` of `ray` within `(ray.tmin, tmax)` by
@@ -245,10 +248,11 @@ impl Hybrid {
             walk: work,
             stats,
         } = scratch;
-        let patch = &patches[p as usize].patch;
+        let sp = &patches[p as usize];
+        let patch = &sp.patch;
         // The surface's own box (tighter than the net's): a ray that misses it
         // needs neither a seed nor a walk.
-        let grid = self.grid(patch, p);
+        let grid = self.grid(sp, p);
         br.interval(&grid.bounds(), ray.tmin, tmax)?;
         // A root Newton reached on this patch in this ray after crossing in
         // from a neighbour, else Newton from this patch's seed.
@@ -290,11 +294,19 @@ impl Hybrid {
                 NewtonOutcome::MaxIterations => stats.newton_no_convergence += 1,
             }
         }
+        // A root the trim cuts away is no hit: the walk below finds the
+        // patch's closest root that the trim keeps.
+        if let (Some((h, _)), Some(trim)) = (&root, sp.trim_test()) {
+            if !trim.contains(h.u, h.v) {
+                stats.newton_trimmed += 1;
+                root = None;
+            }
+        }
         if let Some((h, prev)) = root {
             // Obstruction detection: any root of this patch before h?
             let end = (h.t - self.gap[p as usize] / ray.d.length()).min(tmax);
             let closer = if end > ray.tmin {
-                let seg = self.segment(patch, ray, br, end, Some((h.u, h.v)));
+                let seg = self.segment(sp, ray, br, end, Some((h.u, h.v)));
                 grid.closest_on_segment(&seg, work)
             } else {
                 None
@@ -316,7 +328,7 @@ impl Hybrid {
         // No seed, or Newton failed: Bézier clipping, on the flat pieces whose
         // slab boxes the ray enters (the grid finds them; a ray that enters
         // the patch's box but none of them costs no clipping at all).
-        let seg = self.segment(patch, ray, br, walk_end, None);
+        let seg = self.segment(sp, ray, br, walk_end, None);
         let h = grid.closest_on_segment(&seg, work)?;
         stats.clip_hits += 1;
         coherence.push_seed(p, &h, None);
@@ -338,30 +350,32 @@ impl Hybrid {
         br: &BoxRay,
         work: &mut WalkScratch,
     ) -> Option<PatchHit> {
-        let patch = &patches[p as usize].patch;
-        let seg = self.segment(patch, ray, br, ray.tmax, Some(own));
-        self.grid(patch, p).closest_on_segment(&seg, work)
+        let sp = &patches[p as usize];
+        let seg = self.segment(sp, ray, br, ray.tmax, Some(own));
+        self.grid(sp, p).closest_on_segment(&seg, work)
     }
 
-    /// The segment `(ray.tmin, t1)` of `ray` on `patch`, searched from the
-    /// known root `own` (if any) at the hybrid's tolerance.
+    /// The segment `(ray.tmin, t1)` of `ray` on patch `sp` (with its trim),
+    /// searched from the known root `own` (if any) at the hybrid's
+    /// tolerance.
     #[inline]
     fn segment<'a>(
         &self,
-        patch: &'a RationalBezierPatch,
+        sp: &'a ScenePatch,
         ray: &'a Ray,
         br: &'a BoxRay,
         t1: f64,
         own: Option<(f64, f64)>,
     ) -> Segment<'a> {
         Segment {
-            patch,
+            patch: &sp.patch,
             ray,
             br,
             t0: ray.tmin,
             t1,
             own,
             tolerance: self.newton.tolerance,
+            trim: sp.trim_test(),
         }
     }
 }
@@ -369,6 +383,6 @@ impl Hybrid {
 /// A grid built out of line: the build is long and rare, the lookup hot.
 #[inline(never)]
 #[cold]
-fn build_grid(patch: &RationalBezierPatch) -> ObstructionGrid {
-    ObstructionGrid::build(patch)
+fn build_grid(sp: &ScenePatch) -> ObstructionGrid {
+    ObstructionGrid::build_trimmed(&sp.patch, sp.trim_test())
 }

@@ -183,9 +183,11 @@ impl Hybrid {
         let map = |uv: (f64, f64)| carry_across(uv, e, m.reversed, m.edge);
         let (su, sv) = map((u, v));
         let start = (su.clamp(0.0, 1.0), sv.clamp(0.0, 1.0));
-        let q = &patches[m.patch as usize].patch;
-        match newton(q, frame, start, &self.newton) {
-            NewtonOutcome::Converged(h, iters) if h.t > ray.tmin => Some((
+        let q = &patches[m.patch as usize];
+        // A root the neighbour's trim cuts away is no hit to hand over.
+        let kept = |h: &PatchHit| q.trim_test().is_none_or(|t| t.contains(h.u, h.v));
+        match newton(&q.patch, frame, start, &self.newton) {
+            NewtonOutcome::Converged(h, iters) if h.t > ray.tmin && kept(&h) => Some((
                 Handover {
                     patch: m.patch,
                     root: h,

@@ -20,13 +20,21 @@ use super::tree::{TreeNode, LEAF, SPLIT_U, SPLIT_V};
 use super::{ObstructionGrid, SlabBox, StoredSub};
 use crate::geometry::Aabb;
 use crate::surface::{restrict_strided, RationalBezierPatch, MAX_ORDER};
+use crate::trim::{RectClass, TrimTest};
 use glam::{DVec3, DVec4};
 use std::cell::RefCell;
 
 impl ObstructionGrid {
     /// Subdivide `patch` into flat pieces and grid them.
     pub fn build(patch: &RationalBezierPatch) -> Self {
-        SCRATCH.with(|s| build_with(patch, &mut s.borrow_mut()))
+        Self::build_trimmed(patch, None)
+    }
+
+    /// [`ObstructionGrid::build`] for a patch of a trimmed surface (`trim`,
+    /// the patch's view of the trim): pieces wholly trimmed away are left
+    /// out of the voxels, so no walk tests or clips them.
+    pub fn build_trimmed(patch: &RationalBezierPatch, trim: Option<TrimTest>) -> Self {
+        SCRATCH.with(|s| build_with(patch, trim, &mut s.borrow_mut()))
     }
 }
 
@@ -53,7 +61,11 @@ struct BuildScratch {
     root_slab: Option<SlabBox>,
 }
 
-fn build_with(patch: &RationalBezierPatch, s: &mut BuildScratch) -> ObstructionGrid {
+fn build_with(
+    patch: &RationalBezierPatch,
+    trim: Option<TrimTest>,
+    s: &mut BuildScratch,
+) -> ObstructionGrid {
     let (n, m) = patch.degree();
     let k = (n + 1) * (m + 1);
     let levels = 2 * MAX_SPLIT_DEPTH as usize + 1;
@@ -92,13 +104,25 @@ fn build_with(patch: &RationalBezierPatch, s: &mut BuildScratch) -> ObstructionG
         })
         .collect();
     let boxes: Vec<Aabb> = s.pieces.iter().map(|p| p.aabb).collect();
+    // Pieces the trim cuts away whole go in no voxel.
+    let kept: Vec<bool> = match trim {
+        None => Vec::new(),
+        Some(t) => s
+            .pieces
+            .iter()
+            .map(|p| {
+                let r = p.region.map(|x| x as f64 / DYADIC);
+                t.classify(r[0], r[1], r[2], r[3]) != RectClass::Out
+            })
+            .collect(),
+    };
     let root_slab = s.root_slab.unwrap_or_else(|| SlabBox::of_patch(patch));
     ObstructionGrid {
         root_slab: StoredSlab::new(&root_slab, bounds.min),
         coarse,
         subs,
         tree: s.tree.clone(),
-        voxels: Voxels::new(&bounds, &boxes),
+        voxels: Voxels::new(&bounds, &boxes, &kept),
         bounds,
     }
 }

@@ -24,8 +24,9 @@ pub(super) struct Voxels {
 impl Voxels {
     /// Grid `boxes` (one per piece, surface boxes) over `bounds`: a piece goes
     /// in every voxel its box touches, so a root of the piece lies in one of
-    /// them.
-    pub(super) fn new(bounds: &Aabb, boxes: &[Aabb]) -> Self {
+    /// them. With `kept` not empty, only pieces `k` with `kept[k]` go in
+    /// (the others are trimmed away).
+    pub(super) fn new(bounds: &Aabb, boxes: &[Aabb], kept: &[bool]) -> Self {
         // §3.2: cubic voxels of width ∛(X·Y·Z / Pnum), here scaled by
         // VOXEL_SCALE; flat extents get one layer.
         let ext = bounds.extent();
@@ -46,7 +47,12 @@ impl Voxels {
         // Counting sort into cells (CSR).
         let mut counts = vec![0u32; ncells + 1];
         let mut ranges = Vec::with_capacity(boxes.len());
-        for b in boxes {
+        for (k, b) in boxes.iter().enumerate() {
+            if kept.get(k) == Some(&false) {
+                // An empty range: no voxel lists it.
+                ranges.push(([1, 1, 1], [0, 0, 0]));
+                continue;
+            }
             let lo = [index(b.min, 0), index(b.min, 1), index(b.min, 2)];
             let hi = [index(b.max, 0), index(b.max, 1), index(b.max, 2)];
             ranges.push((lo, hi));

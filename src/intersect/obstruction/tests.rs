@@ -111,6 +111,7 @@ fn stored_slab_boxes_hold_their_surface() {
                         t1: end,
                         own: None,
                         tolerance: 1e-10,
+                        trim: None,
                     };
                     let found = grid.closest_on_segment(
                         &seg,

@@ -9,10 +9,11 @@ use super::mailbox::Mailbox;
 use super::ObstructionGrid;
 use crate::geometry::{BoxRay, Ray};
 use crate::intersect::{
-    clip_patch_region, newton, ClipScratch, ClipStats, NewtonOptions, NewtonOutcome, NewtonVariant,
+    clip_patch_trimmed, newton, ClipScratch, ClipStats, NewtonOptions, NewtonOutcome, NewtonVariant,
     PatchHit, Query, RayFrame,
 };
 use crate::surface::RationalBezierPatch;
+use crate::trim::TrimTest;
 
 /// A segment of a ray to search on one patch's grid.
 #[derive(Clone, Copy, Debug)]
@@ -33,6 +34,9 @@ pub struct Segment<'a> {
     pub own: Option<(f64, f64)>,
     /// The clipping tolerance Cv.
     pub tolerance: f64,
+    /// The patch's trim, if its surface is trimmed: roots it cuts away are
+    /// no hits, and the walk goes on past them.
+    pub trim: Option<TrimTest<'a>>,
 }
 
 /// The working state a walk writes to: clipping buffers and counters (one
@@ -63,6 +67,7 @@ impl ObstructionGrid {
             t1,
             own,
             tolerance,
+            trim,
         } = *seg;
         let WalkScratch {
             clip: scratch,
@@ -140,7 +145,9 @@ impl ObstructionGrid {
                     match self.unique_piece_root(patch, ray, &mut frame, region, tolerance) {
                         PieceRoot::Unique(h) => {
                             counters.newton_pieces += 1;
-                            if h.t > t0 && h.t < tmax {
+                            // The piece's only root, trimmed away: nothing.
+                            let kept = trim.is_none_or(|t| t.contains(h.u, h.v));
+                            if kept && h.t > t0 && h.t < tmax {
                                 tmax = h.t;
                                 best = Some(h);
                             }
@@ -158,9 +165,10 @@ impl ObstructionGrid {
                     tmax,
                     ..*ray
                 };
-                if let Some(h) = clip_patch_region(
+                if let Some(h) = clip_patch_trimmed(
                     patch,
                     region,
+                    trim,
                     &rr,
                     tolerance,
                     Query::Closest,

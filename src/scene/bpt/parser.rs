@@ -9,6 +9,8 @@ use crate::surface::{SurfaceError, MAX_DEGREE};
 use patchtrace_model::{NurbsData, PatchData, SurfaceData};
 use std::path::Path;
 
+mod trim;
+
 /// Longest token quoted verbatim in an error message.
 const MAX_QUOTED: usize = 40;
 
@@ -93,9 +95,14 @@ impl<S: Source> Parser<'_, S> {
         let l = expect_line(&mut self.src, file, || format!("the header of {}", of()))?;
         let (line, text) = (l.number, l.text);
         let header = || format!("a surface header `n m` or `nurbs p q nu nv` ({})", of());
-        let (t, n_tokens) = first_tokens::<5>(text);
+        let (t, n_tokens) = first_tokens::<7>(text);
         if t[0].eq_ignore_ascii_case("nurbs") {
-            if n_tokens != 5 {
+            // An optional `trim L` after the numbers announces a trim record.
+            let loops = match n_tokens {
+                7 => trim::announced(&t[5..], file, line)?,
+                _ => 0,
+            };
+            if n_tokens != 5 && n_tokens != 7 {
                 return Err(err(
                     line,
                     syntax(&header(), format!("`nurbs` and {} number(s)", n_tokens - 1)),
@@ -104,9 +111,13 @@ impl<S: Source> Parser<'_, S> {
             let int = |s| integer(s).map_err(|e| err(line, e));
             let (p, q, nu, nv) = (int(t[1])?, int(t[2])?, int(t[3])?, int(t[4])?);
             let (p, q) = (degree(file, line, p)?, degree(file, line, q)?);
-            return self.nurbs(line, &of(), (p, q), (nu, nv));
+            return self.nurbs(line, &of(), (p, q), (nu, nv), loops);
         }
-        if n_tokens != 2 {
+        let loops = match n_tokens {
+            4 => trim::announced(&t[2..], file, line)?,
+            _ => 0,
+        };
+        if n_tokens != 2 && n_tokens != 4 {
             let looks_like_point = (3..=4).contains(&n_tokens)
                 && t[..n_tokens].iter().all(|s| s.parse::<f64>().is_ok());
             let found = if looks_like_point {
@@ -132,14 +143,21 @@ impl<S: Source> Parser<'_, S> {
             }
             points.push(pt);
         }
+        let (trim, lines) = self.trim(loops, &of())?;
         let data = PatchData {
             degree: (n, m),
             points,
+            trim,
         };
         // The per-token checks above leave only a point whose premultiplied
-        // form overflows.
-        data.validate()
-            .map_err(|e| err(first_point_line, LoadErrorKind::Surface(e)))?;
+        // form overflows, and the trim's rules.
+        data.validate().map_err(|e| {
+            let line = match &e {
+                SurfaceError::Trim(t) => lines.line(t.place),
+                _ => first_point_line,
+            };
+            err(line, LoadErrorKind::Surface(e))
+        })?;
         Ok(SurfaceData::Bezier(data))
     }
 
@@ -149,6 +167,7 @@ impl<S: Source> Parser<'_, S> {
         of: &str,
         (p, q): (usize, usize),
         (nu, nv): (u64, u64),
+        loops: u64,
     ) -> Result<SurfaceData, LoadError> {
         for (dir, n, d) in [("u", nu, p), ("v", nv, q)] {
             if n < d as u64 + 1 {
@@ -186,12 +205,14 @@ impl<S: Source> Parser<'_, S> {
             }
             points.push(pt);
         }
+        let (trim, lines) = self.trim(loops, of)?;
         let data = NurbsData {
             degree: (p, q),
             count: (nu, nv),
             knots_u,
             knots_v,
             points,
+            trim,
         };
         // Per-token checks above leave knot-vector shape (and premultiplied
         // overflow) to the model's validation.
@@ -199,6 +220,7 @@ impl<S: Source> Parser<'_, S> {
             let line = match &e {
                 SurfaceError::Knots { dir: "u", .. } => lu,
                 SurfaceError::Knots { .. } => lv,
+                SurfaceError::Trim(t) => lines.line(t.place),
                 _ => first_point_line,
             };
             return Err(self.err(line, LoadErrorKind::Surface(e)));

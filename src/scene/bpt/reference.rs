@@ -156,6 +156,7 @@ impl<'a> Parser<'a> {
         let data = PatchData {
             degree: (n, m),
             points,
+            trim: Vec::new(),
         };
         // The per-token checks above leave only a point whose premultiplied
         // form overflows.
@@ -213,6 +214,7 @@ impl<'a> Parser<'a> {
             knots_u,
             knots_v,
             points,
+            trim: Vec::new(),
         };
         // Per-token checks above leave knot-vector shape (and premultiplied
         // overflow) to the model's validation.

@@ -293,6 +293,7 @@ fn the_writer_refuses_what_does_not_validate() {
     let bad = SurfaceData::Bezier(PatchData {
         degree: (1, 1),
         points: vec![[0.0, 0.0, 0.0, 1.0]; 3],
+        trim: Vec::new(),
     });
     let e = bpt_to_string(&[bad]).unwrap_err();
     assert_eq!(

@@ -3,6 +3,7 @@
 //! patches as one entry), and placements as `EXT_mesh_gpu_instancing`.
 
 use super::*;
+use patchtrace_model::TrimLoopData;
 
 impl Writer {
     /// The `EXT_mesh_gpu_instancing` attributes of placements `trs`: f32
@@ -37,9 +38,12 @@ impl Writer {
         let mut k = 0;
         while k < surfaces.len() {
             let run = match &surfaces[k] {
-                SurfaceData::Bezier(b) if self.binary => surfaces[k..]
+                // Trimmed patches are entries of their own.
+                SurfaceData::Bezier(b) if self.binary && b.trim.is_empty() => surfaces[k..]
                     .iter()
-                    .take_while(|s| matches!(s, SurfaceData::Bezier(c) if c.degree == b.degree))
+                    .take_while(|s| {
+                        matches!(s, SurfaceData::Bezier(c) if c.degree == b.degree && c.trim.is_empty())
+                    })
                     .count(),
                 _ => 1,
             };
@@ -78,7 +82,7 @@ impl Writer {
                 nums(xs)
             }
         };
-        match s {
+        let mut entry = match s {
             SurfaceData::Bezier(b) => json!({
                 "type": "bezier",
                 "degree": [b.degree.0, b.degree.1],
@@ -92,7 +96,11 @@ impl Writer {
                 "knots_v": numbers(&n.knots_v, false),
                 "points": numbers(n.points.as_flattened(), true),
             }),
+        };
+        if !s.trim().is_empty() {
+            entry["trim"] = trim_json(s.trim());
         }
+        entry
     }
 
     /// A buffer view of little-endian f64s, 8-byte aligned in the buffer, no
@@ -110,6 +118,27 @@ impl Writer {
         }));
         self.views.len() - 1
     }
+}
+
+/// The `trim` of an entry: loops of curves, always inline JSON (trims are
+/// small), `w` written only for rational curves, `knots` only when given.
+fn trim_json(trim: &[TrimLoopData]) -> Value {
+    trim.iter()
+        .map(|lp| {
+            lp.iter()
+                .map(|c| {
+                    let rational = c.points.iter().any(|p| p[2] != 1.0);
+                    let n = if rational { 3 } else { 2 };
+                    let pts: Value = c.points.iter().map(|p| nums(&p[..n])).collect();
+                    let mut curve = json!({"degree": c.degree, "points": pts});
+                    if let Some(k) = &c.knots {
+                        curve["knots"] = nums(k);
+                    }
+                    curve
+                })
+                .collect::<Value>()
+        })
+        .collect()
 }
 
 /// A placement as `EXT_mesh_gpu_instancing` stores it, in f32.

@@ -100,6 +100,7 @@ pub fn write_gltf(path: &Path, scene: &SceneData) -> Result<(), WriteError> {
 /// let square = SurfaceData::Bezier(PatchData {
 ///     degree: (1, 1),
 ///     points: vec![[0.0, 0.0, 0.0, 1.0], [1.0, 0.0, 0.0, 1.0], [0.0, 1.0, 0.0, 1.0], [1.0, 1.0, 0.0, 1.0]],
+///     trim: Vec::new(),
 /// });
 /// let scene = SceneData {
 ///     objects: vec![ObjectData { name: "square".into(), surfaces: vec![square], material: 0, transform: IDENTITY, instances: Vec::new() }],
@@ -260,7 +261,17 @@ impl Writer {
             for piece in &pieces.pieces {
                 let (nu, nv) = resolution_for_tolerance(&piece.patch, FALLBACK_TOLERANCE * size);
                 let grid = (nu.min(FALLBACK_MAX_GRID), nv.min(FALLBACK_MAX_GRID));
-                let (p, n, t) = tessellate_patch(&piece.patch, grid.0, grid.1);
+                let (p, n, t) = match &pieces.trim {
+                    None => tessellate_patch(&piece.patch, grid.0, grid.1),
+                    // Trimmed: only what the trim keeps.
+                    Some(trim) => crate::tessellate::tessellate_trimmed_patch(
+                        &piece.patch,
+                        grid.0,
+                        grid.1,
+                        &crate::trim::TrimTest::new(trim, piece.u_range, piece.v_range),
+                        FALLBACK_TOLERANCE * size,
+                    ),
+                };
                 let base = u32::try_from(positions.len())
                     .map_err(|_| WriteError::Invalid(format!("{what}: fallback mesh too large")))?;
                 triangles.extend(t.iter().map(|t| t.map(|i| i + base)));
