@@ -78,6 +78,10 @@ fn gltf_scenes_regenerate_exactly() {
         "gallery.gltf",
         &gltf_to_bytes(&generate::gallery_scene(checked_in_teapot()), false).unwrap(),
     );
+    same_bytes(
+        "trimmed.gltf",
+        &gltf_to_bytes(&generate::trimmed_scene(), false).unwrap(),
+    );
 }
 
 /// Indices of patches with a collapsed edge.
@@ -198,6 +202,7 @@ fn generated_scenes_load() {
         ("rings.gltf", 24 * 12, 0),
         ("mirrors.gltf", 2 + 32 + 4 * 12, 0),
         ("gallery.gltf", 14 + 32 + 8 + 3 * 12, 14),
+        ("trimmed.gltf", 4, 1),
     ] {
         let s = load(name);
         assert_eq!(s.surfaces.len(), surfaces, "{name}");
@@ -228,7 +233,7 @@ fn generated_scenes_load() {
 /// `PATCHTRACE_REQUIRE_GLTF_VALIDATOR=1` to fail instead of skipping).
 #[test]
 fn gltf_scenes_pass_the_khronos_validator() {
-    let files: Vec<String> = ["teapot", "rings", "mirrors", "gallery"]
+    let files: Vec<String> = ["teapot", "rings", "mirrors", "gallery", "trimmed"]
         .iter()
         .map(|n| {
             repo("scenes")

@@ -61,6 +61,9 @@ pub enum Generated {
     Mirrors,
     /// Fig. 11: teapot, rings, glass sphere and 14 curved NURBS mirrors.
     Gallery,
+    /// Trimmed faces: a plate with round and curved holes, a cylinder cut
+    /// at a slant.
+    Trimmed,
     /// `--count` teapots, each turned and scaled, on a cubic lattice (the
     /// scale benchmark's scenes).
     Field,
@@ -118,6 +121,7 @@ pub fn run(c: ConvertCommand) -> Result<()> {
                 Generated::Rings => generate::rings_scene(),
                 Generated::Mirrors => generate::mirrors_scene(teapot()?),
                 Generated::Gallery => generate::gallery_scene(teapot()?),
+                Generated::Trimmed => generate::trimmed_scene(),
                 Generated::Field => {
                     if count == 0 {
                         bail!("--count must be at least 1");

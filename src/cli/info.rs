@@ -98,6 +98,15 @@ fn summary(name: &str, s: &Scene) -> String {
             i.material,
             quoted(&i.name)
         );
+        // A trimmed surface: its loops and the point test's flattened pieces.
+        if let Some(t) = s.patches.get(i.first_patch).and_then(|p| p.trim.as_ref()) {
+            let _ = writeln!(
+                o,
+                "        trimmed: {} loop(s), {} flattened curve pieces",
+                t.loop_count(),
+                t.element_count()
+            );
+        }
     }
     let _ = writeln!(o, "bezier patches: {}", s.patches.len());
     if !s.instanced.is_empty() {

@@ -13,8 +13,8 @@
 
 use super::types::{Scene, ScenePatch, SurfaceInfo, SurfaceKind};
 use crate::surface::{BezierPiece, NurbsSurface, RationalBezierPatch, SurfaceError};
-use glam::DMat4;
 use crate::trim::Trim;
+use glam::DMat4;
 use patchtrace_model::trim::validate_trim;
 use patchtrace_model::{SurfaceData, TrimLoopData};
 use std::sync::Arc;

@@ -3,9 +3,9 @@
 use crate::geometry::Aabb;
 use crate::surface::{RationalBezierPatch, SurfaceError};
 use crate::trim::{RectClass, Trim, TrimTest};
-use std::sync::Arc;
 use glam::{DAffine3, DMat4, DVec3};
 use patchtrace_model::{framing_eye, LightKind, ViewFrame};
+use std::sync::Arc;
 
 /// Whether an input surface was a single Bézier patch or a NURBS surface.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -86,10 +86,9 @@ pub(crate) fn trimmed_grid(
     let mut tris = Vec::new();
     for f in cdt.inner_faces() {
         let vs = f.vertices();
-        let c = vs
-            .iter()
-            .fold(DVec2::ZERO, |a, v| a + DVec2::new(v.position().x, v.position().y))
-            / 3.0;
+        let c = vs.iter().fold(DVec2::ZERO, |a, v| {
+            a + DVec2::new(v.position().x, v.position().y)
+        }) / 3.0;
         if trim.contains(c.x, c.y) {
             tris.push(vs.map(|v| index[v.fix().index()]));
         }

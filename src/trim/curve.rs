@@ -126,10 +126,7 @@ pub(super) fn segments(curve: &TrimCurveData) -> Vec<Segment> {
 /// Boehm's insertion of knot `t` (inside the domain) once.
 fn insert_knot(knots: &mut Vec<f64>, pts: &mut Vec<DVec3>, p: usize, t: f64) {
     // The span: knots[k] <= t < knots[k + 1].
-    let k = (p..pts.len())
-        .rev()
-        .find(|&k| knots[k] <= t)
-        .unwrap_or(p);
+    let k = (p..pts.len()).rev().find(|&k| knots[k] <= t).unwrap_or(p);
     let mut q = Vec::with_capacity(pts.len() + 1);
     for i in 0..=pts.len() {
         let point = if i + p <= k {

@@ -340,7 +340,8 @@ impl Trim {
     fn crossing(&self, pts: &[DVec3], q: DVec2, depth: usize) -> Crossing {
         let eps = self.eps;
         let (lo, hi) = bounds(pts);
-        let in_box = q.x >= lo.x - eps && q.x <= hi.x + eps && q.y >= lo.y - eps && q.y <= hi.y + eps;
+        let in_box =
+            q.x >= lo.x - eps && q.x <= hi.x + eps && q.y >= lo.y - eps && q.y <= hi.y + eps;
         // The band test is widened by √2·ε: a point within ε (max-norm) of
         // the curve is within √2·ε of it along the normal.
         let in_band = in_box
@@ -377,9 +378,7 @@ impl Trim {
                 if e.hi.x + eps < u0 {
                     break;
                 }
-                let overlaps = e.lo.x - eps <= u1
-                    && e.lo.y - eps <= v1
-                    && e.hi.y + eps >= v0;
+                let overlaps = e.lo.x - eps <= u1 && e.lo.y - eps <= v1 && e.hi.y + eps >= v0;
                 if overlaps {
                     return RectClass::Mixed;
                 }

@@ -43,7 +43,9 @@ fn circle(c: [f64; 2], r: f64) -> TrimCurveData {
 fn wavy(c: [f64; 2], r: f64, rng: &mut Lcg) -> Vec<TrimCurveData> {
     let k = 6;
     let amp: Vec<f64> = (0..3).map(|_| 0.25 * rng.next()).collect();
-    let radius = |a: f64| r * (1.0 + amp[0] * (2.0 * a).sin() + amp[1] * (3.0 * a).cos() + amp[2] * (5.0 * a).sin());
+    let radius = |a: f64| {
+        r * (1.0 + amp[0] * (2.0 * a).sin() + amp[1] * (3.0 * a).cos() + amp[2] * (5.0 * a).sin())
+    };
     let at = |a: f64| [c[0] + radius(a) * a.cos(), c[1] + radius(a) * a.sin()];
     (0..k)
         .map(|i| {
@@ -146,7 +148,11 @@ fn points_agree_with_dense_even_odd() {
                 continue;
             }
             checked += 1;
-            assert_eq!(trim.contains(q.x, q.y), want, "case {case}: {q}, {dist:e} from a curve");
+            assert_eq!(
+                trim.contains(q.x, q.y),
+                want,
+                "case {case}: {q}, {dist:e} from a curve"
+            );
         }
         assert!(checked > 3000 && near > 50, "{checked} {near}");
     }
@@ -187,7 +193,11 @@ fn rectangles_agree_with_their_points() {
         }
         for _ in 0..20 {
             let (u, v) = (u0 + (u1 - u0) * rng.next(), v0 + (v1 - v0) * rng.next());
-            assert_eq!(trim.contains(u, v), class == RectClass::In, "{u} {v} in {class:?}");
+            assert_eq!(
+                trim.contains(u, v),
+                class == RectClass::In,
+                "{u} {v} in {class:?}"
+            );
         }
     }
     assert!(seen.iter().all(|&n| n > 100), "{seen:?}");

@@ -141,6 +141,22 @@ pub enum Brute {
 /// Closest root of the patch (Euclidean points `[x, y, z, w]`, u fastest) with
 /// the ray `o + t d`, `tmin < t < tmax`.
 pub fn closest(n: usize, m: usize, pts: &[[f64; 4]], o: V3, d: V3, tmin: f64, tmax: f64) -> Brute {
+    closest_kept(n, m, pts, o, d, (tmin, tmax), &|_, _| Some(true))
+}
+
+/// [`closest`] among the roots whose `(u, v)` `keep` accepts (a trimmed
+/// patch): `keep` says `Some(true)` for a kept point, `Some(false)` for a
+/// point cut away (the search goes on), `None` when it cannot tell (then the
+/// answer is [`Brute::Undecided`]).
+pub fn closest_kept(
+    n: usize,
+    m: usize,
+    pts: &[[f64; 4]],
+    o: V3,
+    d: V3,
+    (tmin, tmax): (f64, f64),
+    keep: &dyn Fn(f64, f64) -> Option<bool>,
+) -> Brute {
     let dn = norm(d);
     let helper = if dn[0].abs() < 0.6 {
         [1.0, 0.0, 0.0]
@@ -190,7 +206,12 @@ pub fn closest(n: usize, m: usize, pts: &[[f64; 4]], o: V3, d: V3, tmin: f64, tm
         if small || size < 1e-15 {
             let t = 0.5 * (bt[0] + bt[1]);
             if t > tmin && t < tmax {
-                return Brute::Hit(t, 0.5 * (c.u.0 + c.u.1), 0.5 * (c.v.0 + c.v.1));
+                let (u, v) = (0.5 * (c.u.0 + c.u.1), 0.5 * (c.v.0 + c.v.1));
+                match keep(u, v) {
+                    Some(true) => return Brute::Hit(t, u, v),
+                    Some(false) => {}
+                    None => return Brute::Undecided,
+                }
             }
             continue;
         }

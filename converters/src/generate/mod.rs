@@ -16,7 +16,8 @@
 //! clearance, lights, floor, objects, materials); and every generated scene
 //! has a file of its own: `teapot`, `rings` (with the ring layout: chains,
 //! towers and gimbals), `mirrors`, `gallery` (with its curved NURBS
-//! mirrors), and `field` (many copies of one object, for the scale
+//! mirrors), `trimmed` (trimmed faces: a holed plate, a cylinder cut at a
+//! slant), and `field` (many copies of one object, for the scale
 //! benchmark). A new scene goes in a new file, re-exported here. The unit tests
 //! are in `tests/`.
 
@@ -27,6 +28,7 @@ mod pieces;
 mod quadrics;
 mod rings;
 mod teapot;
+mod trimmed;
 
 pub use field::{field_scene, FieldLayout};
 pub use gallery::gallery_scene;
@@ -34,6 +36,9 @@ pub use mirrors::mirrors_scene;
 pub use quadrics::{flat_patch, sphere_patches, torus_patches};
 pub use rings::rings_scene;
 pub use teapot::teapot_scene;
+pub use trimmed::{
+    circle_trim, holed_plate, line_trim, rectangle_trim, slanted_cylinder, trimmed_scene,
+};
 
 #[cfg(test)]
 mod tests;

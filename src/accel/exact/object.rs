@@ -8,7 +8,8 @@ use crate::accel::{Bvh, Hit, Prim, SurfaceInteraction, TraceContext};
 use crate::geometry::{Aabb, BoxRay, CameraView, Ray};
 use crate::intersect::obstruction::{refined_bounds, WalkScratch};
 use crate::intersect::{
-    clip_patch_trimmed, triangle::intersect_triangle, Hybrid, HybridScratch, NewtonOptions, PatchHit, Query,
+    clip_patch_trimmed, triangle::intersect_triangle, Hybrid, HybridScratch, NewtonOptions,
+    PatchHit, Query,
 };
 use crate::scene::{ScenePatch, SurfaceInfo, TriangleMesh};
 use glam::DVec3;

@@ -9,8 +9,8 @@ use super::mailbox::Mailbox;
 use super::ObstructionGrid;
 use crate::geometry::{BoxRay, Ray};
 use crate::intersect::{
-    clip_patch_trimmed, newton, ClipScratch, ClipStats, NewtonOptions, NewtonOutcome, NewtonVariant,
-    PatchHit, Query, RayFrame,
+    clip_patch_trimmed, newton, ClipScratch, ClipStats, NewtonOptions, NewtonOutcome,
+    NewtonVariant, PatchHit, Query, RayFrame,
 };
 use crate::surface::RationalBezierPatch;
 use crate::trim::TrimTest;

@@ -98,11 +98,13 @@ impl<S: Source> Parser<'_, S> {
         let (t, n_tokens) = first_tokens::<7>(text);
         if t[0].eq_ignore_ascii_case("nurbs") {
             // An optional `trim L` after the numbers announces a trim record.
-            let loops = match n_tokens {
-                7 => trim::announced(&t[5..], file, line)?,
-                _ => 0,
+            let trimmed = n_tokens == 7 && t[5].eq_ignore_ascii_case("trim");
+            let loops = if trimmed {
+                trim::announced(&t[5..], file, line)?
+            } else {
+                0
             };
-            if n_tokens != 5 && n_tokens != 7 {
+            if n_tokens != 5 && !trimmed {
                 return Err(err(
                     line,
                     syntax(&header(), format!("`nurbs` and {} number(s)", n_tokens - 1)),
@@ -113,11 +115,13 @@ impl<S: Source> Parser<'_, S> {
             let (p, q) = (degree(file, line, p)?, degree(file, line, q)?);
             return self.nurbs(line, &of(), (p, q), (nu, nv), loops);
         }
-        let loops = match n_tokens {
-            4 => trim::announced(&t[2..], file, line)?,
-            _ => 0,
+        let trimmed = n_tokens == 4 && t[2].eq_ignore_ascii_case("trim");
+        let loops = if trimmed {
+            trim::announced(&t[2..], file, line)?
+        } else {
+            0
         };
-        if n_tokens != 2 && n_tokens != 4 {
+        if n_tokens != 2 && !trimmed {
             let looks_like_point = (3..=4).contains(&n_tokens)
                 && t[..n_tokens].iter().all(|s| s.parse::<f64>().is_ok());
             let found = if looks_like_point {

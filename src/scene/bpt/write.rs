@@ -35,7 +35,9 @@ pub fn bpt_to_string(surfaces: &[SurfaceData]) -> Result<String, WriteError> {
     out.push_str("# Bézier: `n m`, then (n+1)(m+1) lines `x y z [w]`, u fastest.\n");
     out.push_str("# NURBS: `nurbs p q nu nv`, u knots, v knots, then nu·nv lines `x y z [w]`.\n");
     if surfaces.iter().any(|s| !s.trim().is_empty()) {
-        out.push_str("# `trim L` ending a header: L loops follow the points, each `loop C`, then C curves\n");
+        out.push_str(
+            "# `trim L` ending a header: L loops follow the points, each `loop C`, then C curves\n",
+        );
         out.push_str("# `curve p n [knots]`, their knots (if any) and n lines `u v [w]`.\n");
     }
     let _ = writeln!(out, "{}", surfaces.len());

@@ -34,32 +34,32 @@ impl TrimLines {
                 get(self.curves.get(l).and_then(|v| v.get(c)))
             }
             TrimPlace::Knots(l, c) => get(self.knots.get(l).and_then(|v| v.get(c))),
-            TrimPlace::Point(l, c, k) => get(
-                self.points
-                    .get(l)
-                    .and_then(|v| v.get(c))
-                    .and_then(|v| v.get(k)),
-            ),
+            TrimPlace::Point(l, c, k) => get(self
+                .points
+                .get(l)
+                .and_then(|v| v.get(c))
+                .and_then(|v| v.get(k))),
         }
     }
 }
 
 /// The number of trim loops a header announces with its trailing
-/// `trim L`: `tokens` are the header's tokens past the surface's own.
-pub(super) fn announced(tokens: &[&str], file: &std::path::Path, line: usize) -> Result<u64, LoadError> {
-    if !tokens[0].eq_ignore_ascii_case("trim") {
-        return Err(LoadError::at_line(
-            file,
-            line,
-            syntax("`trim L` after the surface header's numbers", format!("`{}`", tokens[0])),
-        ));
-    }
+/// `trim L`: `tokens` are `["trim", L]`.
+pub(super) fn announced(
+    tokens: &[&str],
+    file: &std::path::Path,
+    line: usize,
+) -> Result<u64, LoadError> {
     integer(tokens[1]).map_err(|k| LoadError::at_line(file, line, k))
 }
 
 impl<S: Source> Parser<'_, S> {
     /// The `loops` loops of the trim record of surface `of`.
-    pub(super) fn trim(&mut self, loops: u64, of: &str) -> Result<(Vec<TrimLoopData>, TrimLines), LoadError> {
+    pub(super) fn trim(
+        &mut self,
+        loops: u64,
+        of: &str,
+    ) -> Result<(Vec<TrimLoopData>, TrimLines), LoadError> {
         let file = self.file;
         let mut out = Vec::new();
         let mut lines = TrimLines::default();
@@ -69,19 +69,36 @@ impl<S: Source> Parser<'_, S> {
             let (line, text) = (ln.number, ln.text);
             let (t, n) = first_tokens::<2>(text);
             if n != 2 || !t[0].eq_ignore_ascii_case("loop") {
-                return Err(LoadError::at_line(file, line, syntax(&format!("`loop C` ({})", what()), fields(n))));
+                return Err(LoadError::at_line(
+                    file,
+                    line,
+                    syntax(&format!("`loop C` ({})", what()), fields(n)),
+                ));
             }
             let curves = integer(t[1]).map_err(|k| LoadError::at_line(file, line, k))?;
             lines.loops.push(line);
             let (mut lp, mut cl, mut kl, mut pl) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
             for c in 0..curves {
-                let what = || format!("curve {} of {curves} of loop {} of the trim of {of}", c + 1, l + 1);
+                let what = || {
+                    format!(
+                        "curve {} of {curves} of loop {} of the trim of {of}",
+                        c + 1,
+                        l + 1
+                    )
+                };
                 let ln = expect_line(&mut self.src, file, what)?;
                 let (line, text) = (ln.number, ln.text);
                 let (t, n) = first_tokens::<4>(text);
                 let with_knots = n == 4 && t[3].eq_ignore_ascii_case("knots");
                 if !(n == 3 || with_knots) || !t[0].eq_ignore_ascii_case("curve") {
-                    return Err(LoadError::at_line(file, line, syntax(&format!("`curve p n` or `curve p n knots` ({})", what()), fields(n))));
+                    return Err(LoadError::at_line(
+                        file,
+                        line,
+                        syntax(
+                            &format!("`curve p n` or `curve p n knots` ({})", what()),
+                            fields(n),
+                        ),
+                    ));
                 }
                 let int = |s| integer(s).map_err(|k| LoadError::at_line(file, line, k));
                 let (p, np) = (int(t[1])?, int(t[2])?);
@@ -89,11 +106,19 @@ impl<S: Source> Parser<'_, S> {
                 cl.push(line);
                 let knots = if with_knots {
                     let want = np.saturating_add(p).saturating_add(1);
-                    let ln = expect_line(&mut self.src, file, || format!("the knots of {}", what()))?;
+                    let ln =
+                        expect_line(&mut self.src, file, || format!("the knots of {}", what()))?;
                     let (kline, text) = (ln.number, ln.text);
                     let count = Tokens::new(text).count() as u64;
                     if count != want {
-                        return Err(LoadError::at_line(file, kline, syntax(&format!("{want} knots ({})", what()), format!("{count} number(s)"))));
+                        return Err(LoadError::at_line(
+                            file,
+                            kline,
+                            syntax(
+                                &format!("{want} knots ({})", what()),
+                                format!("{count} number(s)"),
+                            ),
+                        ));
                     }
                     kl.push(kline);
                     Some(
@@ -114,7 +139,11 @@ impl<S: Source> Parser<'_, S> {
                     let (line, text) = (ln.number, ln.text);
                     let (t, n) = first_tokens::<3>(text);
                     if !(2..=3).contains(&n) {
-                        return Err(LoadError::at_line(file, line, syntax(&format!("`u v` or `u v w` ({})", what()), fields(n))));
+                        return Err(LoadError::at_line(
+                            file,
+                            line,
+                            syntax(&format!("`u v` or `u v w` ({})", what()), fields(n)),
+                        ));
                     }
                     let mut q = [0.0, 0.0, 1.0];
                     for (slot, s) in q.iter_mut().zip(&t[..n]) {
@@ -124,7 +153,11 @@ impl<S: Source> Parser<'_, S> {
                     plines.push(line);
                 }
                 pl.push(plines);
-                lp.push(TrimCurveData { degree, points, knots });
+                lp.push(TrimCurveData {
+                    degree,
+                    points,
+                    knots,
+                });
             }
             out.push(lp);
             lines.curves.push(cl);
@@ -133,5 +166,4 @@ impl<S: Source> Parser<'_, S> {
         }
         Ok((out, lines))
     }
-
 }
