@@ -109,8 +109,7 @@ fn gltf_error(edit: impl FnOnce(&mut Value)) -> String {
     edit(&mut doc["meshes"][0]["primitives"][0]["extras"]["patchtrace"]["surfaces"][0]["trim"]);
     let bytes = serde_json::to_vec(&doc).unwrap();
     load_gltf_bytes(&bytes, Path::new("bad.gltf"), &LoadOptions::default())
-        .err()
-        .expect("must fail")
+        .expect_err("must fail")
         .to_string()
 }
 
@@ -194,8 +193,7 @@ fn bad_trim_records_are_named_by_line() {
         (with(10, "curve 0 2"), "bad.bpt:10: degree 0"),
     ] {
         let e = parse_bpt(&text, "bad.bpt")
-            .err()
-            .expect("must fail")
+            .expect_err("must fail")
             .to_string();
         assert!(e.starts_with(want), "got {e}\nwant {want}…");
     }

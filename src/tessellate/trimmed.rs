@@ -212,3 +212,78 @@ pub(crate) fn trim_tolerance_uv(patch: &RationalBezierPatch, trim: &TrimTest, to
         side * 1e-3
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::trim::Trim;
+    use patchtrace_model::{TrimCurveData, TrimLoopData};
+
+    fn square_with_hole(r: f64) -> Vec<TrimLoopData> {
+        let line = |a: [f64; 2], b: [f64; 2]| TrimCurveData {
+            degree: 1,
+            points: vec![[a[0], a[1], 1.0], [b[0], b[1], 1.0]],
+            knots: None,
+        };
+        let w = std::f64::consts::FRAC_1_SQRT_2;
+        let c = |x: f64, y: f64, w: f64| [0.5 + r * x, 0.5 + r * y, w];
+        vec![
+            vec![
+                line([0.0, 0.0], [1.0, 0.0]),
+                line([1.0, 0.0], [1.0, 1.0]),
+                line([1.0, 1.0], [0.0, 1.0]),
+                line([0.0, 1.0], [0.0, 0.0]),
+            ],
+            vec![TrimCurveData {
+                degree: 2,
+                points: vec![
+                    c(1.0, 0.0, 1.0),
+                    c(1.0, 1.0, w),
+                    c(0.0, 1.0, 1.0),
+                    c(-1.0, 1.0, w),
+                    c(-1.0, 0.0, 1.0),
+                    c(-1.0, -1.0, w),
+                    c(0.0, -1.0, 1.0),
+                    c(1.0, -1.0, w),
+                    c(1.0, 0.0, 1.0),
+                ],
+                knots: Some(vec![
+                    0.0, 0.0, 0.0, 1.0, 1.0, 2.0, 2.0, 3.0, 3.0, 4.0, 4.0, 4.0,
+                ]),
+            }],
+        ]
+    }
+
+    /// The kept triangles cover the trimmed region: their area is the
+    /// square's less the hole's (π r², analytic) to the flattening's
+    /// error, none of them lies in the hole, and all are counter-clockwise.
+    #[test]
+    fn triangles_cover_the_trimmed_region() {
+        let r = 0.25;
+        let trim = Trim::new(&square_with_hole(r), ((0.0, 1.0), (0.0, 1.0)));
+        // Two pieces side by side: [0, ½] and [½, 1] in u.
+        let mut area = 0.0;
+        let tol = 1e-4;
+        for (u0, u1) in [(0.0, 0.5), (0.5, 1.0)] {
+            let view = TrimTest::new(&trim, (u0, u1), (0.0, 1.0));
+            let (uv, tris) = trimmed_grid(6, 12, &view, tol);
+            assert_eq!(uv[7 * 13 - 1], (1.0, 1.0), "the grid comes first");
+            for t in &tris {
+                let [a, b, c] = t.map(|k| {
+                    let (s, t) = uv[k as usize];
+                    DVec2::new(u0 + s * (u1 - u0), t)
+                });
+                let cross = (b - a).perp_dot(c - a);
+                assert!(cross > 0.0, "clockwise triangle {a} {b} {c}");
+                area += 0.5 * cross;
+                let m = (a + b + c) / 3.0;
+                assert!(
+                    (m - DVec2::splat(0.5)).length() > r,
+                    "a triangle in the hole at {m}"
+                );
+            }
+        }
+        let want = 1.0 - std::f64::consts::PI * r * r;
+        assert!((area - want).abs() < 8.0 * tol, "area {area}, want {want}");
+    }
+}
