@@ -89,6 +89,10 @@ fn gltf_scenes_regenerate_exactly() {
         "textured.gltf",
         &gltf_to_bytes(&generate::textured_scene(), false).unwrap(),
     );
+    same_bytes(
+        "trimmed.gltf",
+        &gltf_to_bytes(&generate::trimmed_scene(), false).unwrap(),
+    );
 }
 
 /// Indices of patches with a collapsed edge.
@@ -210,6 +214,7 @@ fn generated_scenes_load() {
         ("mirrors.gltf", 2 + 32 + 4 * 12, 0),
         ("gallery.gltf", 14 + 32 + 8 + 3 * 12, 14),
         ("textured.gltf", 8 + 1, 0),
+        ("trimmed.gltf", 4, 1),
     ] {
         let s = load(name);
         assert_eq!(s.surfaces.len(), surfaces, "{name}");
@@ -240,7 +245,15 @@ fn generated_scenes_load() {
 /// `PATCHTRACE_REQUIRE_GLTF_VALIDATOR=1` to fail instead of skipping).
 #[test]
 fn gltf_scenes_pass_the_khronos_validator() {
-    let files: Vec<String> = ["teapot", "rings", "mirrors", "gallery", "teapot-orbit", "textured"]
+    let files: Vec<String> = [
+        "teapot",
+        "rings",
+        "mirrors",
+        "gallery",
+        "teapot-orbit",
+        "textured",
+        "trimmed",
+    ]
         .iter()
         .map(|n| {
             repo("scenes")

@@ -21,6 +21,7 @@
 //!     degree: (1, 1),
 //!     points: vec![[0.0, 0.0, 0.0, 1.0], [1.0, 0.0, 0.0, 1.0],
 //!                  [0.0, 1.0, 0.0, 1.0], [1.0, 1.0, 0.0, 1.0]],
+//!     trim: Vec::new(),
 //! };
 //! let scene = SceneData {
 //!     objects: vec![ObjectData {
@@ -41,6 +42,7 @@ mod animation;
 mod camera;
 pub mod check;
 mod data;
+pub mod trim;
 
 pub use animation::{AnimatedProperty, AnimationData, AnimationTarget, ChannelData, Interpolation};
 pub use camera::{framing_eye, ViewFrame};
@@ -50,3 +52,4 @@ pub use data::{
     MeshData, NurbsData, ObjectData, PatchData, SceneData, SurfaceData, TextureData,
     TextureTransformData, WrapData, IDENTITY, Z_UP_TO_Y_UP,
 };
+pub use trim::{TrimCurveData, TrimError, TrimLoopData, TrimPlace};

@@ -68,6 +68,9 @@ pub enum Generated {
     Orbit,
     /// Textures: a checker-mapped exact sphere and sheet, a textured floor.
     Textured,
+    /// Trimmed faces: a plate with round and curved holes, a cylinder cut
+    /// at a slant.
+    Trimmed,
     /// `--count` teapots, each turned and scaled, on a cubic lattice (the
     /// scale benchmark's scenes).
     Field,
@@ -131,6 +134,7 @@ pub fn run(c: ConvertCommand) -> Result<()> {
                     return Ok(());
                 }
                 Generated::Textured => generate::textured_scene(),
+                Generated::Trimmed => generate::trimmed_scene(),
                 Generated::Field => {
                     if count == 0 {
                         bail!("--count must be at least 1");

@@ -3,8 +3,10 @@
 use super::texture::MaterialTexturing;
 use crate::geometry::Aabb;
 use crate::surface::{RationalBezierPatch, SurfaceError};
+use crate::trim::{RectClass, Trim, TrimTest};
 use glam::{DAffine2, DAffine3, DMat4, DVec2, DVec3, DVec4};
 use patchtrace_model::{framing_eye, LightKind, ViewFrame};
+use std::sync::Arc;
 
 /// Whether an input surface was a single Bézier patch or a NURBS surface.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -64,6 +66,9 @@ pub struct ScenePatch {
     pub u_range: (f64, f64),
     /// The piece's v interval in the surface's own domain.
     pub v_range: (f64, f64),
+    /// The surface's trimmed region, shared by its pieces; `None` for an
+    /// untrimmed surface (the whole domain).
+    pub trim: Option<Arc<Trim>>,
 }
 
 impl ScenePatch {
@@ -74,6 +79,21 @@ impl ScenePatch {
             self.u_range.0 + s * (self.u_range.1 - self.u_range.0),
             self.v_range.0 + t * (self.v_range.1 - self.v_range.0),
         )
+    }
+
+    /// The trim as this piece sees it (`None` when the surface is not
+    /// trimmed).
+    #[inline]
+    pub fn trim_test(&self) -> Option<TrimTest<'_>> {
+        self.trim
+            .as_deref()
+            .map(|t| TrimTest::new(t, self.u_range, self.v_range))
+    }
+
+    /// Whether the piece is wholly trimmed away (so no ray can hit it).
+    pub fn trimmed_away(&self) -> bool {
+        self.trim_test()
+            .is_some_and(|t| t.classify(0.0, 1.0, 0.0, 1.0) == RectClass::Out)
     }
 }
 
@@ -347,6 +367,7 @@ impl Scene {
                 surface: i,
                 u_range: (0.0, 1.0),
                 v_range: (0.0, 1.0),
+                trim: None,
             });
         }
         scene

@@ -18,7 +18,8 @@
 //! animated), `rings` (with the ring layout: chains,
 //! towers and gimbals), `mirrors`, `gallery` (with its curved NURBS
 //! mirrors), `textured` (textured exact surfaces and a textured mesh, with
-//! `png`, the encoder of their small textures), and `field` (many copies of one object, for the scale
+//! `png`, the encoder of their small textures), `trimmed` (trimmed faces: a
+//! holed plate, a cylinder cut at a slant), and `field` (many copies of one object, for the scale
 //! benchmark). A new scene goes in a new file, re-exported here. The unit tests
 //! are in `tests/`.
 
@@ -32,6 +33,7 @@ mod quadrics;
 mod rings;
 mod teapot;
 mod textured;
+mod trimmed;
 
 pub use field::{field_scene, FieldLayout};
 pub use gallery::gallery_scene;
@@ -42,6 +44,9 @@ pub use quadrics::{flat_patch, sphere_patches, torus_patches};
 pub use rings::rings_scene;
 pub use teapot::teapot_scene;
 pub use textured::{checker_png, textured_scene};
+pub use trimmed::{
+    circle_trim, holed_plate, line_trim, rectangle_trim, slanted_cylinder, trimmed_scene,
+};
 
 #[cfg(test)]
 mod tests;

@@ -116,6 +116,7 @@ pub fn write_animated_gltf(
 /// let square = SurfaceData::Bezier(PatchData {
 ///     degree: (1, 1),
 ///     points: vec![[0.0, 0.0, 0.0, 1.0], [1.0, 0.0, 0.0, 1.0], [0.0, 1.0, 0.0, 1.0], [1.0, 1.0, 0.0, 1.0]],
+///     trim: Vec::new(),
 /// });
 /// let scene = SceneData {
 ///     objects: vec![ObjectData { name: "square".into(), surfaces: vec![square], material: 0, transform: IDENTITY, instances: Vec::new() }],
@@ -324,15 +325,42 @@ impl Writer {
             for piece in &pieces.pieces {
                 let (nu, nv) = resolution_for_tolerance(&piece.patch, FALLBACK_TOLERANCE * size);
                 let grid = (nu.min(FALLBACK_MAX_GRID), nv.min(FALLBACK_MAX_GRID));
-                let (p, n, t) = tessellate_patch(&piece.patch, grid.0, grid.1);
+                let (p, n, t, local) = match &pieces.trim {
+                    None => {
+                        let (p, n, t) = tessellate_patch(&piece.patch, grid.0, grid.1);
+                        (p, n, t, None)
+                    }
+                    // Trimmed: only what the trim keeps.
+                    Some(trim) => {
+                        let ((p, n, t), uv) = crate::tessellate::tessellate_trimmed_patch_with_uv(
+                            &piece.patch,
+                            grid.0,
+                            grid.1,
+                            &crate::trim::TrimTest::new(trim, piece.u_range, piece.v_range),
+                            FALLBACK_TOLERANCE * size,
+                        );
+                        (p, n, t, Some(uv))
+                    }
+                };
                 if textured {
-                    // The grid's vertices, u fastest, at the piece's (u, v).
+                    // Each vertex at the piece's (u, v), normalised to the
+                    // surface's domain.
                     let (pu, pv) = (piece.u_range, piece.v_range);
-                    for j in 0..=grid.1.max(1) {
-                        let v = pv.0 + (pv.1 - pv.0) * j as f64 / grid.1.max(1) as f64;
-                        for i in 0..=grid.0.max(1) {
-                            let u = pu.0 + (pu.1 - pu.0) * i as f64 / grid.0.max(1) as f64;
-                            texcoords.push(DVec2::new((u - u0) / (u1 - u0), (v - v0) / (v1 - v0)));
+                    let at = |s: f64, t: f64| {
+                        let u = pu.0 + (pu.1 - pu.0) * s;
+                        let v = pv.0 + (pv.1 - pv.0) * t;
+                        DVec2::new((u - u0) / (u1 - u0), (v - v0) / (v1 - v0))
+                    };
+                    match &local {
+                        Some(uv) => texcoords.extend(uv.iter().map(|&(s, t)| at(s, t))),
+                        // The grid's vertices, u fastest.
+                        None => {
+                            for j in 0..=grid.1.max(1) {
+                                let t = j as f64 / grid.1.max(1) as f64;
+                                for i in 0..=grid.0.max(1) {
+                                    texcoords.push(at(i as f64 / grid.0.max(1) as f64, t));
+                                }
+                            }
                         }
                     }
                 }
