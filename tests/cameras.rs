@@ -57,7 +57,9 @@ fn render(scene: &Path, out: &Path, extra: &[&str]) -> String {
 }
 
 fn bytes(p: &PathBuf) -> Vec<u8> {
-    std::fs::read(p).unwrap()
+    // The pixels, not the file: each image's description names its own
+    // scene and options.
+    image::open(p).unwrap().to_rgb8().into_raw()
 }
 
 /// An orthographic camera at the origin looking down −Z, 2 × 1 half

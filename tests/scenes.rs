@@ -254,14 +254,14 @@ fn gltf_scenes_pass_the_khronos_validator() {
         "textured",
         "trimmed",
     ]
-        .iter()
-        .map(|n| {
-            repo("scenes")
-                .join(format!("{n}.gltf"))
-                .display()
-                .to_string()
-        })
-        .collect();
+    .iter()
+    .map(|n| {
+        repo("scenes")
+            .join(format!("{n}.gltf"))
+            .display()
+            .to_string()
+    })
+    .collect();
     let out = std::process::Command::new("node")
         .arg(repo(".ci/validate-gltf.mjs"))
         .args(&files)

@@ -246,7 +246,7 @@ pub fn run(a: RenderArgs) -> Result<()> {
     let out = out?;
 
     if to_stdout {
-        let bytes = encode_image(&out.film, format, &image_options)
+        let bytes = encode_image(&out.film, format, &image_options, Some(&info))
             .map_err(|e| anyhow::anyhow!("cannot encode the image: {e}"))?;
         let mut stdout = std::io::stdout().lock();
         stdout
@@ -254,9 +254,8 @@ pub fn run(a: RenderArgs) -> Result<()> {
             .and_then(|()| stdout.flush())
             .context("writing the image to standard output")?;
     } else {
-        write_image_with(&out.film, &a.output, &image_options)?;
+        write_image_with(&out.film, &a.output, &image_options, Some(&info))?;
     }
-    write_image_with_info(&out.film, Some(&info), &a.output)?;
     if let Some(path) = &a.stats {
         let mut stats = out.stats.to_json(setup);
         // What the scale benchmark reads: setup split into loading and the

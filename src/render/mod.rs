@@ -37,9 +37,9 @@ mod progress;
 mod sampler;
 pub mod spawn;
 mod stats;
+pub mod texture;
 mod tonemap;
 mod window;
-pub mod texture;
 
 pub use camera::{image_size, RenderCamera, DEFAULT_SIZE};
 pub use environment::{Environment, EnvironmentError, MAX_ENVIRONMENT_TEXELS};

@@ -42,6 +42,7 @@ fn wavy_sheet(z: f64) -> PatchData {
     PatchData {
         degree: (3, 3),
         points,
+        trim: Vec::new(),
     }
 }
 

@@ -29,8 +29,7 @@ use base64::Engine as _;
 use glam::{DMat4, DVec2, DVec3};
 use patchtrace_model::{
     AnimationData, CameraData, ImageData, LightData, LightKind, MaterialData, MeshData, ObjectData,
-    SceneData,
-    SurfaceData, ViewFrame,
+    SceneData, SurfaceData, ViewFrame,
 };
 use serde_json::{json, Map, Value};
 use std::collections::BTreeSet;
