@@ -118,4 +118,4 @@ impl<'a> TrimTest<'a> {
 }
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;

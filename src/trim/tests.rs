@@ -16,7 +16,7 @@ fn line(a: [f64; 2], b: [f64; 2]) -> TrimCurveData {
 
 /// A full circle as a clamped rational quadratic B-spline of 9 points (one
 /// curve, four segments).
-fn circle(c: [f64; 2], r: f64) -> TrimCurveData {
+pub(crate) fn circle(c: [f64; 2], r: f64) -> TrimCurveData {
     let w = std::f64::consts::FRAC_1_SQRT_2;
     let p = |x: f64, y: f64, w: f64| [c[0] + r * x, c[1] + r * y, w];
     TrimCurveData {
