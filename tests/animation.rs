@@ -273,17 +273,7 @@ fn film_of(path: &Path, time: Option<f64>) -> Film {
 }
 
 fn same_bits(a: &Film, b: &Film) -> bool {
-    let bits = |f: &Film| -> Vec<u32> {
-        f.rgb
-            .iter()
-            .flatten()
-            .chain(&f.depth)
-            .chain(f.normal.iter().flatten())
-            .chain(&f.surface_id)
-            .map(|x| x.to_bits())
-            .collect()
-    };
-    bits(a) == bits(b)
+    common::film::film_bits(a) == common::film::film_bits(b)
 }
 
 #[test]

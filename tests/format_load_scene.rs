@@ -28,20 +28,6 @@ fn load_scene_rejects_unknown_extensions() {
 // The worked examples of docs/formats.md
 // ---------------------------------------------------------------------------
 
-/// The first fenced block of `docs/formats.md` with info string `lang` whose
-/// text contains `needle`.
-fn doc_block(lang: &str, needle: &str) -> String {
-    let doc =
-        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/formats.md"))
-            .unwrap();
-    let fence = format!("```{lang}\n");
-    doc.split(&fence)
-        .skip(1)
-        .map(|rest| rest.split("```").next().unwrap().to_string())
-        .find(|b| b.contains(needle))
-        .unwrap_or_else(|| panic!("no {lang} block with {needle:?} in docs/formats.md"))
-}
-
 #[test]
 fn docs_examples_load_as_described() {
     let d = tmp_dir("docs");

@@ -4,7 +4,7 @@
 //! or the line.
 
 mod common;
-use common::formats::{load, tmp_dir};
+use common::formats::{doc_block, load, tmp_dir};
 use glam::DVec3;
 use patchtrace::accel::{Accelerator, ExactAccel, ExactOptions, TraceContext};
 use patchtrace::geometry::Ray;
@@ -13,20 +13,6 @@ use patchtrace_converters::generate::{holed_plate, slanted_cylinder, trimmed_sce
 use patchtrace_model::SurfaceData;
 use serde_json::Value;
 use std::path::Path;
-
-/// The first fenced block of `docs/formats.md` with info string `lang` whose
-/// text contains `needle`.
-fn doc_block(lang: &str, needle: &str) -> String {
-    let doc =
-        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/formats.md"))
-            .unwrap();
-    let fence = format!("```{lang}\n");
-    doc.split(&fence)
-        .skip(1)
-        .map(|rest| rest.split("```").next().unwrap().to_string())
-        .find(|b| b.contains(needle))
-        .unwrap_or_else(|| panic!("no {lang} block with {needle:?} in docs/formats.md"))
-}
 
 /// Whether a ray straight down onto the unit square at `(x, y)` hits it.
 fn hits_at(accel: &ExactAccel, x: f64, y: f64) -> bool {

@@ -6,6 +6,7 @@
 //! neighbours').
 
 mod common;
+use common::film::film_bits as bits;
 use common::formats::tmp_dir;
 use patchtrace::accel::{ExactAccel, ExactOptions};
 use patchtrace::render::{
@@ -155,17 +156,6 @@ fn tile_files_carry_their_window_and_the_render() {
     assert!(text
         .iter()
         .any(|t| t.keyword == "patchtrace" && t.text.contains("\"window\":[0,4,20,4]")));
-}
-
-fn bits(f: &Film) -> Vec<u32> {
-    f.rgb
-        .iter()
-        .flatten()
-        .chain(&f.depth)
-        .chain(f.normal.iter().flatten())
-        .chain(&f.surface_id)
-        .map(|x| x.to_bits())
-        .collect()
 }
 
 /// The film's pixels in window `w`.

@@ -429,3 +429,17 @@ pub fn pieces(surfaces: &[SurfaceData]) -> Vec<patchtrace::surface::RationalBezi
         })
         .collect()
 }
+
+/// The first fenced block of `docs/formats.md` with info string `lang` whose
+/// text contains `needle`.
+pub fn doc_block(lang: &str, needle: &str) -> String {
+    let doc =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/formats.md"))
+            .unwrap();
+    let fence = format!("```{lang}\n");
+    doc.split(&fence)
+        .skip(1)
+        .map(|rest| rest.split("```").next().unwrap().to_string())
+        .find(|b| b.contains(needle))
+        .unwrap_or_else(|| panic!("no {lang} block with {needle:?} in docs/formats.md"))
+}

@@ -1,6 +1,7 @@
 pub mod animation;
 pub mod brute;
 pub mod cli;
+pub mod film;
 pub mod formats;
 pub mod hard;
 pub mod hybrid;
