@@ -221,6 +221,7 @@ fn eq13_counterexample_on_the_teapot_bottom() {
         own: Some((h.u, h.v)),
         tolerance: 1e-4,
         trim: None,
+        query: Query::Closest,
     };
     let mut work = WalkScratch {
         clip: &mut sc,

@@ -273,12 +273,13 @@ impl ObjectAccel {
                     ..*traced.ray
                 };
                 let own = (origin.u, origin.v);
-                let h = hybrid.closest_from_own_root(
+                let h = hybrid.from_own_root(
                     &self.patches,
                     p,
                     own,
                     &ray,
                     &traced.br,
+                    traced.query,
                     &mut work,
                 );
                 if ctx.stats.grid.sub_clips == before {
@@ -335,16 +336,21 @@ impl ObjectAccel {
                         let br = &traced.br;
                         hybrid.closest_on_patch(&self.patches, p, ray, br, tmax, &mut scratch)
                     }
-                    _ => clip_patch_trimmed(
-                        &self.patches[p as usize].patch,
-                        (0.0, 1.0, 0.0, 1.0),
-                        self.patches[p as usize].trim_test(),
-                        &Ray { tmax, ..*ray },
-                        self.opts.tolerance,
-                        traced.query,
-                        &mut ctx.clip,
-                        &mut ctx.stats.clip,
-                    ),
+                    // A shadow ray: the grid's slab boxes rule out most of
+                    // the patch, and the walk stops at the first root.
+                    Some(hybrid)
+                        if self.opts.method == Method::Hybrid
+                            && traced.query == Query::Any
+                            && hybrid.grid_allowed(p) =>
+                    {
+                        let mut work = WalkScratch {
+                            clip: &mut ctx.clip,
+                            clip_stats: &mut ctx.stats.clip,
+                            counters: &mut ctx.stats.grid,
+                        };
+                        hybrid.any_on_patch(&self.patches, p, ray, &traced.br, tmax, &mut work)
+                    }
+                    _ => self.clip_patch(p, ray, tmax, traced.query, ctx),
                 }
                 .map(|h| patch_hit(p, h))
             }
@@ -361,6 +367,29 @@ impl ObjectAccel {
             // Placed patches are the instancing level's, never an object's.
             Prim::Placed { .. } => None,
         }
+    }
+
+    /// Patch `p` against `ray` within `(ray.tmin, tmax)` by Bézier clipping of
+    /// the whole patch.
+    #[inline]
+    fn clip_patch(
+        &self,
+        p: u32,
+        ray: &Ray,
+        tmax: f64,
+        query: Query,
+        ctx: &mut TraceContext,
+    ) -> Option<PatchHit> {
+        clip_patch_trimmed(
+            &self.patches[p as usize].patch,
+            (0.0, 1.0, 0.0, 1.0),
+            self.patches[p as usize].trim_test(),
+            &Ray { tmax, ..*ray },
+            self.opts.tolerance,
+            query,
+            &mut ctx.clip,
+            &mut ctx.stats.clip,
+        )
     }
 
     /// Full surface data for a hit on this object, in its own space

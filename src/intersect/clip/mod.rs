@@ -231,10 +231,14 @@ pub fn clip_patch_trimmed(
 
     let mut best: Option<PatchHit> = None;
     let mut tmax = ray.tmax;
+    // Where the search is settled from (closest-hit): `tmax`, or less once a
+    // piece proved the stretch from its front to `tmax` one root within
+    // tolerance (see the size branch).
+    let mut settled = tmax;
     let mut boxes = 0u64;
     while let Some(mut it) = scratch.stack.pop() {
         let off = scratch.nets.len() - k;
-        if query == Query::Closest && it.tlo + eps_t >= tmax {
+        if query == Query::Closest && it.tlo + eps_t >= settled {
             scratch.nets.truncate(off);
             continue;
         }
@@ -251,7 +255,7 @@ pub fn clip_patch_trimmed(
             if !b.contains_origin() {
                 break Outcome::Empty;
             }
-            if b.tmax < ray.tmin - eps_t || b.tmin > tmax + eps_t {
+            if b.tmax < ray.tmin - eps_t || b.tmin > settled + eps_t {
                 break Outcome::Empty;
             }
             it.tlo = b.tmin;
@@ -366,10 +370,21 @@ pub fn clip_patch_trimmed(
                         stats.by_size += 1;
                     }
                     tmax = h.t.min(claim);
+                    settled = settled.min(tmax);
                     best = Some(h);
                     if query == Query::Any {
                         break;
                     }
+                } else if query == Query::Closest && h.t >= tmax && claim < tmax {
+                    // A piece within tolerance of the ray whose crossing
+                    // lies at or beyond the best root so far (often another
+                    // patch's, a tangent ray at a pole): from the piece's
+                    // front to that crossing the ray runs along the surface,
+                    // one root within tolerance with the best, so nothing in
+                    // that stretch can improve on it. Otherwise every box of
+                    // the stretch is refined only to find its crossing beyond
+                    // `tmax`, box by box (the pathology of #15: 10^5 boxes).
+                    settled = settled.min(claim);
                 }
             }
             Outcome::Split => {

@@ -21,7 +21,7 @@ mod seed;
 pub use seed::Coherence;
 
 use super::obstruction::{CrossingCone, ObstructionGrid, Segment, WalkScratch};
-use super::{newton, NewtonOptions, NewtonOutcome, PatchHit, RayFrame};
+use super::{newton, NewtonOptions, NewtonOutcome, PatchHit, Query, RayFrame};
 use crate::geometry::{BoxRay, Ray};
 use crate::scene::topology::{shared_edges, Neighbours};
 use crate::scene::ScenePatch;
@@ -306,7 +306,7 @@ impl Hybrid {
             // Obstruction detection: any root of this patch before h?
             let end = (h.t - self.gap[p as usize] / ray.d.length()).min(tmax);
             let closer = if end > ray.tmin {
-                let seg = self.segment(sp, ray, br, end, Some((h.u, h.v)));
+                let seg = self.segment(sp, ray, br, end, Some((h.u, h.v)), Query::Closest);
                 grid.closest_on_segment(&seg, work)
             } else {
                 None
@@ -328,7 +328,7 @@ impl Hybrid {
         // No seed, or Newton failed: Bézier clipping, on the flat pieces whose
         // slab boxes the ray enters (the grid finds them; a ray that enters
         // the patch's box but none of them costs no clipping at all).
-        let seg = self.segment(sp, ray, br, walk_end, None);
+        let seg = self.segment(sp, ray, br, walk_end, None, Query::Closest);
         let h = grid.closest_on_segment(&seg, work)?;
         stats.clip_hits += 1;
         coherence.push_seed(p, &h, None);
@@ -340,24 +340,46 @@ impl Hybrid {
     /// the ray provably crosses only there (their crossing cones, the
     /// rigorous Eq. 13) are skipped, the others are clipped only when the ray
     /// enters their slab boxes. The closest root in `(ray.tmin, ray.tmax)`,
-    /// if any.
-    pub fn closest_from_own_root(
+    /// if any; with [`Query::Any`] the first one the walk proves.
+    pub fn from_own_root(
         &self,
         patches: &[ScenePatch],
         p: u32,
         own: (f64, f64),
         ray: &Ray,
         br: &BoxRay,
+        query: Query,
         work: &mut WalkScratch,
     ) -> Option<PatchHit> {
         let sp = &patches[p as usize];
-        let seg = self.segment(sp, ray, br, ray.tmax, Some(own));
+        let seg = self.segment(sp, ray, br, ray.tmax, Some(own), query);
         self.grid(sp, p).closest_on_segment(&seg, work)
+    }
+
+    /// Any root of patch `p` on `ray` within `(ray.tmin, tmax)` (a shadow
+    /// ray), by the grid walk: only the flat pieces whose slab boxes the
+    /// segment enters are looked at, a piece the ray crosses at most once by
+    /// Newton from its centre, the others by clipping; the walk stops at the
+    /// first root. Beyond the paper, which clips the whole patch for every
+    /// occlusion test the patch's box does not rule out.
+    pub fn any_on_patch(
+        &self,
+        patches: &[ScenePatch],
+        p: u32,
+        ray: &Ray,
+        br: &BoxRay,
+        tmax: f64,
+        work: &mut WalkScratch,
+    ) -> Option<PatchHit> {
+        let sp = &patches[p as usize];
+        let grid = self.grid(sp, p);
+        let seg = self.segment(sp, ray, br, tmax, None, Query::Any);
+        grid.closest_on_segment(&seg, work)
     }
 
     /// The segment `(ray.tmin, t1)` of `ray` on patch `sp` (with its trim),
     /// searched from the known root `own` (if any) at the hybrid's
-    /// tolerance.
+    /// tolerance, for the closest root or any (`query`).
     #[inline]
     fn segment<'a>(
         &self,
@@ -366,6 +388,7 @@ impl Hybrid {
         br: &'a BoxRay,
         t1: f64,
         own: Option<(f64, f64)>,
+        query: Query,
     ) -> Segment<'a> {
         Segment {
             patch: &sp.patch,
@@ -376,6 +399,7 @@ impl Hybrid {
             own,
             tolerance: self.newton.tolerance,
             trim: sp.trim_test(),
+            query,
         }
     }
 }

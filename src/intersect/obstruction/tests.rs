@@ -5,7 +5,7 @@ use super::cone::StoredCone;
 use super::slab::{slab_interval, StoredSlab};
 use super::*;
 use crate::geometry::{BoxRay, Ray};
-use crate::intersect::ClipScratch;
+use crate::intersect::{ClipScratch, Query};
 use crate::scene::{load_scene, LoadOptions};
 use crate::surface::RationalBezierPatch;
 use crate::test_rng::Lcg;
@@ -112,6 +112,7 @@ fn stored_slab_boxes_hold_their_surface() {
                         own: None,
                         tolerance: 1e-10,
                         trim: None,
+                        query: Query::Closest,
                     };
                     let found = grid.closest_on_segment(
                         &seg,

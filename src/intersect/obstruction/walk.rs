@@ -37,6 +37,9 @@ pub struct Segment<'a> {
     /// The patch's trim, if its surface is trimmed: roots it cuts away are
     /// no hits, and the walk goes on past them.
     pub trim: Option<TrimTest<'a>>,
+    /// The closest root on the segment, or any (shadow rays: the walk stops
+    /// at the first root it proves).
+    pub query: Query,
 }
 
 /// The working state a walk writes to: clipping buffers and counters (one
@@ -57,7 +60,8 @@ impl ObstructionGrid {
     /// slab boxes the segment enters; the pieces around `seg.own` that the
     /// ray provably crosses only there are skipped (see
     /// [`ObstructionGrid::single_crossing_range`]). Returns the root in patch
-    /// parameters.
+    /// parameters; with [`Query::Any`] the first root proven on the segment,
+    /// not necessarily the closest.
     pub fn closest_on_segment(&self, seg: &Segment, work: &mut WalkScratch) -> Option<PatchHit> {
         let Segment {
             patch,
@@ -68,7 +72,9 @@ impl ObstructionGrid {
             own,
             tolerance,
             trim,
+            query,
         } = *seg;
+        let any = query == Query::Any;
         let WalkScratch {
             clip: scratch,
             clip_stats: stats,
@@ -125,6 +131,9 @@ impl ObstructionGrid {
             counters.voxels += 1;
             let cell_exit = next[0].min(next[1]).min(next[2]);
             let items = self.voxels.items(idx);
+            // The pieces of this voxel that need clipping, clipped together
+            // below.
+            let mut pending = Pending::default();
             for &s in items {
                 let si = s as usize;
                 if (skip_lo..skip_hi).contains(&si) || !tested.first_visit(s) {
@@ -150,12 +159,22 @@ impl ObstructionGrid {
                             if kept && h.t > t0 && h.t < tmax {
                                 tmax = h.t;
                                 best = Some(h);
+                                if any {
+                                    return best;
+                                }
                             }
                             continue;
                         }
                         PieceRoot::Unknown => {}
                     }
                 }
+                pending.push(region);
+            }
+            // Clip what is left, neighbouring pieces as one region (beyond
+            // the paper): pieces meeting at a pole or along a crease are often
+            // entered together, and one clip of their union costs about what
+            // one of them does.
+            for region in pending.regions() {
                 counters.sub_clips += 1;
                 if own.is_some() {
                     counters.clips_from_root += 1;
@@ -166,14 +185,7 @@ impl ObstructionGrid {
                     ..*ray
                 };
                 if let Some(h) = clip_patch_trimmed(
-                    patch,
-                    region,
-                    trim,
-                    &rr,
-                    tolerance,
-                    Query::Closest,
-                    scratch,
-                    stats,
+                    patch, region, trim, &rr, tolerance, query, scratch, stats,
                 ) {
                     tmax = h.t;
                     best = Some(PatchHit {
@@ -181,6 +193,9 @@ impl ObstructionGrid {
                         u: region.0 + h.u * (region.1 - region.0),
                         v: region.2 + h.v * (region.3 - region.2),
                     });
+                    if any {
+                        return best;
+                    }
                 }
             }
             // Stop once the best root lies before this voxel's exit.
@@ -243,6 +258,50 @@ impl ObstructionGrid {
 #[inline(never)]
 fn ray_frame_cold(ray: &Ray) -> RayFrame {
     RayFrame::new(ray)
+}
+
+/// Parameter boxes `(u0, u1, v0, v1)` of the pieces of one voxel that need
+/// clipping.
+#[derive(Default)]
+struct Pending {
+    regions: [(f64, f64, f64, f64); PENDING],
+    len: usize,
+    /// Pieces that did not fit, clipped one by one.
+    more: Vec<(f64, f64, f64, f64)>,
+}
+
+/// Pieces of one voxel gathered for clipping together; more are clipped
+/// singly (a voxel seldom lists more than a few).
+const PENDING: usize = 8;
+
+impl Pending {
+    #[inline]
+    fn push(&mut self, r: (f64, f64, f64, f64)) {
+        if self.len < PENDING {
+            self.regions[self.len] = r;
+            self.len += 1;
+        } else {
+            self.more.push(r);
+        }
+    }
+
+    /// The regions to clip: the union of the gathered pieces when it is
+    /// compact (at most twice their total area, so little that no ray entered
+    /// is clipped with them), else each piece.
+    fn regions(&self) -> impl Iterator<Item = (f64, f64, f64, f64)> + '_ {
+        let got = &self.regions[..self.len];
+        let union = got.iter().skip(1).fold(got.first().copied(), |u, r| {
+            u.map(|u| (u.0.min(r.0), u.1.max(r.1), u.2.min(r.2), u.3.max(r.3)))
+        });
+        let area = |r: &(f64, f64, f64, f64)| (r.1 - r.0) * (r.3 - r.2);
+        let total: f64 = got.iter().map(area).sum();
+        let merged = union.filter(|u| got.len() > 1 && area(u) <= 2.0 * total);
+        let singles = if merged.is_some() { &got[..0] } else { got };
+        merged
+            .into_iter()
+            .chain(singles.iter().copied())
+            .chain(self.more.iter().copied())
+    }
 }
 
 /// What Newton proved about a flat piece's roots on a ray.

@@ -1,0 +1,138 @@
+//! Shadow rays through the hybrid's obstruction grids: a patch the shadow
+//! segment reaches is searched by the grid walk (slab boxes, single-root
+//! pieces by Newton, the rest clipped), stopping at the first root, instead
+//! of being clipped whole. The answer must be the one pure clipping gives:
+//! occluded exactly when clipping finds a closest hit on the segment.
+//!
+//! Reference: pure Bézier clipping of whole patches at Cv = 1e-10 (a
+//! second method), closest hit on the same segment. Rays whose reference
+//! hit is tangent (incidence below 1e-3) or lies within 1e-6 of the
+//! segment's end are left out: there either answer is right within
+//! tolerance.
+
+mod common;
+use common::hybrid::*;
+use common::rng::Rng;
+use glam::DVec3;
+use patchtrace::accel::{Accelerator, ExactAccel, Hit, Method, Prim, TraceContext};
+use patchtrace::geometry::Ray;
+use patchtrace::intersect::NewtonVariant;
+use patchtrace::render::spawn::spawn_ray_to;
+use patchtrace::scene::Scene;
+
+/// |cos| between the ray and the surface normal at a patch hit (1 for
+/// triangles, whose hits are never tangent here).
+fn incidence(scene: &Scene, ray: &Ray, h: &Hit) -> f64 {
+    let Prim::Patch(p) = h.prim else {
+        return 1.0;
+    };
+    let n = scene.patches[p as usize].patch.normal(h.u, h.v);
+    n.normalize().dot(ray.d.normalize()).abs()
+}
+
+/// Whether the reference decides `ray` clearly: no hit, or a transversal
+/// hit away from the segment's end.
+fn clear(scene: &Scene, ray: &Ray, reference: &Option<Hit>) -> bool {
+    match reference {
+        None => true,
+        Some(h) => incidence(scene, ray, h) >= 1e-3 && (ray.tmax - h.t).abs() > 1e-6 * ray.tmax,
+    }
+}
+
+#[test]
+fn shadow_segments_through_grids_agree_with_clipping() {
+    for name in ["teapot.gltf", "rings.gltf", "gallery.gltf"] {
+        let scene = load(name);
+        let clip = ExactAccel::new(&scene, opts(Method::Clip, 1e-10, NewtonVariant::Full));
+        let hybrid = ExactAccel::new(&scene, opts(Method::Hybrid, 1e-4, NewtonVariant::Full));
+        let b = hybrid.bounds();
+        let (c, half) = (b.center(), 0.75 * (b.max - b.min));
+        let mut rng = Rng(0x5eed_0000_0000_0001 ^ name.len() as u64);
+        let (mut checked, mut occluded) = (0usize, 0usize);
+        let mut ctx = TraceContext::default();
+        for k in 0..4000 {
+            // Segments between two random points around the scene.
+            let mut point = || {
+                c + DVec3::new(
+                    rng.range(-1.0, 1.0),
+                    rng.range(-1.0, 1.0),
+                    rng.range(-1.0, 1.0),
+                ) * half
+            };
+            let (a, z) = (point(), point());
+            let ray = Ray::with_range(a, z - a, 0.0, 1.0);
+            let reference = clip.closest_hit(&ray, &mut TraceContext::default());
+            if !clear(&scene, &ray, &reference) {
+                continue;
+            }
+            let got = hybrid.occluded(&ray, &mut ctx);
+            assert_eq!(
+                got,
+                reference.is_some(),
+                "{name} segment {k} {ray:?}: occluded {got}, clipping found {reference:?}"
+            );
+            checked += 1;
+            occluded += got as usize;
+        }
+        eprintln!("{name}: {checked} segments, {occluded} occluded");
+        // Both answers were exercised.
+        assert!(occluded > checked / 20 && occluded < checked, "{name}");
+    }
+}
+
+#[test]
+fn shadow_rays_from_surface_points_agree_with_clipping() {
+    for name in ["teapot.gltf", "rings.gltf"] {
+        let scene = load(name);
+        let clip = ExactAccel::new(&scene, opts(Method::Clip, 1e-10, NewtonVariant::Full));
+        let hybrid = ExactAccel::new(&scene, opts(Method::Hybrid, 1e-4, NewtonVariant::Full));
+        let b = hybrid.bounds();
+        let (c, half) = (b.center(), 0.75 * (b.max - b.min));
+        let mut rng = Rng(0x5eed_0000_0000_0002 ^ name.len() as u64);
+        let (mut checked, mut occluded) = (0usize, 0usize);
+        let mut ctx = TraceContext::default();
+        for k in 0..3000 {
+            // A surface point: where a random ray into the scene first hits.
+            let mut point = || {
+                c + DVec3::new(
+                    rng.range(-1.0, 1.0),
+                    rng.range(-1.0, 1.0),
+                    rng.range(-1.0, 1.0),
+                ) * half
+            };
+            let (a, light) = (point(), point());
+            // Aimed at a random point of a random patch.
+            let sp = &scene.patches[rng.below(scene.patches.len())];
+            let z = sp.patch.eval(rng.next(), rng.next());
+            let first = Ray::new(a, z - a);
+            let Some(h) = clip.closest_hit(&first, &mut TraceContext::default()) else {
+                continue;
+            };
+            if !matches!(h.prim, Prim::Patch(_)) {
+                continue;
+            }
+            // A shadow ray from there to a random point light, spawned as the
+            // renderer spawns it (off the surface on the light's side).
+            let si = clip.interaction(&first, &h);
+            if si.ng.dot(light - si.p) * si.ng.dot(a - si.p) <= 0.0 {
+                continue; // the light is behind the surface
+            }
+            let ray = spawn_ray_to(&si, light);
+            let reference = clip.closest_hit_from(&ray, &h, &mut TraceContext::default());
+            if !clear(&scene, &ray, &reference) {
+                continue;
+            }
+            let got = hybrid.occluded_from(&ray, &h, &mut ctx);
+            assert_eq!(
+                got,
+                reference.is_some(),
+                "{name} shadow ray {k} {ray:?} from {h:?}: occluded {got}, clipping found {reference:?}"
+            );
+            checked += 1;
+            occluded += got as usize;
+        }
+        eprintln!("{name}: {checked} shadow rays, {occluded} occluded");
+        assert!(checked > 1000, "{name}: only {checked} shadow rays");
+        assert!(occluded > checked / 50 && occluded < checked, "{name}");
+    }
+}
