@@ -11,6 +11,18 @@
 //! A scene without lights gets a directional headlight (see
 //! [`crate::render::light::headlight`]), so bare patch files render lit.
 //!
+//! Rays are traced a scanline at a time, as streams (a wavefront): the
+//! camera rays' hits are shaded, which queues their shadow rays and their
+//! mirror and glass rays; the mirror and glass rays of each depth are traced
+//! as one batch and shaded in turn; the row's shadow rays go last, as one
+//! batch grouped by light. Radiance is linear in what each ray brings, so
+//! every queued ray carries its throughput (the product of the mirror and
+//! glass factors along its path) and the sample it adds to. Each kind of ray
+//! meets its accelerator context in the order a depth-first tracer would
+//! give it (the order within one depth is the same), so the Newton seeds and
+//! hence the hits are the same; only the order of the sums differs. Timers
+//! run per batch, not per ray.
+//!
 //! Shadow rays treat every surface as opaque: glass casts a full shadow (a
 //! Whitted tracer cannot focus light through it anyway, and this keeps shadow
 //! rays on the cheap any-hit path).
@@ -106,6 +118,61 @@ pub struct ThreadState {
     pub rays: RayCounts,
     /// Time inside the accelerator.
     pub time: AccelTime,
+    /// The scanline's queued rays (buffers kept from row to row).
+    queues: Queues,
+}
+
+/// A mirror or glass ray waiting for its depth's batch.
+#[derive(Clone, Copy, Debug)]
+struct PathRay {
+    ray: Ray,
+    /// The hit it leaves from.
+    origin: Hit,
+    kind: RayKind,
+    depth: u32,
+    /// Its largest contribution to the pixel (see [`MIN_WEIGHT`]).
+    weight: f64,
+    /// What its radiance is multiplied by on the way to the sample.
+    throughput: DVec3,
+    /// The camera sample it adds to.
+    slot: u32,
+}
+
+/// A shadow ray waiting for the scanline's batch.
+#[derive(Clone, Copy, Debug)]
+struct ShadowRay {
+    ray: Ray,
+    /// The hit it leaves from.
+    origin: Hit,
+    /// The light it is aimed at (the batch is grouped by light).
+    light: u32,
+    /// The depth of the hit it leaves from (for the ray counts).
+    depth: u32,
+    /// What reaches the sample when the light is not blocked.
+    value: DVec3,
+    /// The camera sample it adds to.
+    slot: u32,
+}
+
+/// Where a hit being shaded sits in its path: depth (1 = camera ray),
+/// largest contribution to the pixel, throughput and camera sample.
+#[derive(Clone, Copy, Debug)]
+struct Path {
+    depth: u32,
+    weight: f64,
+    throughput: DVec3,
+    slot: u32,
+}
+
+/// The rays a scanline has queued but not traced yet.
+#[derive(Debug, Default)]
+struct Queues {
+    /// Mirror and glass rays of the depth being shaded.
+    paths: Vec<PathRay>,
+    /// The batch being traced (and its hits).
+    batch: Vec<PathRay>,
+    hits: Vec<Option<Hit>>,
+    shadows: Vec<ShadowRay>,
 }
 
 impl ThreadState {
@@ -140,6 +207,7 @@ impl ThreadState {
             shadow_ctx: TraceContext::default(),
             rays: RayCounts::new(max_depth),
             time: AccelTime::default(),
+            queues: Queues::default(),
         }
     }
 }
@@ -202,70 +270,144 @@ impl<'a> Whitted<'a> {
         }
     }
 
-    /// Shade a camera ray whose closest hit (from a scanline batch) is `hit`.
-    pub fn camera_sample(&self, ray: &Ray, hit: Option<Hit>, st: &mut ThreadState) -> CameraSample {
-        let mut first = None;
-        let radiance = self.shade(ray, hit, 1, 1.0, st, Some(&mut first));
-        match (hit, first) {
-            (Some(h), Some((n, s))) => CameraSample {
-                radiance,
-                t: h.t * ray.d.length(),
-                normal: n,
-                surface: s,
-            },
-            _ => CameraSample {
-                radiance,
-                t: f64::INFINITY,
-                normal: DVec3::ZERO,
-                surface: None,
-            },
+    /// Shade the camera rays of one scanline, whose closest hits (from the
+    /// scanline's batch) are `hits`: trace and shade their mirror and glass
+    /// rays depth by depth and their shadow rays, each as one batch. One
+    /// sample per ray, in order.
+    ///
+    /// # Panics
+    ///
+    /// If `rays` and `hits` differ in length.
+    pub fn shade_scanline(
+        &self,
+        rays: &[Ray],
+        hits: &[Option<Hit>],
+        st: &mut ThreadState,
+    ) -> Vec<CameraSample> {
+        assert_eq!(rays.len(), hits.len(), "one hit per camera ray");
+        let mut q = std::mem::take(&mut st.queues);
+        q.paths.clear();
+        q.shadows.clear();
+        // Camera rays: what their hits send back, and the rays they queue.
+        let mut out: Vec<CameraSample> = Vec::with_capacity(rays.len());
+        for (slot, (ray, hit)) in rays.iter().zip(hits).enumerate() {
+            let mut first = None;
+            let at = Path {
+                depth: 1,
+                weight: 1.0,
+                throughput: DVec3::ONE,
+                slot: slot as u32,
+            };
+            let radiance = self.shade(ray, *hit, at, &mut q.paths, &mut q.shadows, Some(&mut first));
+            out.push(match (hit, first) {
+                (Some(h), Some((n, s))) => CameraSample {
+                    radiance,
+                    t: h.t * ray.d.length(),
+                    normal: n,
+                    surface: s,
+                },
+                _ => CameraSample {
+                    radiance,
+                    t: f64::INFINITY,
+                    normal: DVec3::ZERO,
+                    surface: None,
+                },
+            });
         }
+        // Mirror and glass rays, a depth at a time: trace the batch, then
+        // shade its hits in order (which queues the next depth).
+        while !q.paths.is_empty() {
+            std::mem::swap(&mut q.paths, &mut q.batch);
+            q.paths.clear();
+            self.trace_batch(&mut q, st);
+            for (p, hit) in q.batch.iter().zip(&q.hits) {
+                let at = Path {
+                    depth: p.depth,
+                    weight: p.weight,
+                    throughput: p.throughput,
+                    slot: p.slot,
+                };
+                let l = self.shade(&p.ray, *hit, at, &mut q.paths, &mut q.shadows, None);
+                out[p.slot as usize].radiance += p.throughput * l;
+            }
+        }
+        // Shadow rays, grouped by light (neighbouring points towards one
+        // light walk the same parts of the scene).
+        q.shadows.sort_by_key(|s| s.light);
+        let t0 = Instant::now();
+        for s in &q.shadows {
+            if !self.accel.occluded_from(&s.ray, &s.origin, &mut st.shadow_ctx) {
+                out[s.slot as usize].radiance += s.value;
+            }
+        }
+        st.time.shadow += t0.elapsed();
+        for s in &q.shadows {
+            st.rays.count(RayKind::Shadow, s.depth);
+        }
+        st.queues = q;
+        out
     }
 
-    /// Trace a secondary ray leaving the surface hit at `origin` and shade
-    /// what it finds.
-    fn trace(
-        &self,
-        ray: &Ray,
-        origin: &Hit,
-        depth: u32,
-        kind: RayKind,
-        weight: f64,
-        st: &mut ThreadState,
-    ) -> DVec3 {
-        st.rays.count(kind, depth);
-        let d = (depth.max(1) - 1) as usize;
-        let contexts = match kind {
-            RayKind::Refraction => &mut st.refraction_ctx,
-            _ => &mut st.secondary_ctx,
+    /// Shade one camera ray whose closest hit is `hit` (a scanline of one
+    /// ray; see [`Whitted::shade_scanline`]).
+    pub fn camera_sample(&self, ray: &Ray, hit: Option<Hit>, st: &mut ThreadState) -> CameraSample {
+        self.shade_scanline(std::slice::from_ref(ray), &[hit], st)[0]
+    }
+
+    /// Trace the mirror and glass rays of `q.batch` (all of one depth) into
+    /// `q.hits`: the reflection rays in order on their context, then the
+    /// refraction rays on theirs.
+    fn trace_batch(&self, q: &mut Queues, st: &mut ThreadState) {
+        let Some(first) = q.batch.first() else {
+            return;
         };
-        if contexts.len() <= d {
-            contexts.resize_with(d + 1, TraceContext::default);
+        let depth = first.depth;
+        let d = (depth.max(1) - 1) as usize;
+        for ctxs in [&mut st.secondary_ctx, &mut st.refraction_ctx] {
+            if ctxs.len() <= d {
+                ctxs.resize_with(d + 1, TraceContext::default);
+            }
         }
         if st.time.secondary_by_depth.len() <= d {
             st.time
                 .secondary_by_depth
                 .resize(d + 1, std::time::Duration::ZERO);
         }
+        q.hits.clear();
+        q.hits.resize(q.batch.len(), None);
         let t0 = Instant::now();
-        let hit = self.accel.closest_hit_from(ray, origin, &mut contexts[d]);
+        for kind in [RayKind::Reflection, RayKind::Refraction] {
+            let ctx = match kind {
+                RayKind::Refraction => &mut st.refraction_ctx[d],
+                _ => &mut st.secondary_ctx[d],
+            };
+            for (p, h) in q.batch.iter().zip(q.hits.iter_mut()) {
+                if p.kind == kind {
+                    debug_assert_eq!(p.depth, depth, "a batch is one depth");
+                    *h = self.accel.closest_hit_from(&p.ray, &p.origin, ctx);
+                }
+            }
+        }
         let dt = t0.elapsed();
         st.time.secondary += dt;
         st.time.secondary_by_depth[d] += dt;
-        self.shade(ray, hit, depth, weight, st, None)
+        for p in &q.batch {
+            st.rays.count(p.kind, p.depth);
+        }
     }
 
-    /// Radiance arriving along `ray` from its closest hit `hit`; `depth` is
-    /// the ray's place in the path (1 = camera ray), `weight` its largest
-    /// contribution to the pixel. `first` receives the shading normal and
-    /// surface of the hit.
+    /// Radiance arriving along `ray` from its closest hit `hit`, apart from
+    /// what the rays it queues bring: the direct light (into `shadows`, one
+    /// ray per light) and, while the path is shorter than the maximum depth,
+    /// the mirror and glass rays (into `paths`). `at` places the hit in its
+    /// path; `first` receives the shading normal and surface of the hit.
     fn shade(
         &self,
         ray: &Ray,
         hit: Option<Hit>,
-        depth: u32,
-        weight: f64,
-        st: &mut ThreadState,
+        at: Path,
+        paths: &mut Vec<PathRay>,
+        shadows: &mut Vec<ShadowRay>,
         first: Option<&mut Option<(DVec3, Option<usize>)>>,
     ) -> DVec3 {
         let Some(hit) = hit else {
@@ -307,11 +449,11 @@ impl<'a> Whitted<'a> {
             *f = Some((n, si.surface));
         }
 
-        let mut l = emitted + self.ambient * bsdf.diffuse;
-        l += self.direct(&si, &hit, n, ng_f, wo, bsdf, depth, st);
+        let l = emitted + self.ambient * bsdf.diffuse;
+        self.queue_direct(&si, &hit, n, ng_f, wo, bsdf, at, shadows);
 
         let cos_o = n.dot(wo).clamp(0.0, 1.0);
-        if depth >= self.max_depth {
+        if at.depth >= self.max_depth {
             // The untraced mirror and glass rays see the ambient radiance, so
             // that a mirror seen in a mirror at the last bounce is not black.
             let untraced = bsdf.metal * schlick(bsdf.base, cos_o).max_element() + bsdf.glass;
@@ -339,25 +481,36 @@ impl<'a> Whitted<'a> {
                 }
             }
         }
-        let w = weight * mirror.max_element();
+        let mut queue = |ray: Ray, kind: RayKind, weight: f64, factor: DVec3| {
+            paths.push(PathRay {
+                ray,
+                origin: hit,
+                kind,
+                depth: at.depth + 1,
+                weight,
+                throughput: at.throughput * factor,
+                slot: at.slot,
+            })
+        };
+        let w = at.weight * mirror.max_element();
         if w >= MIN_WEIGHT {
             let r = reflect(d, n);
-            let ray = spawn_ray(&si, r);
-            l += mirror * self.trace(&ray, &hit, depth + 1, RayKind::Reflection, w, st);
+            queue(spawn_ray(&si, r), RayKind::Reflection, w, mirror);
         }
         if let Some((t, tw)) = transmitted {
-            let w = weight * tw.max_element();
+            let w = at.weight * tw.max_element();
             if w >= MIN_WEIGHT && t.is_finite() {
-                let ray = spawn_ray(&si, t);
-                l += tw * self.trace(&ray, &hit, depth + 1, RayKind::Refraction, w, st);
+                queue(spawn_ray(&si, t), RayKind::Refraction, w, tw);
             }
         }
         l
     }
 
-    /// Direct light from every light, with shadow rays.
+    /// Queue a shadow ray to every light that would light this hit (what it
+    /// brings, times the path's throughput, reaches the sample unless the ray
+    /// is blocked).
     #[allow(clippy::too_many_arguments)]
-    fn direct(
+    fn queue_direct(
         &self,
         si: &SurfaceInteraction,
         hit: &Hit,
@@ -365,11 +518,10 @@ impl<'a> Whitted<'a> {
         ng_f: DVec3,
         wo: DVec3,
         bsdf: &Bsdf,
-        depth: u32,
-        st: &mut ThreadState,
-    ) -> DVec3 {
-        let mut l = DVec3::ZERO;
-        for light in &self.lights {
+        at: Path,
+        shadows: &mut Vec<ShadowRay>,
+    ) {
+        for (i, light) in self.lights.iter().enumerate() {
             let Some(ls) = sample_light(light, si.p) else {
                 continue;
             };
@@ -385,14 +537,14 @@ impl<'a> Whitted<'a> {
                 Some(p) => spawn_ray_to(si, p),
                 None => spawn_ray(si, ls.wi),
             };
-            st.rays.count(RayKind::Shadow, depth);
-            let t0 = Instant::now();
-            let blocked = self.accel.occluded_from(&ray, hit, &mut st.shadow_ctx);
-            st.time.shadow += t0.elapsed();
-            if !blocked {
-                l += f * ls.irradiance;
-            }
+            shadows.push(ShadowRay {
+                ray,
+                origin: *hit,
+                light: i as u32,
+                depth: at.depth,
+                value: at.throughput * (f * ls.irradiance),
+                slot: at.slot,
+            });
         }
-        l
     }
 }

@@ -313,14 +313,15 @@ fn render_row(
 
     // Shade up to the window's end (in order: secondary rays are coherent
     // too), keeping the window's pixels.
+    let shaded = window.x1() as usize * spp;
+    let cams = whitted.shade_scanline(&rays[..shaded], &hits[..shaded], st);
     let mut nonfinite = 0;
     let mut pixels = Vec::with_capacity(window.width as usize);
     for (x, c) in centre.iter().enumerate().take(window.x1() as usize) {
         let mut sum = glam::DVec3::ZERO;
         let mut px = PixelValue::MISS;
         for s in 0..spp {
-            let k = x * spp + s;
-            let cs = whitted.camera_sample(&rays[k], hits[k], st);
+            let cs = &cams[x * spp + s];
             if cs.radiance.is_finite() {
                 sum += cs.radiance;
             } else if x >= window.x0 as usize {
