@@ -75,6 +75,8 @@ fn compare_writes_a_complete_report_and_plot() {
         "silhouette_mismatch_pixels",
         "flip_mean",
         "psnr_db",
+        "render_seconds",
+        "render_4spp_seconds",
     ];
     let exact = r["exact"].as_array().unwrap();
     assert_eq!(exact.len(), 2);
@@ -83,6 +85,12 @@ fn compare_writes_a_complete_report_and_plot() {
             assert!(e.get(k).is_some(), "exact entry lacks {k}: {e}");
         }
         assert_eq!(e["method"], "hybrid");
+    }
+    // Both renders were timed.
+    for e in exact {
+        for k in ["render_seconds", "render_4spp_seconds"] {
+            assert!(e[k].as_f64().unwrap() > 0.0, "{k}: {e}");
+        }
     }
     let e10 = exact.iter().find(|e| e["tolerance"] == 1e-10).unwrap();
     assert!(e10["hit_error_max"].as_f64().unwrap() <= 1e-9, "{e10}");

@@ -97,6 +97,7 @@ struct Measured {
     setup_seconds: f64,
     trace_seconds: f64,
     render_seconds: f64,
+    render_4spp_seconds: f64,
     memory_bytes: usize,
     samples: Vec<Option<PrimarySample>>,
     film: Film,
@@ -194,11 +195,25 @@ fn measure(
         threads: opts.threads,
         ..RenderOptions::default()
     };
-    let out = render(scene, accel, &scene.camera_or_framing(), &ropts, None)?;
+    let camera = scene.camera_or_framing();
+    let out = render(scene, accel, &camera, &ropts, None)?;
+    let render_seconds = out.stats.render_time.as_secs_f64();
+    // The same render at 4 samples per pixel, for its time (what a user
+    // rendering a finished image waits for).
+    let render_4spp_seconds = if opts.spp == 4 {
+        render_seconds
+    } else {
+        let four = RenderOptions { spp: 4, ..ropts };
+        render(scene, accel, &camera, &four, None)?
+            .stats
+            .render_time
+            .as_secs_f64()
+    };
     Ok(Measured {
         setup_seconds,
         trace_seconds,
-        render_seconds: out.stats.render_time.as_secs_f64(),
+        render_seconds,
+        render_4spp_seconds,
         memory_bytes: accel.memory_bytes(),
         samples,
         film: out.film,
@@ -219,6 +234,7 @@ fn entry(m: &Measured, reference: &Measured, diagonal: f64, opts: &CompareOption
         trace_seconds: m.trace_seconds,
         total_seconds: m.setup_seconds + m.trace_seconds,
         render_seconds: m.render_seconds,
+        render_4spp_seconds: m.render_4spp_seconds,
         memory_bytes: m.memory_bytes as u64,
         hit_error_max: e.max,
         hit_error_mean: e.mean,

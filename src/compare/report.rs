@@ -51,6 +51,10 @@ pub struct Entry {
     pub total_seconds: f64,
     /// The full image render (spp, depth of the report).
     pub render_seconds: f64,
+    /// The same render at 4 samples per pixel (0 in reports written before
+    /// it was measured).
+    #[serde(default)]
+    pub render_4spp_seconds: f64,
     /// The accelerator's `memory_bytes()`.
     pub memory_bytes: u64,
     /// Largest primary hit-point distance to the reference over pixels both hit.
@@ -220,11 +224,11 @@ impl Report {
         );
         let _ = writeln!(
             s,
-            "| method | tolerance | triangles | setup s | trace s | setup+trace s | render s | memory MiB | hit err max | max same surf. | mean | p99 | normal max ° | silhouette px | other-surface px | FLIP | PSNR dB | FLIP alt | PSNR alt |"
+            "| method | tolerance | triangles | setup s | trace s | setup+trace s | render s | render 4 spp s | memory MiB | hit err max | max same surf. | mean | p99 | normal max ° | silhouette px | other-surface px | FLIP | PSNR dB | FLIP alt | PSNR alt |"
         );
         let _ = writeln!(
             s,
-            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
         );
         let all = std::iter::once(&self.reference)
             .chain(&self.exact)
@@ -233,7 +237,7 @@ impl Report {
             let tol = e.tolerance.or(e.tess_tolerance).unwrap_or(f64::NAN);
             let _ = writeln!(
                 s,
-                "| {} | {:.0e} | {} | {:.3} | {:.3} | {:.3} | {:.2} | {:.2} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:.3} | {} | {} | {:.4} | {} | {:.4} | {} |",
+                "| {} | {:.0e} | {} | {:.3} | {:.3} | {:.3} | {:.2} | {:.2} | {:.2} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:.3} | {} | {} | {:.4} | {} | {:.4} | {} |",
                 if e.method == "clip" { "clip (reference)" } else { &e.method },
                 tol,
                 e.triangles.map_or("–".to_string(), |t| t.to_string()),
@@ -241,6 +245,7 @@ impl Report {
                 e.trace_seconds,
                 e.total_seconds,
                 e.render_seconds,
+                e.render_4spp_seconds,
                 mib(e.memory_bytes),
                 e.hit_error_max,
                 e.hit_error_max_same_surface,
