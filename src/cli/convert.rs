@@ -3,9 +3,9 @@
 
 use anyhow::{bail, Context, Result};
 use patchtrace::scene::{
-    read_bpt, scene_data_from_surfaces, write_animated_gltf, write_bpt, write_gltf, Z_UP_TO_Y_UP,
+    frame_scene_data, read_bpt, scene_data_from_surfaces, write_animated_gltf, write_bpt, write_gltf, Z_UP_TO_Y_UP,
 };
-use patchtrace_converters::{generate, newell};
+use patchtrace_converters::{generate, newell, step};
 use patchtrace_model::{PatchData, SurfaceData, IDENTITY};
 use std::path::{Path, PathBuf};
 
@@ -32,6 +32,17 @@ pub enum ConvertCommand {
         /// The patches are z-up (like Newell's teapot): turn them y-up.
         #[arg(long)]
         z_up: bool,
+    },
+    /// A STEP file (AP203, AP214, AP242) to glTF: every B-rep face as an
+    /// exact trimmed NURBS surface, assemblies as nodes, colours as
+    /// materials, with a framing camera and a key light. What is not
+    /// supported is listed on stderr with its entity number.
+    Step {
+        /// Input `.step` / `.stp` file.
+        input: PathBuf,
+        /// Output `.gltf` or `.glb`.
+        #[arg(short, long)]
+        output: PathBuf,
     },
     /// One of the paper's test scenes, or a field of teapots.
     Generate {
@@ -80,6 +91,7 @@ pub enum Generated {
 pub fn run(c: ConvertCommand) -> Result<()> {
     let (ConvertCommand::Newell { output, .. }
     | ConvertCommand::Bpt { output, .. }
+    | ConvertCommand::Step { output, .. }
     | ConvertCommand::Generate { output, .. }) = &c;
     super::checks::output(output, "the converted scene")?;
     match c {
@@ -108,6 +120,17 @@ pub fn run(c: ConvertCommand) -> Result<()> {
             let transform = if z_up { Z_UP_TO_Y_UP } else { IDENTITY };
             let scene = scene_data_from_surfaces(name, surfaces, transform)
                 .with_context(|| format!("in {}", input.display()))?;
+            write_gltf(&output, &scene)?;
+        }
+        ConvertCommand::Step { input, output } => {
+            let bytes =
+                std::fs::read(&input).with_context(|| format!("cannot read {}", input.display()))?;
+            let import = step::read_step(&bytes, &input.display().to_string())?;
+            for w in &import.warnings {
+                eprintln!("warning: {}: {w}", input.display());
+            }
+            let mut scene = import.scene;
+            frame_scene_data(&mut scene).with_context(|| format!("in {}", input.display()))?;
             write_gltf(&output, &scene)?;
         }
         ConvertCommand::Generate {

@@ -89,3 +89,44 @@ pub fn scene_data_from_surfaces(
         }],
     })
 }
+
+/// Give `scene` the camera and key light [`scene_data_from_surfaces`] gives
+/// a patch file, framing every placement of every object (a converted CAD
+/// model: `patchtrace convert step`).
+///
+/// # Errors
+/// [`WriteError::Surface`] when a surface is invalid.
+pub fn frame_scene_data(scene: &mut SceneData) -> Result<(), WriteError> {
+    let mut b = SceneBuilder::new(vec![Material::default()]);
+    for o in &scene.objects {
+        for placement in std::iter::once(&o.transform).chain(&o.instances) {
+            let m = DMat4::from_cols_array(placement);
+            for (k, s) in o.surfaces.iter().enumerate() {
+                b.add_surface(s, &m, 0, &o.name)
+                    .map_err(|error| WriteError::Surface {
+                        what: format!("surface {k} of object {}", o.name),
+                        error,
+                    })?;
+            }
+        }
+    }
+    let bounds = b.scene.bounds();
+    let cam = Camera::framing(&bounds, FRAMING_YFOV);
+    let light_dir = DVec3::new(1.0, -2.0, -1.5).normalize();
+    scene.camera = Some(CameraData {
+        eye: cam.position.to_array(),
+        target: bounds.center().to_array(),
+        up: cam.up.to_array(),
+        yfov: FRAMING_YFOV,
+        aspect: 4.0 / 3.0,
+    });
+    scene.lights = vec![LightData {
+        name: "key".into(),
+        kind: LightKind::Directional {
+            direction: light_dir.to_array(),
+        },
+        color: [1.0, 1.0, 1.0],
+        intensity: 3.0,
+    }];
+    Ok(())
+}

@@ -40,7 +40,7 @@ mod types;
 
 pub use atomic::write_atomically;
 pub use bpt::{bpt_to_string, parse_bpt, read_bpt, write_bpt};
-pub use data::{scene_data_from_surfaces, Z_UP_TO_Y_UP};
+pub use data::{frame_scene_data, scene_data_from_surfaces, Z_UP_TO_Y_UP};
 pub use error::{LoadError, LoadErrorKind, Location, WriteError};
 pub use gltf_textures::{MAX_SCENE_TEXTURE_PIXELS, MAX_TEXTURE_PIXELS, MAX_TEXTURE_SIDE};
 pub use gltf_write::{animated_gltf_to_bytes, gltf_to_bytes, write_animated_gltf, write_gltf};
