@@ -3,7 +3,8 @@
 
 use anyhow::{bail, Context, Result};
 use patchtrace::scene::{
-    frame_scene_data, read_bpt, scene_data_from_surfaces, write_animated_gltf, write_bpt, write_gltf, Z_UP_TO_Y_UP,
+    frame_scene_data, read_bpt, scene_data_from_surfaces, write_animated_gltf, write_bpt,
+    write_gltf, Z_UP_TO_Y_UP,
 };
 use patchtrace_converters::{generate, newell, step};
 use patchtrace_model::{PatchData, SurfaceData, IDENTITY};
@@ -123,8 +124,8 @@ pub fn run(c: ConvertCommand) -> Result<()> {
             write_gltf(&output, &scene)?;
         }
         ConvertCommand::Step { input, output } => {
-            let bytes =
-                std::fs::read(&input).with_context(|| format!("cannot read {}", input.display()))?;
+            let bytes = std::fs::read(&input)
+                .with_context(|| format!("cannot read {}", input.display()))?;
             let import = step::read_step(&bytes, &input.display().to_string())?;
             for w in &import.warnings {
                 eprintln!("warning: {}: {w}", input.display());

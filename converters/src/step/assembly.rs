@@ -10,12 +10,13 @@
 //! practices have it: its `ITEM_DEFINED_TRANSFORMATION` takes placement
 //! `transform_item_1` (in the component) onto `transform_item_2` (in the
 //! assembly). Units may differ between the two; everything is placed in
-//! metres.
+//! metres, STEP's +z turned to glTF's +y.
 
 use super::error::{EResult, EntityError, StepWarning};
 use super::graph::Graph;
 use super::placement::{axis2, context_units, Units};
 use glam::{DMat4, DVec3};
+use patchtrace_model::Z_UP_TO_Y_UP;
 use std::collections::HashMap;
 
 /// At most this many placements of representations in all.
@@ -50,7 +51,8 @@ fn is_rep(g: &Graph, id: u64) -> Option<&'static str> {
 
 /// A representation's items and context.
 pub fn rep_items(g: &Graph, rep: u64) -> EResult<(Vec<u64>, u64)> {
-    let name = is_rep(g, rep).ok_or_else(|| EntityError::new(rep, "is not a shape representation"))?;
+    let name =
+        is_rep(g, rep).ok_or_else(|| EntityError::new(rep, "is not a shape representation"))?;
     let a = g.args(rep, name, rep)?;
     Ok((a.references(1)?, a.reference(2)?))
 }
@@ -71,7 +73,11 @@ fn find(parent: &mut [usize], mut i: usize) -> usize {
 /// assembly that contains itself, or more than [`MAX_PLACEMENTS`]
 /// placements.
 pub fn placed_representations(g: &Graph, warnings: &mut Vec<StepWarning>) -> EResult<Vec<Placed>> {
-    let reps: Vec<u64> = g.ids().into_iter().filter(|&id| is_rep(g, id).is_some()).collect();
+    let reps: Vec<u64> = g
+        .ids()
+        .into_iter()
+        .filter(|&id| is_rep(g, id).is_some())
+        .collect();
     let index: HashMap<u64, usize> = reps.iter().enumerate().map(|(i, &r)| (r, i)).collect();
     let mut parent: Vec<usize> = (0..reps.len()).collect();
     // Children with their transforms: (parent rep, child rep, A in child, B in parent).
@@ -142,11 +148,16 @@ pub fn placed_representations(g: &Graph, warnings: &mut Vec<StepWarning>) -> ERe
     roots.dedup();
     for root in roots.into_iter().filter(|&r| !is_child[r]) {
         let s = units_of(root)?.metres;
-        let mut stack = vec![(root, DMat4::from_scale(DVec3::splat(s)), vec![root])];
+        // STEP's +z (CAD's up) becomes glTF's +y.
+        let world = DMat4::from_cols_array(&Z_UP_TO_Y_UP) * DMat4::from_scale(DVec3::splat(s));
+        let mut stack = vec![(root, world, vec![root])];
         while let Some((c, w, path)) = stack.pop() {
             count += 1;
             if count > MAX_PLACEMENTS {
-                return Err(EntityError::new(reps[root], format!("the assembly places more than {MAX_PLACEMENTS} representations")));
+                return Err(EntityError::new(
+                    reps[root],
+                    format!("the assembly places more than {MAX_PLACEMENTS} representations"),
+                ));
             }
             placements.entry(c).or_default().push(w);
             let units_c = units_of(c)?;
@@ -158,7 +169,10 @@ pub fn placed_representations(g: &Graph, warnings: &mut Vec<StepWarning>) -> ERe
                 let fa = axis2(g, a, id)?;
                 let fb = axis2(g, b, id)?;
                 let ratio = units_cc.metres / units_c.metres;
-                let m = w * fb.matrix() * DMat4::from_scale(DVec3::splat(ratio)) * fa.matrix().inverse();
+                let m = w
+                    * fb.matrix()
+                    * DMat4::from_scale(DVec3::splat(ratio))
+                    * fa.matrix().inverse();
                 let mut p = path.clone();
                 p.push(cc);
                 stack.push((cc, m, p));
@@ -168,19 +182,30 @@ pub fn placed_representations(g: &Graph, warnings: &mut Vec<StepWarning>) -> ERe
     // Names: the product a representation stands for.
     let mut names: HashMap<u64, String> = HashMap::new();
     for sdr in g.all_of("SHAPE_DEFINITION_REPRESENTATION") {
-        let Some(a) = g.try_args(sdr, "SHAPE_DEFINITION_REPRESENTATION") else { continue };
-        let (Ok(pds), Ok(rep)) = (a.reference(0), a.reference(1)) else { continue };
+        let Some(a) = g.try_args(sdr, "SHAPE_DEFINITION_REPRESENTATION") else {
+            continue;
+        };
+        let (Ok(pds), Ok(rep)) = (a.reference(0), a.reference(1)) else {
+            continue;
+        };
         if let Some(name) = product_name(g, pds) {
             names.insert(rep, name);
         }
     }
     let mut out = Vec::new();
     for (i, &r) in reps.iter().enumerate() {
-        let Some(ps) = placements.get(&comp[i]) else { continue };
+        let Some(ps) = placements.get(&comp[i]) else {
+            continue;
+        };
         let name = names
             .get(&r)
             .cloned()
-            .or_else(|| reps.iter().enumerate().find(|(k, rr)| comp[*k] == comp[i] && names.contains_key(rr)).map(|(_, rr)| names[rr].clone()))
+            .or_else(|| {
+                reps.iter()
+                    .enumerate()
+                    .find(|(k, rr)| comp[*k] == comp[i] && names.contains_key(rr))
+                    .map(|(_, rr)| names[rr].clone())
+            })
             .unwrap_or_else(|| format!("representation #{r}"));
         out.push(Placed {
             rep: r,
@@ -195,13 +220,20 @@ pub fn placed_representations(g: &Graph, warnings: &mut Vec<StepWarning>) -> ERe
 /// `PRODUCT_DEFINITION_SHAPE → PRODUCT_DEFINITION → …FORMATION → PRODUCT`'s
 /// name.
 fn product_name(g: &Graph, pds: u64) -> Option<String> {
-    let pd = g.try_args(pds, "PRODUCT_DEFINITION_SHAPE")?.reference(2).ok()?;
+    let pd = g
+        .try_args(pds, "PRODUCT_DEFINITION_SHAPE")?
+        .reference(2)
+        .ok()?;
     let pdf = g.try_args(pd, "PRODUCT_DEFINITION")?.reference(2).ok()?;
     let formation = g
         .try_args(pdf, "PRODUCT_DEFINITION_FORMATION")
         .or_else(|| g.try_args(pdf, "PRODUCT_DEFINITION_FORMATION_WITH_SPECIFIED_SOURCE"))?;
     let product = formation.reference(2).ok()?;
     let p = g.try_args(product, "PRODUCT")?;
-    let name = p.string(1).ok().filter(|s| !s.is_empty()).or_else(|| p.string(0).ok())?;
+    let name = p
+        .string(1)
+        .ok()
+        .filter(|s| !s.is_empty())
+        .or_else(|| p.string(0).ok())?;
     Some(name)
 }

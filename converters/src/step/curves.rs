@@ -60,9 +60,15 @@ pub fn curve(g: &Graph, id: u64, from: u64) -> EResult<Parsed<Curve>> {
         let frame = axis2(g, a.reference(1)?, id)?;
         let ra = positive(a.real(2)?, id, "semi-axis 1")?;
         let rb = positive(a.real(3)?, id, "semi-axis 2")?;
-        return Ok(Ok(Curve::Conic { frame, a: ra, b: rb }));
+        return Ok(Ok(Curve::Conic {
+            frame,
+            a: ra,
+            b: rb,
+        }));
     }
-    if g.is(id, "B_SPLINE_CURVE_WITH_KNOTS") || g.is(id, "BEZIER_CURVE") || g.is(id, "B_SPLINE_CURVE")
+    if g.is(id, "B_SPLINE_CURVE_WITH_KNOTS")
+        || g.is(id, "BEZIER_CURVE")
+        || g.is(id, "B_SPLINE_CURVE")
     {
         return spline_curve(g, id, from).map(|s| s.map(Curve::Spline));
     }
@@ -104,7 +110,10 @@ fn spline_curve(g: &Graph, id: u64, from: u64) -> EResult<Parsed<Spline>> {
         let m = degree.clamp(0, 15) + 1;
         (degree, a.references(2)?, vec![m, m], vec![0.0, 1.0])
     } else {
-        return Ok(Err(format!("{} curves are not supported", g.kind(id, from)?)));
+        return Ok(Err(format!(
+            "{} curves are not supported",
+            g.kind(id, from)?
+        )));
     };
     let n = point_ids.len();
     let knots = expand_knots(id, degree, &mults, &knots, n)?;
@@ -112,7 +121,10 @@ fn spline_curve(g: &Graph, id: u64, from: u64) -> EResult<Parsed<Spline>> {
         Some(r) => {
             let w = r.reals(0)?;
             if w.len() != n {
-                return Err(EntityError::new(id, format!("{} weights for {n} control points", w.len())));
+                return Err(EntityError::new(
+                    id,
+                    format!("{} weights for {n} control points", w.len()),
+                ));
             }
             w
         }
@@ -121,7 +133,10 @@ fn spline_curve(g: &Graph, id: u64, from: u64) -> EResult<Parsed<Spline>> {
     let mut points = Vec::with_capacity(n);
     for (k, (&p, &w)) in point_ids.iter().zip(&weights).enumerate() {
         if !(w > 0.0) {
-            return Err(EntityError::new(id, format!("weight {w} of control point {} must be > 0", k + 1)));
+            return Err(EntityError::new(
+                id,
+                format!("weight {w} of control point {} must be > 0", k + 1),
+            ));
         }
         points.push(homogeneous(point(g, p, id)?.to_array(), w));
     }

@@ -99,10 +99,7 @@ pub fn parse_exchange(text: &str, file: &str) -> Result<Exchange, StepError> {
         let text = format!("{t};");
         let parsed = EntityInstance::from_str(&text).map_err(|_| {
             let head: String = t.chars().take(80).collect();
-            err(
-                s.line,
-                format!("cannot parse the entity instance `{head}`"),
-            )
+            err(s.line, format!("cannot parse the entity instance `{head}`"))
         })?;
         let (id, records) = match parsed {
             EntityInstance::Simple { id, record } => (id, vec![record]),
@@ -242,10 +239,7 @@ fn split_statements(text: &str) -> Result<Vec<Statement>, (usize, String)> {
                     // Digits after a decimal point may run on (a real's
                     // fraction); everything else must fit an i64.
                     if digits > MAX_DIGITS && !after_point {
-                        return Err((
-                            line,
-                            format!("a number of more than {MAX_DIGITS} digits"),
-                        ));
+                        return Err((line, format!("a number of more than {MAX_DIGITS} digits")));
                     }
                 } else {
                     digits = 0;
@@ -264,7 +258,8 @@ fn split_statements(text: &str) -> Result<Vec<Statement>, (usize, String)> {
 mod tests {
     use super::*;
 
-    const HEAD: &str = "ISO-10303-21;\nHEADER;\nFILE_SCHEMA(('AUTOMOTIVE_DESIGN'));\nENDSEC;\nDATA;\n";
+    const HEAD: &str =
+        "ISO-10303-21;\nHEADER;\nFILE_SCHEMA(('AUTOMOTIVE_DESIGN'));\nENDSEC;\nDATA;\n";
 
     #[test]
     fn instances_simple_and_complex_with_their_lines() {

@@ -14,7 +14,9 @@ const MAX_DEPTH: usize = 16;
 /// The inverse of the Bernstein collocation matrix at `k / D`.
 fn collocation_inverse() -> [[f64; FIT_DEGREE + 1]; FIT_DEGREE + 1] {
     const N: usize = FIT_DEGREE + 1;
-    let binom = |n: usize, k: usize| -> f64 { (0..k).fold(1.0, |acc, i| acc * (n - i) as f64 / (i + 1) as f64) };
+    let binom = |n: usize, k: usize| -> f64 {
+        (0..k).fold(1.0, |acc, i| acc * (n - i) as f64 / (i + 1) as f64)
+    };
     let mut m = [[0.0; N]; N];
     for (k, row) in m.iter_mut().enumerate() {
         let s = k as f64 / FIT_DEGREE as f64;

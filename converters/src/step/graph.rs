@@ -63,7 +63,10 @@ impl Graph {
     /// keywords joined by `+`.
     pub fn kind(&self, id: u64, from: u64) -> EResult<String> {
         let r = self.records(id, from)?;
-        Ok(r.iter().map(|r| r.name.as_str()).collect::<Vec<_>>().join("+"))
+        Ok(r.iter()
+            .map(|r| r.name.as_str())
+            .collect::<Vec<_>>()
+            .join("+"))
     }
 
     /// Whether `#id` is (or, complex, includes) a `name`.
@@ -87,7 +90,10 @@ impl Graph {
                 id,
                 format!(
                     "is a {}, expected a {name} (referred to by #{from})",
-                    recs.iter().map(|r| r.name.as_str()).collect::<Vec<_>>().join("+")
+                    recs.iter()
+                        .map(|r| r.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join("+")
                 ),
             )),
         }
@@ -96,14 +102,11 @@ impl Graph {
     /// `args` when `#id` includes `name`, `None` otherwise.
     pub fn try_args(&self, id: u64, name: &'static str) -> Option<Args<'_>> {
         let recs = self.instances.get(&id)?;
-        recs.records
-            .iter()
-            .find(|r| r.name == name)
-            .map(|r| Args {
-                id,
-                name,
-                params: &r.params,
-            })
+        recs.records.iter().find(|r| r.name == name).map(|r| Args {
+            id,
+            name,
+            params: &r.params,
+        })
     }
 
     /// The parameters of the instance's only (or first) record.
@@ -193,7 +196,12 @@ impl<'a> Args<'a> {
     /// Parameter `k` as a finite real (integers too).
     pub fn real(&self, k: usize) -> EResult<f64> {
         let p = self.get(k)?;
-        real_of(p).ok_or_else(|| self.err(k, format!("expected a finite number, found {}", describe(p))))
+        real_of(p).ok_or_else(|| {
+            self.err(
+                k,
+                format!("expected a finite number, found {}", describe(p)),
+            )
+        })
     }
 
     /// Parameter `k` as an integer.
@@ -235,7 +243,8 @@ impl<'a> Args<'a> {
     /// Parameter `k` as a reference to an entity.
     pub fn reference(&self, k: usize) -> EResult<u64> {
         let p = self.get(k)?;
-        reference_of(p).ok_or_else(|| self.err(k, format!("expected a reference #N, found {}", describe(p))))
+        reference_of(p)
+            .ok_or_else(|| self.err(k, format!("expected a reference #N, found {}", describe(p))))
     }
 
     /// Parameter `k` as a reference, `None` for `$` or `*`.
@@ -261,7 +270,14 @@ impl<'a> Args<'a> {
             .enumerate()
             .map(|(i, p)| {
                 reference_of(p).ok_or_else(|| {
-                    self.err(k, format!("element {}: expected a reference #N, found {}", i + 1, describe(p)))
+                    self.err(
+                        k,
+                        format!(
+                            "element {}: expected a reference #N, found {}",
+                            i + 1,
+                            describe(p)
+                        ),
+                    )
                 })
             })
             .collect()
@@ -274,7 +290,14 @@ impl<'a> Args<'a> {
             .enumerate()
             .map(|(i, p)| {
                 real_of(p).ok_or_else(|| {
-                    self.err(k, format!("element {}: expected a finite number, found {}", i + 1, describe(p)))
+                    self.err(
+                        k,
+                        format!(
+                            "element {}: expected a finite number, found {}",
+                            i + 1,
+                            describe(p)
+                        ),
+                    )
                 })
             })
             .collect()
@@ -287,7 +310,14 @@ impl<'a> Args<'a> {
             .enumerate()
             .map(|(i, p)| match untyped(p) {
                 Parameter::Integer(v) => Ok(*v),
-                p => Err(self.err(k, format!("element {}: expected an integer, found {}", i + 1, describe(p)))),
+                p => Err(self.err(
+                    k,
+                    format!(
+                        "element {}: expected an integer, found {}",
+                        i + 1,
+                        describe(p)
+                    ),
+                )),
             })
             .collect()
     }
@@ -302,11 +332,21 @@ impl<'a> Args<'a> {
                     .iter()
                     .map(|p| {
                         reference_of(p).ok_or_else(|| {
-                            self.err(k, format!("row {}: expected a reference #N, found {}", i + 1, describe(p)))
+                            self.err(
+                                k,
+                                format!(
+                                    "row {}: expected a reference #N, found {}",
+                                    i + 1,
+                                    describe(p)
+                                ),
+                            )
                         })
                     })
                     .collect(),
-                p => Err(self.err(k, format!("row {}: expected a list, found {}", i + 1, describe(p)))),
+                p => Err(self.err(
+                    k,
+                    format!("row {}: expected a list, found {}", i + 1, describe(p)),
+                )),
             })
             .collect()
     }
@@ -321,11 +361,21 @@ impl<'a> Args<'a> {
                     .iter()
                     .map(|p| {
                         real_of(p).ok_or_else(|| {
-                            self.err(k, format!("row {}: expected a finite number, found {}", i + 1, describe(p)))
+                            self.err(
+                                k,
+                                format!(
+                                    "row {}: expected a finite number, found {}",
+                                    i + 1,
+                                    describe(p)
+                                ),
+                            )
                         })
                     })
                     .collect(),
-                p => Err(self.err(k, format!("row {}: expected a list, found {}", i + 1, describe(p)))),
+                p => Err(self.err(
+                    k,
+                    format!("row {}: expected a list, found {}", i + 1, describe(p)),
+                )),
             })
             .collect()
     }

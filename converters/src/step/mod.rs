@@ -68,11 +68,14 @@ pub fn read_step(bytes: &[u8], file: &str) -> Result<StepImport, StepError> {
     let placed = assembly::placed_representations(&g, &mut warnings).map_err(|e| g.error(e))?;
     let size = topology::model_size(&g);
     let mut scene = SceneData::default();
-    scene.materials.push(MaterialData::diffuse("default", [0.7, 0.7, 0.72], 0.45));
+    scene
+        .materials
+        .push(MaterialData::diffuse("default", [0.7, 0.7, 0.72], 0.45));
     let mut material_of: HashMap<[u64; 3], usize> = HashMap::new();
     let mut faces = 0usize;
     for p in &placed {
-        let solids = topology::solids(&g, p, size, &colours, &mut warnings).map_err(|e| g.error(e))?;
+        let solids =
+            topology::solids(&g, p, size, &colours, &mut warnings).map_err(|e| g.error(e))?;
         for solid in solids {
             faces += solid.faces;
             for (colour, surfaces) in solid.by_colour {
@@ -88,7 +91,9 @@ pub fn read_step(bytes: &[u8], file: &str) -> Result<StepImport, StepError> {
                     }),
                 };
                 let mut matrices = p.placements.iter().map(|m| m.to_cols_array());
-                let Some(first) = matrices.next() else { continue };
+                let Some(first) = matrices.next() else {
+                    continue;
+                };
                 scene.objects.push(ObjectData {
                     name: solid.name.clone(),
                     surfaces,
@@ -108,7 +113,11 @@ pub fn read_step(bytes: &[u8], file: &str) -> Result<StepImport, StepError> {
             } else {
                 format!(
                     "no face could be converted: {}",
-                    warnings.iter().map(|w| w.to_string()).collect::<Vec<_>>().join("; ")
+                    warnings
+                        .iter()
+                        .map(|w| w.to_string())
+                        .collect::<Vec<_>>()
+                        .join("; ")
                 )
             },
         });

@@ -40,10 +40,16 @@ pub fn point(g: &Graph, id: u64, from: u64) -> EResult<DVec3> {
     let a = g.args(id, "CARTESIAN_POINT", from)?;
     let c = a.reals(1)?;
     if !(2..=3).contains(&c.len()) {
-        return Err(EntityError::new(id, format!("a point of {} coordinates (2 or 3 expected)", c.len())));
+        return Err(EntityError::new(
+            id,
+            format!("a point of {} coordinates (2 or 3 expected)", c.len()),
+        ));
     }
     if c.iter().any(|x| x.abs() > MAX_COORDINATE) {
-        return Err(EntityError::new(id, format!("coordinates {c:?} are outside ±{MAX_COORDINATE:e}")));
+        return Err(EntityError::new(
+            id,
+            format!("coordinates {c:?} are outside ±{MAX_COORDINATE:e}"),
+        ));
     }
     Ok(DVec3::new(c[0], c[1], c.get(2).copied().unwrap_or(0.0)))
 }
@@ -53,7 +59,10 @@ pub fn direction(g: &Graph, id: u64, from: u64) -> EResult<DVec3> {
     let a = g.args(id, "DIRECTION", from)?;
     let c = a.reals(1)?;
     if !(2..=3).contains(&c.len()) {
-        return Err(EntityError::new(id, format!("a direction of {} ratios (2 or 3 expected)", c.len())));
+        return Err(EntityError::new(
+            id,
+            format!("a direction of {} ratios (2 or 3 expected)", c.len()),
+        ));
     }
     let d = DVec3::new(c[0], c[1], c.get(2).copied().unwrap_or(0.0));
     let n = d.length();
@@ -69,7 +78,10 @@ pub fn vector(g: &Graph, id: u64, from: u64) -> EResult<DVec3> {
     let d = direction(g, a.reference(1)?, id)?;
     let m = a.real(2)?;
     if m.abs() > MAX_COORDINATE {
-        return Err(EntityError::new(id, format!("magnitude {m} is outside ±{MAX_COORDINATE:e}")));
+        return Err(EntityError::new(
+            id,
+            format!("magnitude {m} is outside ±{MAX_COORDINATE:e}"),
+        ));
     }
     Ok(d * m)
 }
@@ -123,7 +135,10 @@ pub fn axis2(g: &Graph, id: u64, from: u64) -> EResult<Frame> {
     let x = r - z * r.dot(z);
     let n = x.length();
     if !(n > 1e-12) {
-        return Err(EntityError::new(id, "the reference direction is parallel to the axis"));
+        return Err(EntityError::new(
+            id,
+            "the reference direction is parallel to the axis",
+        ));
     }
     let x = x / n;
     Ok(Frame {
@@ -174,13 +189,19 @@ pub fn context_units(g: &Graph, ctx: u64, from: u64) -> EResult<Units> {
 /// SI units of `#u` (metres or radians) per unit.
 fn unit_factor(g: &Graph, u: u64, from: u64, base: &str, depth: usize) -> EResult<f64> {
     if depth > 8 {
-        return Err(EntityError::new(u, "units defined in terms of each other too deeply (a cycle?)"));
+        return Err(EntityError::new(
+            u,
+            "units defined in terms of each other too deeply (a cycle?)",
+        ));
     }
     if let Some(si) = g.try_args(u, "SI_UNIT") {
         let prefix = si.enumeration(0)?;
         let name = si.enumeration(1)?.unwrap_or_default();
         if name != base {
-            return Err(EntityError::new(u, format!("SI unit .{name}. where .{base}. was expected")));
+            return Err(EntityError::new(
+                u,
+                format!("SI unit .{name}. where .{base}. was expected"),
+            ));
         }
         let f = match prefix.as_deref() {
             None => 1.0,
@@ -218,9 +239,18 @@ fn unit_factor(g: &Graph, u: u64, from: u64, base: &str, depth: usize) -> EResul
         let base_unit = args.reference(1)?;
         let f = value * unit_factor(g, base_unit, m, base, depth + 1)?;
         if !(f > 0.0) || !f.is_finite() {
-            return Err(EntityError::new(u, format!("conversion factor {f} must be > 0")));
+            return Err(EntityError::new(
+                u,
+                format!("conversion factor {f} must be > 0"),
+            ));
         }
         return Ok(f);
     }
-    Err(EntityError::new(u, format!("is a {}, not a unit understood (SI_UNIT or CONVERSION_BASED_UNIT)", g.kind(u, from)?)))
+    Err(EntityError::new(
+        u,
+        format!(
+            "is a {}, not a unit understood (SI_UNIT or CONVERSION_BASED_UNIT)",
+            g.kind(u, from)?
+        ),
+    ))
 }

@@ -41,7 +41,9 @@ pub struct Bezier {
 pub fn expand_knots(id: u64, p: i64, mults: &[i64], knots: &[f64], n: usize) -> EResult<Vec<f64>> {
     let err = |w: String| EntityError::new(id, w);
     if !(1..=MAX_DEGREE as i64).contains(&p) {
-        return Err(err(format!("degree {p} is outside the supported range 1..={MAX_DEGREE}")));
+        return Err(err(format!(
+            "degree {p} is outside the supported range 1..={MAX_DEGREE}"
+        )));
     }
     let p = p as usize;
     if mults.len() != knots.len() {
@@ -147,7 +149,11 @@ impl Spline {
         let mut points = self.points.clone();
         let (a, b) = self.domain();
         // Distinct knot values strictly inside the domain, and the ends.
-        let mut values: Vec<f64> = knots.iter().copied().filter(|&k| k >= a && k <= b).collect();
+        let mut values: Vec<f64> = knots
+            .iter()
+            .copied()
+            .filter(|&k| k >= a && k <= b)
+            .collect();
         values.dedup();
         for &u in &values {
             let target = if u == a || u == b { p + 1 } else { p };
@@ -219,10 +225,18 @@ pub fn bezier_eval(points: &[H], s: f64) -> H {
 /// The part of a Bézier segment over local `[s0, s1]` (`s1 < s0`
 /// reverses it), by two de Casteljau splits.
 pub fn bezier_sub(points: &[H], s0: f64, s1: f64) -> Vec<H> {
-    let (lo, hi, rev) = if s0 <= s1 { (s0, s1, false) } else { (s1, s0, true) };
+    let (lo, hi, rev) = if s0 <= s1 {
+        (s0, s1, false)
+    } else {
+        (s1, s0, true)
+    };
     // Right part from lo, then its left part up to hi.
     let right = split(points, lo).1;
-    let t = if lo < 1.0 { (hi - lo) / (1.0 - lo) } else { 0.0 };
+    let t = if lo < 1.0 {
+        (hi - lo) / (1.0 - lo)
+    } else {
+        0.0
+    };
     let mut mid = split(&right, t.clamp(0.0, 1.0)).0;
     if rev {
         mid.reverse();
@@ -327,8 +341,17 @@ mod tests {
         let e = expand_knots(7, 2, &[3, 1_000_000_000_000], &[0.0, 1.0], 3).unwrap_err();
         assert_eq!(e.id, 7);
         assert!(e.what.contains("outside 1..=3"), "{}", e.what);
-        assert!(expand_knots(7, 2, &[3, 2], &[0.0, 1.0], 3).unwrap_err().what.contains("add up to 5"));
-        assert!(expand_knots(7, 2, &[3, 3], &[1.0, 1.0], 3).unwrap_err().what.contains("increase"));
-        assert!(expand_knots(7, 0, &[1], &[1.0], 3).unwrap_err().what.contains("degree 0"));
+        assert!(expand_knots(7, 2, &[3, 2], &[0.0, 1.0], 3)
+            .unwrap_err()
+            .what
+            .contains("add up to 5"));
+        assert!(expand_knots(7, 2, &[3, 3], &[1.0, 1.0], 3)
+            .unwrap_err()
+            .what
+            .contains("increase"));
+        assert!(expand_knots(7, 0, &[1], &[1.0], 3)
+            .unwrap_err()
+            .what
+            .contains("degree 0"));
     }
 }

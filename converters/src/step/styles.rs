@@ -18,11 +18,17 @@ pub fn colours(g: &Graph, warnings: &mut Vec<StepWarning>) -> HashMap<u64, [f64;
         .into_iter()
         .chain(g.all_of("OVER_RIDING_STYLED_ITEM"))
     {
-        let Some(a) = g.try_args(id, "STYLED_ITEM").or_else(|| g.try_args(id, "OVER_RIDING_STYLED_ITEM")) else {
+        let Some(a) = g
+            .try_args(id, "STYLED_ITEM")
+            .or_else(|| g.try_args(id, "OVER_RIDING_STYLED_ITEM"))
+        else {
             continue;
         };
         let Ok(item) = a.reference(2) else {
-            warnings.push(StepWarning { entity: id, what: "a styled item without an item; its colour is not read".into() });
+            warnings.push(StepWarning {
+                entity: id,
+                what: "a styled item without an item; its colour is not read".into(),
+            });
             continue;
         };
         let Ok(styles) = a.get(1) else { continue };
@@ -39,7 +45,10 @@ pub fn colours(g: &Graph, warnings: &mut Vec<StepWarning>) -> HashMap<u64, [f64;
                     (Ok(red), Ok(green), Ok(blue)) => {
                         out.insert(item, [red, green, blue].map(|x| x.clamp(0.0, 1.0)));
                     }
-                    _ => warnings.push(StepWarning { entity: r, what: "a COLOUR_RGB without three numbers; it is not used".into() }),
+                    _ => warnings.push(StepWarning {
+                        entity: r,
+                        what: "a COLOUR_RGB without three numbers; it is not used".into(),
+                    }),
                 }
                 break;
             }
@@ -60,7 +69,10 @@ pub fn colours(g: &Graph, warnings: &mut Vec<StepWarning>) -> HashMap<u64, [f64;
                     Some(rgb) => {
                         out.insert(item, rgb);
                     }
-                    None => warnings.push(StepWarning { entity: r, what: format!("unknown pre-defined colour '{name}'; it is not used") }),
+                    None => warnings.push(StepWarning {
+                        entity: r,
+                        what: format!("unknown pre-defined colour '{name}'; it is not used"),
+                    }),
                 }
                 break;
             }

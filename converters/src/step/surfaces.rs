@@ -147,7 +147,10 @@ pub fn surface(g: &Graph, id: u64, from: u64, units: Units) -> EResult<Parsed<Su
     let s = if let Some(a) = g.try_args(id, "PLANE") {
         Surface::Plane(axis2(g, a.reference(1)?, id)?)
     } else if let Some(a) = g.try_args(id, "CYLINDRICAL_SURFACE") {
-        Surface::Cylinder(axis2(g, a.reference(1)?, id)?, positive(a.real(2)?, "radius")?)
+        Surface::Cylinder(
+            axis2(g, a.reference(1)?, id)?,
+            positive(a.real(2)?, "radius")?,
+        )
     } else if let Some(a) = g.try_args(id, "CONICAL_SURFACE") {
         let f = axis2(g, a.reference(1)?, id)?;
         let r = a.real(2)?;
@@ -158,12 +161,18 @@ pub fn surface(g: &Graph, id: u64, from: u64, units: Units) -> EResult<Parsed<Su
         if !(angle.abs() < FRAC_PI_2 && angle != 0.0) {
             return Err(EntityError::new(
                 id,
-                format!("semi-angle {} (in the file's angle unit) must be in (−90°, 90°) and not 0", a.real(3)?),
+                format!(
+                    "semi-angle {} (in the file's angle unit) must be in (−90°, 90°) and not 0",
+                    a.real(3)?
+                ),
             ));
         }
         Surface::Cone(f, r, angle.tan())
     } else if let Some(a) = g.try_args(id, "SPHERICAL_SURFACE") {
-        Surface::Sphere(axis2(g, a.reference(1)?, id)?, positive(a.real(2)?, "radius")?)
+        Surface::Sphere(
+            axis2(g, a.reference(1)?, id)?,
+            positive(a.real(2)?, "radius")?,
+        )
     } else if let Some(a) = g.try_args(id, "TOROIDAL_SURFACE") {
         if g.is(id, "DEGENERATE_TOROIDAL_SURFACE") {
             return Ok(Err(format!("{kind} is not supported")));
@@ -199,7 +208,10 @@ pub fn surface(g: &Graph, id: u64, from: u64, units: Units) -> EResult<Parsed<Su
             return Err(EntityError::new(id, "a zero extrusion vector"));
         }
         Surface::Extrusion { profile, vector: v }
-    } else if g.is(id, "B_SPLINE_SURFACE_WITH_KNOTS") || g.is(id, "B_SPLINE_SURFACE") || g.is(id, "BEZIER_SURFACE") {
+    } else if g.is(id, "B_SPLINE_SURFACE_WITH_KNOTS")
+        || g.is(id, "B_SPLINE_SURFACE")
+        || g.is(id, "BEZIER_SURFACE")
+    {
         match spline_surface(g, id, from)? {
             Ok(s) => Surface::Spline(s),
             Err(why) => return Ok(Err(why)),
@@ -242,14 +254,21 @@ fn spline_surface(g: &Graph, id: u64, from: u64) -> EResult<Parsed<SplineSurface
         let (p, q) = (a.int(1)?, a.int(2)?);
         (p, q, a.reference_grid(3)?, bez(p, q))
     } else {
-        return Ok(Err(format!("{} surfaces are not supported", g.kind(id, from)?)));
+        return Ok(Err(format!(
+            "{} surfaces are not supported",
+            g.kind(id, from)?
+        )));
     };
     let nu = grid.len();
     let nv = grid.first().map_or(0, |r| r.len());
     if let Some((i, r)) = grid.iter().enumerate().find(|(_, r)| r.len() != nv) {
         return Err(EntityError::new(
             id,
-            format!("the control net is ragged: row {} has {} points, row 1 has {nv}", i + 1, r.len()),
+            format!(
+                "the control net is ragged: row {} has {} points, row 1 has {nv}",
+                i + 1,
+                r.len()
+            ),
         ));
     }
     let knots_u = expand_knots(id, p, &mu, &ku, nu)?;
@@ -258,7 +277,10 @@ fn spline_surface(g: &Graph, id: u64, from: u64) -> EResult<Parsed<SplineSurface
         Some(r) => {
             let w = r.real_grid(0)?;
             if w.len() != nu || w.iter().any(|row| row.len() != nv) {
-                return Err(EntityError::new(id, format!("the weights are not a {nu} × {nv} grid like the control points")));
+                return Err(EntityError::new(
+                    id,
+                    format!("the weights are not a {nu} × {nv} grid like the control points"),
+                ));
             }
             w
         }
@@ -269,7 +291,14 @@ fn spline_surface(g: &Graph, id: u64, from: u64) -> EResult<Parsed<SplineSurface
         for j in 0..nv {
             let w = weights[i][j];
             if !(w > 0.0) {
-                return Err(EntityError::new(id, format!("weight {w} of control point ({}, {}) must be > 0", i + 1, j + 1)));
+                return Err(EntityError::new(
+                    id,
+                    format!(
+                        "weight {w} of control point ({}, {}) must be > 0",
+                        i + 1,
+                        j + 1
+                    ),
+                ));
             }
             points[j * nu + i] = homogeneous(point(g, grid[i][j], id)?.to_array(), w);
         }
@@ -299,7 +328,11 @@ fn curve_param(c: &Curve) -> Param {
 /// Euclidean points with weights.
 fn curve_nurbs(c: &Curve, a: f64, b: f64) -> (usize, Vec<f64>, Vec<(DVec3, f64)>) {
     match c {
-        Curve::Line { .. } => (1, vec![a, a, b, b], vec![(c.eval(a), 1.0), (c.eval(b), 1.0)]),
+        Curve::Line { .. } => (
+            1,
+            vec![a, a, b, b],
+            vec![(c.eval(a), 1.0), (c.eval(b), 1.0)],
+        ),
         Curve::Conic { .. } => {
             let spans = AngularSpans::new(a, b);
             let mut pts = vec![];
@@ -360,7 +393,9 @@ impl Surface {
                 f.origin + (f.x * u.cos() + f.y * u.sin()) * (r * v.cos()) + f.z * (r * v.sin())
             }
             Surface::Torus(f, big, r) => {
-                f.origin + (f.x * u.cos() + f.y * u.sin()) * (big + r * v.cos()) + f.z * (r * v.sin())
+                f.origin
+                    + (f.x * u.cos() + f.y * u.sin()) * (big + r * v.cos())
+                    + f.z * (r * v.sin())
             }
             Surface::Revolution {
                 origin,
@@ -495,10 +530,14 @@ impl Surface {
                 count: s.count,
                 knots_u: s.knots_u.clone(),
                 knots_v: s.knots_v.clone(),
-                points: s.points.iter().map(|&h| {
-                    let e = euclid(h);
-                    [e[0], e[1], e[2], h[3]]
-                }).collect(),
+                points: s
+                    .points
+                    .iter()
+                    .map(|&h| {
+                        let e = euclid(h);
+                        [e[0], e[1], e[2], h[3]]
+                    })
+                    .collect(),
                 trim: Vec::new(),
             },
         }
@@ -579,7 +618,11 @@ pub fn nurbs_point(n: &NurbsData, u: f64, v: f64) -> DVec3 {
         count: n.count,
         knots_u: n.knots_u.clone(),
         knots_v: n.knots_v.clone(),
-        points: n.points.iter().map(|p| homogeneous([p[0], p[1], p[2]], p[3])).collect(),
+        points: n
+            .points
+            .iter()
+            .map(|p| homogeneous([p[0], p[1], p[2]], p[3]))
+            .collect(),
     };
     DVec3::from_array(euclid(s.eval(u, v)))
 }
@@ -633,7 +676,10 @@ mod tests {
         for k in 0..=50 {
             let theta = -0.4 + 4.4 * k as f64 / 50.0;
             let p = nurbs_point(&n, spans.param(theta), 0.5);
-            assert!((p - DVec3::new(theta.cos(), theta.sin(), 0.5)).length() < 1e-14, "{theta}");
+            assert!(
+                (p - DVec3::new(theta.cos(), theta.sin(), 0.5)).length() < 1e-14,
+                "{theta}"
+            );
         }
     }
 
@@ -664,7 +710,10 @@ mod tests {
                     assert!((a - b).length() < 1e-13, "{s:?} at {u}, {v}: {a} vs {b}");
                     // And the closed-form inverse returns the parameters.
                     let ((iu, iv), _) = s.invert(a, 1e-12).unwrap();
-                    assert!((iu - u).abs() < 1e-12 && (iv - v).abs() < 1e-12, "{s:?}: {iu}, {iv}");
+                    assert!(
+                        (iu - u).abs() < 1e-12 && (iv - v).abs() < 1e-12,
+                        "{s:?}: {iu}, {iv}"
+                    );
                 }
             }
         }

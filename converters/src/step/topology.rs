@@ -57,7 +57,9 @@ pub fn solids(
     let mut out = Vec::new();
     for item in items {
         // Shells with whether their faces turn inside out (voids).
-        let (name, shells): (String, Vec<(u64, bool)>) = if let Some(a) = g.try_args(item, "MANIFOLD_SOLID_BREP") {
+        let (name, shells): (String, Vec<(u64, bool)>) = if let Some(a) =
+            g.try_args(item, "MANIFOLD_SOLID_BREP")
+        {
             (a.string(0)?, vec![(a.reference(1)?, false)])
         } else if let Some(a) = g.try_args(item, "BREP_WITH_VOIDS") {
             let mut s = vec![(a.reference(1)?, false)];
@@ -66,7 +68,10 @@ pub fn solids(
             }
             (a.string(0)?, s)
         } else if let Some(a) = g.try_args(item, "SHELL_BASED_SURFACE_MODEL") {
-            (a.string(0)?, a.references(1)?.into_iter().map(|s| (s, false)).collect())
+            (
+                a.string(0)?,
+                a.references(1)?.into_iter().map(|s| (s, false)).collect(),
+            )
         } else if g.is(item, "AXIS2_PLACEMENT_3D") {
             continue;
         } else {
@@ -88,7 +93,15 @@ pub fn solids(
             let a = g
                 .try_args(shell, "CLOSED_SHELL")
                 .or_else(|| g.try_args(shell, "OPEN_SHELL"))
-                .ok_or_else(|| EntityError::new(shell, format!("is a {}, expected a CLOSED_SHELL or OPEN_SHELL", g.kind(shell, item).unwrap_or_default())))?;
+                .ok_or_else(|| {
+                    EntityError::new(
+                        shell,
+                        format!(
+                            "is a {}, expected a CLOSED_SHELL or OPEN_SHELL",
+                            g.kind(shell, item).unwrap_or_default()
+                        ),
+                    )
+                })?;
             let shell_colour = colours.get(&shell).copied().or(solid_colour);
             for face in a.references(1)? {
                 let (face, flip_face) = if let Some(o) = g.try_args(face, "ORIENTED_FACE") {
@@ -114,22 +127,44 @@ pub fn solids(
             }
         }
         let name = if p.name.starts_with("representation #") {
-            if name.is_empty() { format!("solid #{item}") } else { name }
+            if name.is_empty() {
+                format!("solid #{item}")
+            } else {
+                name
+            }
         } else {
             p.name.clone()
         };
-        out.push(Solid { name, faces, by_colour });
+        out.push(Solid {
+            name,
+            faces,
+            by_colour,
+        });
     }
     Ok(out)
 }
 
 /// One face as a trimmed NURBS, normals out of the solid (`flip` turns it
 /// over once more); `Ok(Err(why))` when it is not supported.
-fn convert_face(g: &Graph, face: u64, flip: bool, units: Units, size: f64) -> EResult<Result<SurfaceData, String>> {
+fn convert_face(
+    g: &Graph,
+    face: u64,
+    flip: bool,
+    units: Units,
+    size: f64,
+) -> EResult<Result<SurfaceData, String>> {
     let a = g
         .try_args(face, "ADVANCED_FACE")
         .or_else(|| g.try_args(face, "FACE_SURFACE"))
-        .ok_or_else(|| EntityError::new(face, format!("is a {}, expected an ADVANCED_FACE", g.kind(face, face).unwrap_or_default())))?;
+        .ok_or_else(|| {
+            EntityError::new(
+                face,
+                format!(
+                    "is a {}, expected an ADVANCED_FACE",
+                    g.kind(face, face).unwrap_or_default()
+                ),
+            )
+        })?;
     let sid = a.reference(2)?;
     let same_sense = a.boolean(3)?;
     let surf = match surface(g, sid, face, units)? {
@@ -141,17 +176,34 @@ fn convert_face(g: &Graph, face: u64, flip: bool, units: Units, size: f64) -> ER
         let ba = g
             .try_args(b, "FACE_OUTER_BOUND")
             .or_else(|| g.try_args(b, "FACE_BOUND"))
-            .ok_or_else(|| EntityError::new(b, format!("is a {}, expected a FACE_BOUND", g.kind(b, face).unwrap_or_default())))?;
+            .ok_or_else(|| {
+                EntityError::new(
+                    b,
+                    format!(
+                        "is a {}, expected a FACE_BOUND",
+                        g.kind(b, face).unwrap_or_default()
+                    ),
+                )
+            })?;
         let lp = ba.reference(1)?;
         if g.is(lp, "VERTEX_LOOP") {
             continue;
         }
         let edges = if let Some(pl) = g.try_args(lp, "POLY_LOOP") {
-            let pts: Vec<DVec3> = pl.references(1)?.into_iter().map(|q| point(g, q, lp)).collect::<EResult<_>>()?;
+            let pts: Vec<DVec3> = pl
+                .references(1)?
+                .into_iter()
+                .map(|q| point(g, q, lp))
+                .collect::<EResult<_>>()?;
             (0..pts.len())
                 .map(|k| {
                     let (p0, p1) = (pts[k], pts[(k + 1) % pts.len()]);
-                    EdgeUse { edge: lp, curve: Curve::Line { p: p0, d: p1 - p0 }, range: (0.0, 1.0), pcurves: Vec::new() }
+                    EdgeUse {
+                        edge: lp,
+                        curve: Curve::Line { p: p0, d: p1 - p0 },
+                        range: (0.0, 1.0),
+                        pcurves: Vec::new(),
+                    }
                 })
                 .collect()
         } else {
@@ -167,7 +219,13 @@ fn convert_face(g: &Graph, face: u64, flip: bool, units: Units, size: f64) -> ER
         };
         bounds.push(Bound { id: b, edges });
     }
-    let input = FaceInput { surface: &surf, surface_id: sid, bounds: &bounds, size, radians: units.radians };
+    let input = FaceInput {
+        surface: &surf,
+        surface_id: sid,
+        bounds: &bounds,
+        size,
+        radians: units.radians,
+    };
     let mut nurbs = match trimmed_nurbs(&input) {
         Ok(n) => n,
         Err(why) => return Ok(Err(why)),
@@ -205,7 +263,9 @@ fn oriented_edge(g: &Graph, oe: u64) -> EResult<Result<EdgeUse, String>> {
             if let Some(pa) = g.try_args(pc, "PCURVE") {
                 let basis = pa.reference(1)?;
                 let dr = pa.reference(2)?;
-                let items = g.args(dr, "DEFINITIONAL_REPRESENTATION", pc)?.references(1)?;
+                let items = g
+                    .args(dr, "DEFINITIONAL_REPRESENTATION", pc)?
+                    .references(1)?;
                 if let Some(&c2) = items.first() {
                     if let Ok(c) = curve(g, c2, dr)? {
                         pcurves.push((basis, c));
@@ -223,7 +283,12 @@ fn oriented_edge(g: &Graph, oe: u64) -> EResult<Result<EdgeUse, String>> {
     };
     let (t0, t1) = edge_range(&c, start, end, same_sense, v0 == v1, ec)?;
     let range = if orientation { (t0, t1) } else { (t1, t0) };
-    Ok(Ok(EdgeUse { edge: ec, curve: c, range, pcurves }))
+    Ok(Ok(EdgeUse {
+        edge: ec,
+        curve: c,
+        range,
+        pcurves,
+    }))
 }
 
 /// Swap u and v (turning the normal over), trims with them.

@@ -151,7 +151,10 @@ fn project(s: &SplineSurface, p: DVec3, seed: Option<DVec2>) -> DVec2 {
         let mut best = (f64::INFINITY, DVec2::new(u0, v0));
         for i in 0..=16 {
             for j in 0..=16 {
-                let c = DVec2::new(u0 + (u1 - u0) * i as f64 / 16.0, v0 + (v1 - v0) * j as f64 / 16.0);
+                let c = DVec2::new(
+                    u0 + (u1 - u0) * i as f64 / 16.0,
+                    v0 + (v1 - v0) * j as f64 / 16.0,
+                );
                 let d = (at(c) - p).length_squared();
                 if d < best.0 {
                     best = (d, c);
@@ -189,7 +192,11 @@ impl Trace<'_> {
     fn reference(&self, t: f64) -> DVec2 {
         let n = self.ts.len();
         let (a, b) = (self.ts[0], self.ts[n - 1]);
-        let f = if b != a { ((t - a) / (b - a)).clamp(0.0, 1.0) } else { 0.0 };
+        let f = if b != a {
+            ((t - a) / (b - a)).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
         let x = f * (n - 1) as f64;
         let k = (x.floor() as usize).min(n - 2);
         let s = x - k as f64;
@@ -242,10 +249,13 @@ fn sample_count(c: &Curve, range: (f64, f64)) -> usize {
 fn trace<'a>(ctx: &Ctx, e: &'a EdgeUse, source: Source<'a>) -> Trace<'a> {
     let n = sample_count(&e.curve, e.range);
     let (t0, t1) = e.range;
-    let ts: Vec<f64> = (0..n).map(|k| t0 + (t1 - t0) * k as f64 / (n - 1) as f64).collect();
+    let ts: Vec<f64> = (0..n)
+        .map(|k| t0 + (t1 - t0) * k as f64 / (n - 1) as f64)
+        .collect();
     let uv = match source {
         Source::Invert => {
-            let raw: Vec<(Option<f64>, f64)> = ts.iter().map(|&t| ctx.invert(e.curve.eval(t))).collect();
+            let raw: Vec<(Option<f64>, f64)> =
+                ts.iter().map(|&t| ctx.invert(e.curve.eval(t))).collect();
             // Unwrap the defined angles, then give undefined ones (on the
             // axis) their nearest neighbour's.
             let mut us: Vec<Option<f64>> = Vec::with_capacity(n);
@@ -437,9 +447,16 @@ pub fn trimmed_nurbs(input: &FaceInput) -> Result<NurbsData, String> {
             p => {
                 let (a, b) = domain[d];
                 let extent = b - a;
-                let scale = if matches!(p, Param::Angle { .. }) { 1.0 } else { input.size };
+                let scale = if matches!(p, Param::Angle { .. }) {
+                    1.0
+                } else {
+                    input.size
+                };
                 if !(extent > 1e-12 * scale) {
-                    return Err(format!("the face's bounds have no extent in {}", ["u", "v"][d]));
+                    return Err(format!(
+                        "the face's bounds have no extent in {}",
+                        ["u", "v"][d]
+                    ));
                 }
                 if matches!(p, Param::Angle { periodic: true }) && extent > TAU * (1.0 + 1e-9) {
                     return Err(format!(
@@ -496,7 +513,10 @@ pub fn trimmed_nurbs(input: &FaceInput) -> Result<NurbsData, String> {
                     input.bounds[li.min(input.bounds.len() - 1)].id
                 ));
             }
-            let (a, b) = (input.surface.eval(end.x, end.y), input.surface.eval(next.x, next.y));
+            let (a, b) = (
+                input.surface.eval(end.x, end.y),
+                input.surface.eval(next.x, next.y),
+            );
             if (a - b).length() <= 1e-7 * input.size {
                 closed.push(Piece::Line(end, next));
             } else {
@@ -530,9 +550,11 @@ pub fn trimmed_nurbs(input: &FaceInput) -> Result<NurbsData, String> {
                         let (t0, t1) = t.edge.range;
                         let f = |s: f64| map(t.at(&ctx, t0 + (t1 - t0) * s)).to_array();
                         let err = |a: [f64; 2], b: [f64; 2]| {
-                            (nurbs_point(&nurbs, a[0], a[1]) - nurbs_point(&nurbs, b[0], b[1])).length()
+                            (nurbs_point(&nurbs, a[0], a[1]) - nurbs_point(&nurbs, b[0], b[1]))
+                                .length()
                         };
-                        let pieces = fit(&f, &err, tol).map_err(|w| format!("edge #{}: {w}", t.edge.edge))?;
+                        let pieces = fit(&f, &err, tol)
+                            .map_err(|w| format!("edge #{}: {w}", t.edge.edge))?;
                         for piece in pieces {
                             curves.push(TrimCurveData {
                                 degree: FIT_DEGREE,
@@ -547,7 +569,11 @@ pub fn trimmed_nurbs(input: &FaceInput) -> Result<NurbsData, String> {
         // Joints exact, control points inside the domain.
         let nc = curves.len();
         for k in 0..nc {
-            let prev = curves[(k + nc - 1) % nc].points.last().copied().unwrap_or([0.0; 3]);
+            let prev = curves[(k + nc - 1) % nc]
+                .points
+                .last()
+                .copied()
+                .unwrap_or([0.0; 3]);
             let first = &mut curves[k].points[0];
             first[0] = prev[0];
             first[1] = prev[1];
@@ -651,7 +677,10 @@ fn exact_curves(ctx: &Ctx, t: &Trace, identity: bool) -> Option<Vec<TrimCurveDat
         segs.into_iter()
             .map(|seg| TrimCurveData {
                 degree: seg.len() - 1,
-                points: seg.iter().map(|h| [h[0] / h[3], h[1] / h[3], h[3]]).collect(),
+                points: seg
+                    .iter()
+                    .map(|h| [h[0] / h[3], h[1] / h[3], h[3]])
+                    .collect(),
                 knots: None,
             })
             .collect(),
