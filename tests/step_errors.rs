@@ -164,7 +164,7 @@ fn bad_data_names_the_file_line_and_entity() {
 #[test]
 fn not_step_or_broken_syntax_is_an_error_not_a_panic() {
     for (text, want) in [
-        ("hello", "not a STEP file"),
+        ("hello;", "not a STEP file"),
         (
             "ISO-10303-21;\nDATA;\n#1 = A(1,,2);\nENDSEC;\n",
             "bad.step:3: cannot parse the entity instance",

@@ -148,7 +148,10 @@ fn project(s: &Placed, p: DVec3) -> (DVec2, f64) {
         let f = at(q) - p;
         let su = (at(q + DVec2::new(hu, 0.0)) - at(q - DVec2::new(hu, 0.0))) / (2.0 * hu);
         let sv = (at(q + DVec2::new(0.0, hv)) - at(q - DVec2::new(0.0, hv))) / (2.0 * hv);
+        // Damped (Levenberg-Marquardt): a pole's ∂P/∂u vanishes.
         let (a, b, c) = (su.dot(su), su.dot(sv), sv.dot(sv));
+        let damp = 1e-9 * (a + c);
+        let (a, c) = (a + damp, c + damp);
         let det = a * c - b * b;
         if !(det.abs() > 0.0) {
             break;

@@ -159,11 +159,6 @@ impl Curve {
         }
     }
 
-    /// Whether the parameter is an angle (period 2π).
-    pub fn is_periodic(&self) -> bool {
-        matches!(self, Curve::Conic { .. })
-    }
-
     /// The parameter of the curve's point nearest `q` (for a conic in
     /// `(−π, π]`; for a spline, in its domain).
     pub fn param_of(&self, q: DVec3) -> f64 {

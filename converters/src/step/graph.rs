@@ -46,11 +46,6 @@ impl Graph {
         }
     }
 
-    /// Whether `#id` exists.
-    pub fn exists(&self, id: u64) -> bool {
-        self.instances.contains_key(&id)
-    }
-
     /// The records of `#id`; `from` is the entity that refers to it.
     pub fn records(&self, id: u64, from: u64) -> EResult<&[Record]> {
         self.instances
@@ -107,22 +102,6 @@ impl Graph {
             name,
             params: &r.params,
         })
-    }
-
-    /// The parameters of the instance's only (or first) record.
-    pub fn first(&self, id: u64, from: u64) -> EResult<(&str, Args<'_>)> {
-        let recs = self.records(id, from)?;
-        let r = recs
-            .first()
-            .ok_or_else(|| EntityError::new(id, "has no record"))?;
-        Ok((
-            r.name.as_str(),
-            Args {
-                id,
-                name: "",
-                params: &r.params,
-            },
-        ))
     }
 
     /// The instances of type `name` (simple or in a complex instance),

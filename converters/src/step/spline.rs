@@ -212,6 +212,7 @@ fn insert_knot(knots: &mut Vec<f64>, points: &mut Vec<H>, p: usize, u: f64) {
 }
 
 /// A Bézier segment's homogeneous point at local `s ∈ [0, 1]`.
+#[cfg(test)]
 pub fn bezier_eval(points: &[H], s: f64) -> H {
     let mut d = points.to_vec();
     for r in 1..d.len() {

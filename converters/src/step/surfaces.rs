@@ -17,7 +17,7 @@ use super::placement::{axis1, axis2, point, vector, Frame, Units};
 use super::spline::{euclid, expand_knots, homogeneous, Spline, H};
 use glam::DVec3;
 use patchtrace_model::NurbsData;
-use std::f64::consts::{FRAC_PI_2, PI};
+use std::f64::consts::FRAC_PI_2;
 
 /// A surface in STEP's parametrisation (angles in radians).
 #[derive(Clone, Debug, PartialEq)]
@@ -625,11 +625,6 @@ pub fn nurbs_point(n: &NurbsData, u: f64, v: f64) -> DVec3 {
             .collect(),
     };
     DVec3::from_array(euclid(s.eval(u, v)))
-}
-
-/// Whether an angle parameter range is a full turn (within `eps`).
-pub fn full_turn(a: f64, b: f64, eps: f64) -> bool {
-    (b - a - 2.0 * PI).abs() <= eps
 }
 
 #[cfg(test)]
