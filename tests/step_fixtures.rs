@@ -36,7 +36,10 @@ fn every_model_converts_validates_loads_and_renders() {
             assert!(o.status.success(), "{name}: {stderr}");
             assert!(!stderr.contains("warning"), "{name}: {stderr}");
             if let Some(report) = khronos_validator_report(&[&out]) {
-                assert!(!report.contains("warning"), "{name}.{ext}: {report}");
+                assert!(
+                    report.contains(" 0 error(s), 0 warning(s)"),
+                    "{name}.{ext}: {report}"
+                );
             }
             let scene = load_scene(&out, &LoadOptions::default()).unwrap();
             assert_eq!(scene.surface_count(), faces, "{name}.{ext}");

@@ -2,7 +2,7 @@
 //! reference data `tests/fixtures/step/NAME.json`, written by
 //! `scripts/step-fixtures/make.py` at development time): points OCC samples
 //! inside each face lie on a converted surface, inside its trim, to 1e-9 of
-//! the model's size; points of the converted elementary surfaces lie on
+//! the model's size, and every converted face holds some of them; points of the converted elementary surfaces lie on
 //! OCC's plane, cylinder, cone, sphere or torus; rays hit where OCC's
 //! intersector says, entering with d·n < 0 and leaving with d·n > 0; and
 //! rays from inside each closed solid, aimed anywhere and at the trim
@@ -124,45 +124,117 @@ fn placed(scene: &SceneData) -> Vec<Placed> {
     out
 }
 
-/// The parameters of the surface point nearest `p` (grid seed, then
-/// Gauss-Newton with difference derivatives), and its distance.
+/// The parameters of the surface point nearest `p` (grid seeds, then
+/// Gauss-Newton with difference derivatives from the best few), and its
+/// distance.
+///
+/// Several seeds, because one can sit on the wrong copy of a seam: on a
+/// closed cylinder the grid's first and last columns are the same line,
+/// and a Newton step from the copy at one end of the range towards a point
+/// just past the seam is clamped at that end for ever.
 fn project(s: &Placed, p: DVec3) -> (DVec2, f64) {
     let ((u0, u1), (v0, v1)) = domain(&s.nurbs);
     let at = |q: DVec2| s.m.transform_point3(eval(&s.nurbs, q.x, q.y));
-    let mut best = (f64::INFINITY, DVec2::ZERO);
+    let mut grid: Vec<(f64, DVec2)> = Vec::with_capacity(169);
     for i in 0..=12 {
         for j in 0..=12 {
             let q = DVec2::new(
                 u0 + (u1 - u0) * i as f64 / 12.0,
                 v0 + (v1 - v0) * j as f64 / 12.0,
             );
-            let d = (at(q) - p).length();
-            if d < best.0 {
-                best = (d, q);
-            }
+            grid.push(((at(q) - p).length(), q));
         }
     }
-    let mut q = best.1;
+    grid.sort_by(|a, b| a.0.total_cmp(&b.0));
     let (hu, hv) = (1e-7 * (u1 - u0), 1e-7 * (v1 - v0));
-    for _ in 0..60 {
-        let f = at(q) - p;
-        let su = (at(q + DVec2::new(hu, 0.0)) - at(q - DVec2::new(hu, 0.0))) / (2.0 * hu);
-        let sv = (at(q + DVec2::new(0.0, hv)) - at(q - DVec2::new(0.0, hv))) / (2.0 * hv);
-        // Damped (Levenberg-Marquardt): a pole's ∂P/∂u vanishes.
-        let (a, b, c) = (su.dot(su), su.dot(sv), sv.dot(sv));
-        let damp = 1e-9 * (a + c);
-        let (a, c) = (a + damp, c + damp);
-        let det = a * c - b * b;
-        if !(det.abs() > 0.0) {
-            break;
+    let newton = |mut q: DVec2| {
+        for _ in 0..60 {
+            let f = at(q) - p;
+            let su = (at(q + DVec2::new(hu, 0.0)) - at(q - DVec2::new(hu, 0.0))) / (2.0 * hu);
+            let sv = (at(q + DVec2::new(0.0, hv)) - at(q - DVec2::new(0.0, hv))) / (2.0 * hv);
+            // Damped (Levenberg-Marquardt): a pole's ∂P/∂u vanishes.
+            let (a, b, c) = (su.dot(su), su.dot(sv), sv.dot(sv));
+            let damp = 1e-9 * (a + c);
+            let (a, c) = (a + damp, c + damp);
+            let det = a * c - b * b;
+            if !(det.abs() > 0.0) {
+                break;
+            }
+            let (g0, g1) = (su.dot(f), sv.dot(f));
+            q = DVec2::new(
+                (q.x - (c * g0 - b * g1) / det).clamp(u0, u1),
+                (q.y - (a * g1 - b * g0) / det).clamp(v0, v1),
+            );
         }
-        let (g0, g1) = (su.dot(f), sv.dot(f));
-        q = DVec2::new(
-            (q.x - (c * g0 - b * g1) / det).clamp(u0, u1),
-            (q.y - (a * g1 - b * g0) / det).clamp(v0, v1),
-        );
+        (q, (at(q) - p).length())
+    };
+    grid.iter()
+        .take(4)
+        .map(|&(_, q)| newton(q))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .unwrap()
+}
+
+/// The projection the reference tests rely on, checked against the closed
+/// form on a whole cylinder (made here, not by the converter): points all
+/// round it, and just either side of its seam, are found at distance 0
+/// and at their height.
+#[test]
+fn the_projection_finds_points_either_side_of_a_seam() {
+    // A unit cylinder 0 ≤ z ≤ 2 as four rational quadratic arcs in u.
+    let w = std::f64::consts::FRAC_1_SQRT_2;
+    let ring = [
+        [1.0, 0.0, 1.0],
+        [1.0, 1.0, w],
+        [0.0, 1.0, 1.0],
+        [-1.0, 1.0, w],
+        [-1.0, 0.0, 1.0],
+        [-1.0, -1.0, w],
+        [0.0, -1.0, 1.0],
+        [1.0, -1.0, w],
+        [1.0, 0.0, 1.0],
+    ];
+    let points = [0.0, 2.0]
+        .iter()
+        .flat_map(|&z| ring.iter().map(move |c| [c[0], c[1], z, c[2]]))
+        .collect();
+    let h = std::f64::consts::FRAC_PI_2;
+    let nurbs = NurbsData {
+        degree: (2, 1),
+        count: (9, 2),
+        knots_u: vec![
+            0.0,
+            0.0,
+            0.0,
+            h,
+            h,
+            2.0 * h,
+            2.0 * h,
+            3.0 * h,
+            3.0 * h,
+            4.0 * h,
+            4.0 * h,
+            4.0 * h,
+        ],
+        knots_v: vec![0.0, 0.0, 2.0, 2.0],
+        points,
+        trim: Vec::new(),
+    };
+    let s = Placed {
+        trim: Trim::new(&nurbs.trim, domain(&nurbs)),
+        nurbs,
+        m: DMat4::IDENTITY,
+    };
+    for k in 0..=40 {
+        // Angles across the seam at 0 (and at 2π): −0.22 is the failing
+        // holed-part sample's.
+        let theta = [-0.22, 0.05, -0.01][k % 3] + std::f64::consts::TAU * (k / 3) as f64 / 14.0;
+        let z = 0.1 + 1.8 * k as f64 / 40.0;
+        let p = DVec3::new(theta.cos(), theta.sin(), z);
+        let (q, d) = project(&s, p);
+        assert!(d <= 1e-12, "{p}: {d:e} away at {q}");
+        assert!((q.y - z).abs() <= 1e-12, "{p}: found at height {}", q.y);
     }
-    (q, (at(q) - p).length())
 }
 
 #[test]
@@ -171,20 +243,30 @@ fn occ_face_points_lie_on_converted_faces_inside_their_trims() {
         let (scene, json) = fixture(name);
         let tol = 1e-9 * size(&json);
         let surfaces = placed(&scene);
+        // Which converted faces (placed) hold some OCC point.
+        let mut used = vec![false; surfaces.len()];
         for (f, face) in json["faces"].as_array().unwrap().iter().enumerate() {
             for sample in face["samples"].as_array().unwrap() {
                 let p = up(v3(&sample["p"]) * MM);
-                let found = surfaces.iter().any(|s| {
+                let mut nearest = f64::INFINITY;
+                let mut found = false;
+                for (k, s) in surfaces.iter().enumerate() {
                     let (q, d) = project(s, p);
-                    d <= tol && s.trim.contains(q.x, q.y)
-                });
-                let nearest = surfaces
-                    .iter()
-                    .map(|s| project(s, p).1)
-                    .fold(f64::INFINITY, f64::min);
+                    nearest = nearest.min(d);
+                    if d <= tol && s.trim.contains(q.x, q.y) {
+                        used[k] = true;
+                        found = true;
+                    }
+                }
                 assert!(found, "{name}: face {f} ({}): OCC's point {p} is on no converted face inside its trim (nearest surface {nearest:e} away, tolerance {tol:e})", face["type"]);
             }
         }
+        // And the other way: no converted face is off the model.
+        let stray: Vec<usize> = (0..used.len()).filter(|&k| !used[k]).collect();
+        assert!(
+            stray.is_empty(),
+            "{name}: converted faces {stray:?} hold none of OCC's points"
+        );
     }
 }
 
