@@ -2,11 +2,11 @@
 //! reference data `tests/fixtures/step/NAME.json`, written by
 //! `scripts/step-fixtures/make.py` at development time): points OCC samples
 //! inside each face lie on a converted surface, inside its trim, to 1e-9 of
-//! the model's size, and every converted face holds some of them; points of the converted elementary surfaces lie on
-//! OCC's plane, cylinder, cone, sphere or torus; rays hit where OCC's
-//! intersector says, entering with d·n < 0 and leaving with d·n > 0; and
-//! rays from inside each closed solid, aimed anywhere and at the trim
-//! curves where faces meet, never leak.
+//! the model's size, and every converted face holds some of them; points of
+//! the converted elementary surfaces lie on OCC's plane, cylinder, cone,
+//! sphere or torus; rays hit where OCC's intersector says, entering with
+//! d·n < 0 and leaving with d·n > 0; and rays from inside each closed solid,
+//! aimed anywhere and at the trim curves where faces meet, never leak.
 
 mod common;
 use common::rng::Rng;
