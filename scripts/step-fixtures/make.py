@@ -25,6 +25,15 @@ written by its STEP writer (AP214, millimetres):
   names and colours): a red base plate and a blue post (a cylinder whose top
   edge is filleted: a torus), the post placed twice on the plate.
 
+A larger model for timing the converter, not checked in (1.4 MB):
+
+    python3 scripts/step-fixtures/make.py --grid-plate /tmp/grid_plate.step
+
+writes `grid_plate.step`: a 240 x 240 x 12 plate cut by a 12 x 12 grid of
+through holes (radius 6) in one BRepAlgoAPI_Cut, every hole's top and
+bottom rim filleted with radius 1.5: 2 planes, 144 cylinders, 288 tori
+and 4 side planes, 438 faces.
+
 Beside each model, `NAME.json` holds OpenCASCADE's view of it, the
 independent reference of the Rust tests: the bounding box; per face its
 surface type and defining data (plane, cylinder, cone, sphere, torus) and
@@ -127,6 +136,26 @@ def holed_part():
         elif top and rim:
             ch.Add(1.5, e)
     return ch.Shape()
+
+
+def grid_plate(n=12):
+    plate = BRepPrimAPI_MakeBox(gp_Pnt(-120, -120, 0), 240.0, 240.0, 12.0).Shape()
+    holes = TopoDS_Compound()
+    bb = BRep_Builder()
+    bb.MakeCompound(holes)
+    pitch = 240.0 / n
+    for i in range(n):
+        for j in range(n):
+            x, y = -120 + pitch * (i + 0.5), -120 + pitch * (j + 0.5)
+            bb.Add(holes, BRepPrimAPI_MakeCylinder(gp_Ax2(gp_Pnt(x, y, -1.0), gp_Dir(0, 0, 1)), 6.0, 14.0).Shape())
+    plate = BRepAlgoAPI_Cut(plate, holes).Shape()
+    f = BRepFilletAPI_MakeFillet(plate)
+    for e in edges(plate):
+        x0, y0, z0, x1, y1, z1 = bounds(e)
+        # The holes' rims: circles of radius 6, at the top or the bottom.
+        if x1 - x0 < 13 and y1 - y0 < 13 and abs(z1 - z0) < 1e-6:
+            f.Add(1.5, e)
+    return f.Shape()
 
 
 def bspline_section(z, rx, ry, dx, wobble):
@@ -286,6 +315,11 @@ def reference(shape, rng):
 
 
 def main():
+    if sys.argv[1] == "--grid-plate":
+        shape = grid_plate()
+        write_step(shape, Path(sys.argv[2]))
+        print(sys.argv[2], sum(1 for _ in faces(shape)), "faces")
+        return
     folder = Path(sys.argv[1])
     folder.mkdir(parents=True, exist_ok=True)
     rng = random.Random(18)
