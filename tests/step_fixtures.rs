@@ -2,7 +2,7 @@
 //! `.gltf` and `.glb` without a warning, passes the Khronos glTF validator
 //! with no error, loads back with its faces, renders, and `compare` runs
 //! on it (the Embree baseline on the fallback tessellation of the trimmed
-//! faces).
+//! faces); and `scenes/step-assembly.gltf` is the assembly converted.
 
 mod common;
 use common::cli::run;
@@ -104,4 +104,28 @@ fn compare_runs_on_a_converted_model() {
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(report.exists());
+}
+
+/// `scenes/step-assembly.gltf` is the checked-in assembly converted: the
+/// command reproduces its bytes, and the Khronos validator finds it clean.
+#[test]
+fn the_checked_in_step_scene_regenerates_exactly() {
+    let d = dir();
+    let out = d.join("step-assembly.gltf");
+    let o = run(&[
+        "convert",
+        "step",
+        "tests/fixtures/step/assembly.step",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let checked_in = common::cli::root().join("scenes/step-assembly.gltf");
+    assert!(
+        std::fs::read(&out).unwrap() == std::fs::read(&checked_in).unwrap(),
+        "scenes/step-assembly.gltf differs from its regeneration; rerun `patchtrace convert step tests/fixtures/step/assembly.step -o scenes/step-assembly.gltf`"
+    );
+    if let Some(report) = khronos_validator_report(&[&checked_in]) {
+        assert!(report.contains(" 0 error(s), 0 warning(s)"), "{report}");
+    }
 }
