@@ -341,6 +341,7 @@ impl Hybrid {
     /// rigorous Eq. 13) are skipped, the others are clipped only when the ray
     /// enters their slab boxes. The closest root in `(ray.tmin, ray.tmax)`,
     /// if any; with [`Query::Any`] the first one the walk proves.
+    #[allow(clippy::too_many_arguments)]
     pub fn from_own_root(
         &self,
         patches: &[ScenePatch],
