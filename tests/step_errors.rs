@@ -100,7 +100,7 @@ fn a_reversed_face_turns_its_normal() {
 
 #[test]
 fn an_unsupported_surface_is_listed_with_its_number() {
-    let text = square("OFFSET_SURFACE('',#90,1.,.F.)", "#90 = PLANE('',#21);\n") + &"";
+    let text = square("OFFSET_SURFACE('',#90,1.,.F.)", "#90 = PLANE('',#21);\n");
     // The only face is left out: the file has nothing to convert, and the
     // error lists why.
     let e = read_step(text.as_bytes(), "offset.step").unwrap_err();
