@@ -50,8 +50,33 @@ pub(crate) fn trimmed_grid(
             Err(_) => grid_handles.push(None),
         }
     }
-    // The trim loops, flattened, clipped to the piece, as constraints.
+    // The trim loops, flattened, clipped to the piece, as constraints. A
+    // vertex within the flattening tolerance of the piece's edge goes onto
+    // it: a loop that follows the edge a hair inside (a CAD face bounded by
+    // its surface's own domain, 1e-9 in) would otherwise cut the grid's edge
+    // vertices off and leave the strip between its lines without one
+    // vertex (a cylinder drawn as a prism).
+    let (o, su, sv) = (
+        trim.surface_uv(0.0, 0.0),
+        trim.surface_uv(1.0, 0.0),
+        trim.surface_uv(0.0, 1.0),
+    );
+    let snap_s = tol_uv / (su.0 - o.0).abs().max(f64::MIN_POSITIVE);
+    let snap_t = tol_uv / (sv.1 - o.1).abs().max(f64::MIN_POSITIVE);
+    let snap = |x: f64, tol: f64| {
+        if x.abs() <= tol {
+            0.0
+        } else if (1.0 - x).abs() <= tol {
+            1.0
+        } else {
+            x
+        }
+    };
     for poly in trim.local_polylines(tol_uv) {
+        let poly: Vec<DVec2> = poly
+            .into_iter()
+            .map(|p| DVec2::new(snap(p.x, snap_s), snap(p.y, snap_t)))
+            .collect();
         for k in 0..poly.len() {
             let (a, b) = (poly[k], poly[(k + 1) % poly.len()]);
             let Some((a, b)) = clip_to_unit(a, b) else {
@@ -246,6 +271,45 @@ mod tests {
             ],
             vec![crate::trim::tests::circle([0.5, 0.5], r)],
         ]
+    }
+
+    /// A loop that follows the piece's edges a hair inside (as CAD faces
+    /// bounded by their surface's domain do) keeps the grid: every grid
+    /// vertex is used and no triangle spans more than one cell in `t`.
+    /// (Before, the loop's lines cut the edge columns off and two triangles
+    /// spanned the whole piece: a cylinder became a prism.)
+    #[test]
+    fn a_loop_just_inside_the_edges_keeps_the_grid() {
+        let e = 1e-9;
+        let line = |a: [f64; 2], b: [f64; 2]| TrimCurveData {
+            degree: 1,
+            points: vec![[a[0], a[1], 1.0], [b[0], b[1], 1.0]],
+            knots: None,
+        };
+        let (lo, hi) = (e, 1.0 - e);
+        let loops = vec![vec![
+            line([lo, lo], [hi, lo]),
+            line([hi, lo], [hi, hi]),
+            line([hi, hi], [lo, hi]),
+            line([lo, hi], [lo, lo]),
+        ]];
+        let trim = Trim::new(&loops, ((0.0, 1.0), (0.0, 1.0)));
+        let view = TrimTest::new(&trim, (0.0, 1.0), (0.0, 1.0));
+        let (nu, nv) = (1, 8);
+        let (uv, tris) = trimmed_grid(nu, nv, &view, 1e-4);
+        let mut used = vec![false; (nu + 1) * (nv + 1)];
+        for t in &tris {
+            let ts = t.map(|k| uv[k as usize].1);
+            let span = ts.iter().cloned().fold(f64::MIN, f64::max)
+                - ts.iter().cloned().fold(f64::MAX, f64::min);
+            assert!(span <= 1.0 / nv as f64 + 1e-6, "triangle {t:?} spans {span} in t");
+            for &k in t {
+                if let Some(u) = used.get_mut(k as usize) {
+                    *u = true;
+                }
+            }
+        }
+        assert!(used.iter().all(|&u| u), "grid vertices left out: {used:?}");
     }
 
     /// The kept triangles cover the trimmed region: their area is the
