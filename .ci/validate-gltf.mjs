@@ -26,7 +26,7 @@ let validator;
 try {
   validator = loadValidator();
 } catch (e) {
-  // Exit status 3 tells callers (tests/scenes.rs) the validator is missing.
+  // Exit status 3 tells callers (tests/formats/scenes.rs) the validator is missing.
   console.error(`gltf-validator is not installed (npm install -g gltf-validator): ${e.message}`);
   process.exit(3);
 }

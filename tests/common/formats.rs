@@ -1,4 +1,4 @@
-//! Builders of small scene files for the format tests (`tests/format_*.rs`):
+//! Builders of small scene files for the format tests (`tests/formats/`):
 //! patch-file (.bpt) text, glTF documents with patchtrace extras, and sample
 //! scenes full of awkward numbers for the writers' round trips.
 #![allow(dead_code)]

@@ -1,8 +1,8 @@
-//! Shared helpers of the hybrid tests (`tests/hybrid_*.rs`): accelerator
-//! options, the checked-in scenes, scenes of translated patch sets, camera
-//! rays as scanlines, tracing rows through `closest_hits`, and comparing
-//! the hybrid's hits with the clipping reference (and printing the paper's
-//! Table 1 counters).
+//! Shared helpers of the hybrid tests (`tests/intersect/hybrid_*.rs`):
+//! accelerator options, the checked-in scenes, scenes of translated patch
+//! sets, camera rays as scanlines, tracing rows through `closest_hits`, and
+//! comparing the hybrid's hits with the clipping reference (and printing the
+//! paper's Table 1 counters).
 #![allow(dead_code)]
 
 use glam::DVec3;

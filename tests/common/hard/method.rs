@@ -93,12 +93,12 @@ pub fn run_hard_case(name: &str, variant: Variant, body: fn(&MethodUnderTest)) {
 /// method, each running `fn name(method: &MethodUnderTest)` with its method:
 /// `name::clip` (Method::Clip), `name::hybrid_full` and `name::hybrid_simple`
 /// (Method::Hybrid with full or simple Newton). A failure thus names its
-/// method, `cargo test --test 'hard_*' name` runs all three, and
-/// `cargo test --test 'hard_*' hybrid_simple` runs one method on
+/// method, `cargo test --test hard name` runs all three, and
+/// `cargo test --test hard hybrid_simple` runs one method on
 /// every case. (The module lives in the type namespace, the function in the
 /// value namespace, so they can share the name.) Call it at the root of a
-/// `tests/hard_*.rs` file, which has `mod common;` and takes the macro from
-/// `common::hard::*`.
+/// `tests/hard/hard_*.rs` module, which has `use crate::common;` and takes
+/// the macro from `common::hard::*`.
 #[allow(unused_macros)] // test binaries that use only other parts of `common`
 macro_rules! hard_case {
     ($name:ident) => {

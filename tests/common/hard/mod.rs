@@ -1,5 +1,6 @@
 //! The hard cases of exact closest-hit tracing: the harness shared by the
-//! integration tests `tests/hard_*.rs`, one file per family:
+//! integration tests `tests/hard/hard_*.rs` (the test binary `hard`), one
+//! file per family:
 //!
 //! - `hard_grazing.rs`: grazing rays and silhouettes;
 //! - `hard_poles.rs`: poles and collapsed edges;
@@ -41,7 +42,7 @@
 //!
 //! Figures (max errors, leak counts, timings, and per test the scanline
 //! Newton counters) are printed with
-//! `cargo test --test 'hard_*' -- --nocapture`.
+//! `cargo test --test hard -- --nocapture`.
 #![allow(dead_code)]
 
 mod engine;
