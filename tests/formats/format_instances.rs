@@ -15,6 +15,7 @@ use patchtrace::scene::{gltf_to_bytes, write_gltf};
 use patchtrace::surface::RationalBezierPatch;
 use patchtrace_model::{ObjectData, SceneData};
 use serde_json::Value;
+use std::path::Path;
 
 /// `n` placements: random rotations, scales (one mirrored) and
 /// translations; `shear` makes the last one a shear, which is no TRS.
@@ -74,13 +75,13 @@ fn placed(object_space: &[RationalBezierPatch], m: &[f64; 16]) -> Vec<RationalBe
         .collect()
 }
 
-/// The object's pieces in object space, as the loader makes them.
-fn object_space_pieces(data: &SceneData) -> Vec<RationalBezierPatch> {
+/// The object's pieces in object space, as the loader makes them (from a
+/// file `one.gltf` written in the calling test's own folder `dir`).
+fn object_space_pieces(data: &SceneData, dir: &Path) -> Vec<RationalBezierPatch> {
     let mut one = data.clone();
     one.objects[0].transform = patchtrace_model::IDENTITY;
     one.objects[0].instances.clear();
-    let d = tmp_dir("instances-object-space");
-    let f = d.join("one.gltf");
+    let f = dir.join("one.gltf");
     write_gltf(&f, &one).unwrap();
     load(&f)
         .unwrap()
@@ -119,7 +120,7 @@ fn an_object_with_instances_is_one_mesh_placed_by_one_node_each() {
     let ps = placements(5, true); // a shear is fine for nodes
     let data = instanced_scene(&ps);
     let d = tmp_dir("instances-nodes");
-    let object_space = object_space_pieces(&data);
+    let object_space = object_space_pieces(&data, &d);
     for name in ["crowd.gltf", "crowd.glb"] {
         let f = d.join(name);
         write_gltf(&f, &data).unwrap();
@@ -254,7 +255,7 @@ fn many_placements_in_a_glb_use_ext_mesh_gpu_instancing() {
     assert_eq!(scene.instanced[0].placements.len(), ps.len());
     let flat = scene.flattened().unwrap();
     let got: Vec<RationalBezierPatch> = flat.patches.iter().map(|p| p.patch.clone()).collect();
-    let object_space = object_space_pieces(&data);
+    let object_space = object_space_pieces(&data, &d);
     let want: Vec<RationalBezierPatch> = ps.iter().flat_map(|m| placed(&object_space, m)).collect();
     assert_eq!(got, want);
 }
