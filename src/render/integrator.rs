@@ -298,7 +298,14 @@ impl<'a> Whitted<'a> {
                 throughput: DVec3::ONE,
                 slot: slot as u32,
             };
-            let radiance = self.shade(ray, *hit, at, &mut q.paths, &mut q.shadows, Some(&mut first));
+            let radiance = self.shade(
+                ray,
+                *hit,
+                at,
+                &mut q.paths,
+                &mut q.shadows,
+                Some(&mut first),
+            );
             out.push(match (hit, first) {
                 (Some(h), Some((n, s))) => CameraSample {
                     radiance,
@@ -336,7 +343,10 @@ impl<'a> Whitted<'a> {
         q.shadows.sort_by_key(|s| s.light);
         let t0 = Instant::now();
         for s in &q.shadows {
-            if !self.accel.occluded_from(&s.ray, &s.origin, &mut st.shadow_ctx) {
+            if !self
+                .accel
+                .occluded_from(&s.ray, &s.origin, &mut st.shadow_ctx)
+            {
                 out[s.slot as usize].radiance += s.value;
             }
         }

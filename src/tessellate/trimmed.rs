@@ -302,7 +302,10 @@ mod tests {
             let ts = t.map(|k| uv[k as usize].1);
             let span = ts.iter().cloned().fold(f64::MIN, f64::max)
                 - ts.iter().cloned().fold(f64::MAX, f64::min);
-            assert!(span <= 1.0 / nv as f64 + 1e-6, "triangle {t:?} spans {span} in t");
+            assert!(
+                span <= 1.0 / nv as f64 + 1e-6,
+                "triangle {t:?} spans {span} in t"
+            );
             for &k in t {
                 if let Some(u) = used.get_mut(k as usize) {
                     *u = true;

@@ -184,9 +184,9 @@ impl ObstructionGrid {
                     tmax,
                     ..*ray
                 };
-                if let Some(h) = clip_patch_trimmed(
-                    patch, region, trim, &rr, tolerance, query, scratch, stats,
-                ) {
+                if let Some(h) =
+                    clip_patch_trimmed(patch, region, trim, &rr, tolerance, query, scratch, stats)
+                {
                     tmax = h.t;
                     best = Some(PatchHit {
                         t: h.t,
