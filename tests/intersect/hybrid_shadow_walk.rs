@@ -39,26 +39,51 @@ fn clear(scene: &Scene, ray: &Ray, reference: &Option<Hit>) -> bool {
     }
 }
 
+/// A scene, the reference (pure clipping at 1e-10) and the hybrid on it,
+/// and random points in a box 1.5 times the scene's around its centre.
+struct Setup {
+    scene: Scene,
+    clip: ExactAccel,
+    hybrid: ExactAccel,
+    around: Box<dyn Fn(&mut Rng) -> DVec3>,
+}
+
+fn setup(name: &str) -> Setup {
+    let scene = load(name);
+    let clip = ExactAccel::new(&scene, opts(Method::Clip, 1e-10, NewtonVariant::Full));
+    let hybrid = ExactAccel::new(&scene, opts(Method::Hybrid, 1e-4, NewtonVariant::Full));
+    let b = hybrid.bounds();
+    let (c, half) = (b.center(), 0.75 * (b.max - b.min));
+    let around = Box::new(move |rng: &mut Rng| {
+        c + DVec3::new(
+            rng.range(-1.0, 1.0),
+            rng.range(-1.0, 1.0),
+            rng.range(-1.0, 1.0),
+        ) * half
+    });
+    Setup {
+        scene,
+        clip,
+        hybrid,
+        around,
+    }
+}
+
 #[test]
 fn shadow_segments_through_grids_agree_with_clipping() {
     for name in ["teapot.gltf", "rings.gltf", "gallery.gltf"] {
-        let scene = load(name);
-        let clip = ExactAccel::new(&scene, opts(Method::Clip, 1e-10, NewtonVariant::Full));
-        let hybrid = ExactAccel::new(&scene, opts(Method::Hybrid, 1e-4, NewtonVariant::Full));
-        let b = hybrid.bounds();
-        let (c, half) = (b.center(), 0.75 * (b.max - b.min));
+        let Setup {
+            scene,
+            clip,
+            hybrid,
+            around,
+        } = setup(name);
         let mut rng = Rng(0x5eed_0000_0000_0001 ^ name.len() as u64);
         let (mut checked, mut occluded) = (0usize, 0usize);
         let mut ctx = TraceContext::default();
         for k in 0..4000 {
             // Segments between two random points around the scene.
-            let mut point = || {
-                c + DVec3::new(
-                    rng.range(-1.0, 1.0),
-                    rng.range(-1.0, 1.0),
-                    rng.range(-1.0, 1.0),
-                ) * half
-            };
+            let mut point = || around(&mut rng);
             let (a, z) = (point(), point());
             let ray = Ray::with_range(a, z - a, 0.0, 1.0);
             let reference = clip.closest_hit(&ray, &mut TraceContext::default());
@@ -83,23 +108,18 @@ fn shadow_segments_through_grids_agree_with_clipping() {
 #[test]
 fn shadow_rays_from_surface_points_agree_with_clipping() {
     for name in ["teapot.gltf", "rings.gltf"] {
-        let scene = load(name);
-        let clip = ExactAccel::new(&scene, opts(Method::Clip, 1e-10, NewtonVariant::Full));
-        let hybrid = ExactAccel::new(&scene, opts(Method::Hybrid, 1e-4, NewtonVariant::Full));
-        let b = hybrid.bounds();
-        let (c, half) = (b.center(), 0.75 * (b.max - b.min));
+        let Setup {
+            scene,
+            clip,
+            hybrid,
+            around,
+        } = setup(name);
         let mut rng = Rng(0x5eed_0000_0000_0002 ^ name.len() as u64);
         let (mut checked, mut occluded) = (0usize, 0usize);
         let mut ctx = TraceContext::default();
         for k in 0..3000 {
             // A surface point: where a random ray into the scene first hits.
-            let mut point = || {
-                c + DVec3::new(
-                    rng.range(-1.0, 1.0),
-                    rng.range(-1.0, 1.0),
-                    rng.range(-1.0, 1.0),
-                ) * half
-            };
+            let mut point = || around(&mut rng);
             let (a, light) = (point(), point());
             // Aimed at a random point of a random patch.
             let sp = &scene.patches[rng.below(scene.patches.len())];

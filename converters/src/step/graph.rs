@@ -303,35 +303,22 @@ impl<'a> Args<'a> {
 
     /// Parameter `k` as a list of lists of references (a control net).
     pub fn reference_grid(&self, k: usize) -> EResult<Vec<Vec<u64>>> {
-        self.list(k)?
-            .iter()
-            .enumerate()
-            .map(|(i, row)| match untyped(row) {
-                Parameter::List(l) => l
-                    .iter()
-                    .map(|p| {
-                        reference_of(p).ok_or_else(|| {
-                            self.err(
-                                k,
-                                format!(
-                                    "row {}: expected a reference #N, found {}",
-                                    i + 1,
-                                    describe(p)
-                                ),
-                            )
-                        })
-                    })
-                    .collect(),
-                p => Err(self.err(
-                    k,
-                    format!("row {}: expected a list, found {}", i + 1, describe(p)),
-                )),
-            })
-            .collect()
+        self.grid(k, reference_of, "a reference #N")
     }
 
     /// Parameter `k` as a list of lists of finite reals (weights).
     pub fn real_grid(&self, k: usize) -> EResult<Vec<Vec<f64>>> {
+        self.grid(k, real_of, "a finite number")
+    }
+
+    /// Parameter `k` as a list of lists, each item read by `item` (`what` it
+    /// expects, for the error).
+    fn grid<T>(
+        &self,
+        k: usize,
+        item: impl Fn(&Parameter) -> Option<T>,
+        what: &str,
+    ) -> EResult<Vec<Vec<T>>> {
         self.list(k)?
             .iter()
             .enumerate()
@@ -339,14 +326,10 @@ impl<'a> Args<'a> {
                 Parameter::List(l) => l
                     .iter()
                     .map(|p| {
-                        real_of(p).ok_or_else(|| {
+                        item(p).ok_or_else(|| {
                             self.err(
                                 k,
-                                format!(
-                                    "row {}: expected a finite number, found {}",
-                                    i + 1,
-                                    describe(p)
-                                ),
+                                format!("row {}: expected {what}, found {}", i + 1, describe(p)),
                             )
                         })
                     })

@@ -9,7 +9,7 @@
 //! never enters. When a pass keeps more than 80% of the box in both
 //! directions, the box is split in two.
 //!
-//! Robustness, on the hard cases of `tests/clip_hard_cases.rs` (grazing rays,
+//! Robustness, on the hard cases of `tests/hard/` (`hard_*.rs`) (grazing rays,
 //! roots on patch boundaries, collapsed edges, rational weights, double
 //! roots):
 //! - every hull test is widened by a rounding floor `η` computed from the
