@@ -173,8 +173,10 @@ impl ObstructionGrid {
             // Clip what is left, neighbouring pieces as one region (beyond
             // the paper): pieces meeting at a pole or along a crease are often
             // entered together, and one clip of their union costs about what
-            // one of them does.
-            for region in pending.regions() {
+            // one of them does. Not on walks from a known root: a union could
+            // take in the pieces around it that the walk has proven it need
+            // not clip.
+            for region in pending.regions(own.is_none()) {
                 counters.sub_clips += 1;
                 if own.is_some() {
                     counters.clips_from_root += 1;
@@ -285,17 +287,17 @@ impl Pending {
         }
     }
 
-    /// The regions to clip: the union of the gathered pieces when it is
-    /// compact (at most twice their total area, so little that no ray entered
-    /// is clipped with them), else each piece.
-    fn regions(&self) -> impl Iterator<Item = (f64, f64, f64, f64)> + '_ {
+    /// The regions to clip: with `merge`, the union of the gathered pieces
+    /// when it is compact (at most twice their total area, so little that no
+    /// ray entered is clipped with them), else each piece.
+    fn regions(&self, merge: bool) -> impl Iterator<Item = (f64, f64, f64, f64)> + '_ {
         let got = &self.regions[..self.len];
         let union = got.iter().skip(1).fold(got.first().copied(), |u, r| {
             u.map(|u| (u.0.min(r.0), u.1.max(r.1), u.2.min(r.2), u.3.max(r.3)))
         });
         let area = |r: &(f64, f64, f64, f64)| (r.1 - r.0) * (r.3 - r.2);
         let total: f64 = got.iter().map(area).sum();
-        let merged = union.filter(|u| got.len() > 1 && area(u) <= 2.0 * total);
+        let merged = union.filter(|u| merge && got.len() > 1 && area(u) <= 2.0 * total);
         let singles = if merged.is_some() { &got[..0] } else { got };
         merged
             .into_iter()
