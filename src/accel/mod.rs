@@ -188,6 +188,28 @@ impl TraceContext {
         self.coherence.next_ray();
         self.prev_lead = self.cur_lead.take();
     }
+
+    /// This context's buffers and counters as a grid walk takes them.
+    pub(crate) fn walk_scratch(&mut self) -> crate::intersect::obstruction::WalkScratch<'_> {
+        crate::intersect::obstruction::WalkScratch {
+            clip: &mut self.clip,
+            clip_stats: &mut self.stats.clip,
+            counters: &mut self.stats.grid,
+        }
+    }
+
+    /// This context's seeds, buffers and counters as the hybrid takes them.
+    pub(crate) fn hybrid_scratch(&mut self) -> crate::intersect::HybridScratch<'_> {
+        crate::intersect::HybridScratch {
+            coherence: &mut self.coherence,
+            walk: crate::intersect::obstruction::WalkScratch {
+                clip: &mut self.clip,
+                clip_stats: &mut self.stats.clip,
+                counters: &mut self.stats.grid,
+            },
+            stats: &mut self.stats.hybrid,
+        }
+    }
 }
 
 /// The one interface every backend implements.

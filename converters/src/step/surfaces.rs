@@ -548,12 +548,9 @@ fn unreachable_v() -> f64 {
     f64::NAN
 }
 
-/// The profile (over `domain[1]`) turned about the axis over the angles
-/// `domain[0]`: point `(i, j)` is profile point `j` turned by circle point
-/// `i`, with the product of their weights.
-fn revolve(origin: DVec3, axis: DVec3, profile: &Curve, domain: [(f64, f64); 2]) -> NurbsData {
-    let [(u0, u1), (v0, v1)] = domain;
-    let unit = Curve::Conic {
+/// The unit circle about the origin in the xy plane (angle 0 on +x).
+fn unit_circle() -> Curve {
+    Curve::Conic {
         frame: Frame {
             origin: DVec3::ZERO,
             x: DVec3::X,
@@ -562,7 +559,15 @@ fn revolve(origin: DVec3, axis: DVec3, profile: &Curve, domain: [(f64, f64); 2])
         },
         a: 1.0,
         b: 1.0,
-    };
+    }
+}
+
+/// The profile (over `domain[1]`) turned about the axis over the angles
+/// `domain[0]`: point `(i, j)` is profile point `j` turned by circle point
+/// `i`, with the product of their weights.
+fn revolve(origin: DVec3, axis: DVec3, profile: &Curve, domain: [(f64, f64); 2]) -> NurbsData {
+    let [(u0, u1), (v0, v1)] = domain;
+    let unit = unit_circle();
     let (_, knots_u, circle) = curve_nurbs(&unit, u0, u1);
     let (q, knots_v, prof) = curve_nurbs(profile, v0, v1);
     let (nu, nv) = (circle.len(), prof.len());
@@ -646,16 +651,7 @@ mod tests {
     #[test]
     fn angular_parameters_land_on_the_circle() {
         let spans = AngularSpans::new(-0.4, 4.0);
-        let unit = Curve::Conic {
-            frame: Frame {
-                origin: DVec3::ZERO,
-                x: DVec3::X,
-                y: DVec3::Y,
-                z: DVec3::Z,
-            },
-            a: 1.0,
-            b: 1.0,
-        };
+        let unit = unit_circle();
         let (_, knots, pts) = curve_nurbs(&unit, -0.4, 4.0);
         let n = NurbsData {
             degree: (2, 1),

@@ -7,10 +7,9 @@ use crate::accel::bvh::FanLeaf;
 use crate::accel::texcoord::{surface_frame, triangle_texture_frame};
 use crate::accel::{Bvh, Hit, Prim, SurfaceInteraction, TraceContext};
 use crate::geometry::{Aabb, BoxRay, CameraView, Ray};
-use crate::intersect::obstruction::{refined_bounds, WalkScratch};
+use crate::intersect::obstruction::refined_bounds;
 use crate::intersect::{
-    clip_patch_trimmed, triangle::intersect_triangle, Hybrid, HybridScratch, NewtonOptions,
-    PatchHit, Query,
+    clip_patch_trimmed, triangle::intersect_triangle, Hybrid, NewtonOptions, PatchHit, Query,
 };
 use crate::scene::{ScenePatch, SurfaceInfo, TriangleMesh};
 use glam::{DAffine2, DVec2, DVec3};
@@ -263,11 +262,7 @@ impl ObjectAccel {
             Some(hybrid) if self.opts.self_skip && hybrid.grid_allowed(p) => {
                 ctx.stats.patch_tests += 1;
                 let before = ctx.stats.grid.sub_clips;
-                let mut work = WalkScratch {
-                    clip: &mut ctx.clip,
-                    clip_stats: &mut ctx.stats.clip,
-                    counters: &mut ctx.stats.grid,
-                };
+                let mut work = ctx.walk_scratch();
                 let ray = Ray {
                     tmax,
                     ..*traced.ray
@@ -324,15 +319,7 @@ impl ObjectAccel {
                             && traced.query == Query::Closest
                             && hybrid.grid_allowed(p) =>
                     {
-                        let mut scratch = HybridScratch {
-                            coherence: &mut ctx.coherence,
-                            walk: WalkScratch {
-                                clip: &mut ctx.clip,
-                                clip_stats: &mut ctx.stats.clip,
-                                counters: &mut ctx.stats.grid,
-                            },
-                            stats: &mut ctx.stats.hybrid,
-                        };
+                        let mut scratch = ctx.hybrid_scratch();
                         let br = &traced.br;
                         hybrid.closest_on_patch(&self.patches, p, ray, br, tmax, &mut scratch)
                     }
@@ -343,11 +330,7 @@ impl ObjectAccel {
                             && traced.query == Query::Any
                             && hybrid.grid_allowed(p) =>
                     {
-                        let mut work = WalkScratch {
-                            clip: &mut ctx.clip,
-                            clip_stats: &mut ctx.stats.clip,
-                            counters: &mut ctx.stats.grid,
-                        };
+                        let mut work = ctx.walk_scratch();
                         hybrid.any_on_patch(&self.patches, p, ray, &traced.br, tmax, &mut work)
                     }
                     _ => self.clip_patch(p, ray, tmax, traced.query, ctx),
