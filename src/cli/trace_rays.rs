@@ -175,6 +175,7 @@ fn stats_json(s: &TraceStats) -> Value {
         "clip_polished": s.clip.polished,
         "clip_by_size": s.clip.by_size,
         "clip_capped": s.clip.capped,
+        "clip_left_behind": s.clip.left_behind,
         "newton_calls": s.hybrid.newton_calls,
         "newton_converged": s.hybrid.newton_converged,
         "newton_iterations": s.hybrid.newton_iterations,

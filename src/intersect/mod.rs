@@ -18,7 +18,10 @@ pub mod newton;
 pub mod obstruction;
 pub mod triangle;
 
-pub use clip::{clip_patch, clip_patch_region, clip_patch_trimmed, ClipScratch, ClipStats, Query};
+pub use clip::{
+    clip_patch, clip_patch_leaving, clip_patch_region, clip_patch_trimmed, ClipScratch, ClipStats,
+    Query,
+};
 pub use frame::RayFrame;
 pub use hybrid::{Coherence, Hybrid, HybridScratch, HybridStats};
 pub use newton::{newton, NewtonOptions, NewtonOutcome, NewtonVariant};

@@ -281,6 +281,8 @@ impl RenderStats {
                     "polished": c.polished,
                     "by_size": c.by_size,
                     "capped": c.capped,
+                    "trimmed": c.trimmed,
+                    "left_behind": c.left_behind,
                 },
             },
             "nonfinite_samples": self.nonfinite_samples,

@@ -7,6 +7,7 @@
 #[path = "../common/mod.rs"]
 mod common;
 
+mod clip_leaving;
 mod clip_vs_bruteforce;
 mod hybrid_analytic;
 mod hybrid_obstruction;

@@ -9,7 +9,7 @@ use crate::accel::{Bvh, Hit, Prim, SurfaceInteraction, TraceContext};
 use crate::geometry::{Aabb, BoxRay, CameraView, Ray};
 use crate::intersect::obstruction::refined_bounds;
 use crate::intersect::{
-    clip_patch_trimmed, triangle::intersect_triangle, Hybrid, NewtonOptions, PatchHit, Query,
+    clip_patch_leaving, clip_patch_trimmed, triangle::intersect_triangle, Hybrid, NewtonOptions, PatchHit, Query,
 };
 use crate::scene::{ScenePatch, SurfaceInfo, TriangleMesh};
 use glam::{DAffine2, DVec2, DVec3};
@@ -289,6 +289,23 @@ impl ObjectAccel {
             {
                 ctx.stats.self_avoided += 1;
                 None
+            }
+            // No grid and no proof at the patch's scale: clip, dropping
+            // the boxes that hold only the root the ray leaves from.
+            Some(_) if self.opts.self_skip => {
+                ctx.stats.patch_tests += 1;
+                let sp = &self.patches[p as usize];
+                clip_patch_leaving(
+                    &sp.patch,
+                    sp.trim_test(),
+                    (origin.u, origin.v),
+                    &Ray { tmax, ..*traced.ray },
+                    self.opts.tolerance,
+                    traced.query,
+                    &mut ctx.clip,
+                    &mut ctx.stats.clip,
+                )
+                .map(|h| patch_hit(p, h))
             }
             _ => self.test_prim(self.prim_of_patch(p), traced, tmax, ctx),
         }

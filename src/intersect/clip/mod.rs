@@ -36,7 +36,10 @@ use crate::surface::RationalBezierPatch;
 use crate::trim::TrimTest;
 use glam::DVec4;
 use hull::{clip_interval, euclid, max4, min4, restrict, split_item, Dir, NetBounds};
-use root::{clamp_hit, eval_hit, on_patch, polish, polish_newton, single_root, BEYOND};
+use root::{
+    clamp_hit, eval_hit, injective, on_patch, polish, polish_newton, single_root, BEYOND,
+    EDGE_PAD,
+};
 
 /// Which root a query wants.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -68,6 +71,9 @@ pub struct ClipStats {
     pub capped: u64,
     /// Roots rejected because the trim cuts their point away.
     pub trimmed: u64,
+    /// Boxes dropped because they hold one root at most, and that the one
+    /// the ray leaves from ([`clip_patch_leaving`]).
+    pub left_behind: u64,
 }
 
 impl ClipStats {
@@ -82,6 +88,7 @@ impl ClipStats {
         self.by_size += o.by_size;
         self.capped += o.capped;
         self.trimmed += o.trimmed;
+        self.left_behind += o.left_behind;
     }
 }
 
@@ -175,6 +182,68 @@ pub fn clip_patch_trimmed(
     scratch: &mut ClipScratch,
     stats: &mut ClipStats,
 ) -> Option<PatchHit> {
+    let s = Search {
+        trim,
+        tolerance,
+        query,
+        leaving: None,
+    };
+    clip(patch, region, ray, s, scratch, stats)
+}
+
+/// [`clip_patch_trimmed`] on the whole patch for a ray that leaves it from
+/// its root near `leaving = (u, v)` (a secondary or shadow ray from a hit
+/// on this patch, `ray.tmin` past that root). Beyond the paper (its §5 at
+/// the scale of a clipped box, without a grid): the root the ray leaves
+/// from is found once by Newton from `leaving`; a box that holds it and
+/// provably no other root ([`single_root`]'s test on the box's own net) is
+/// dropped at once, instead of being clipped down until its `t` range falls
+/// below `ray.tmin`. Same roots as [`clip_patch_trimmed`] on the same ray.
+#[allow(clippy::too_many_arguments)]
+pub fn clip_patch_leaving(
+    patch: &RationalBezierPatch,
+    trim: Option<TrimTest>,
+    leaving: (f64, f64),
+    ray: &Ray,
+    tolerance: f64,
+    query: Query,
+    scratch: &mut ClipScratch,
+    stats: &mut ClipStats,
+) -> Option<PatchHit> {
+    let s = Search {
+        trim,
+        tolerance,
+        query,
+        leaving: Some(leaving),
+    };
+    clip(patch, (0.0, 1.0, 0.0, 1.0), ray, s, scratch, stats)
+}
+
+/// What one clipping search is for: its trim, tolerance and query, and the
+/// root the ray leaves from, if it leaves the patch.
+#[derive(Clone, Copy)]
+struct Search<'a> {
+    trim: Option<TrimTest<'a>>,
+    tolerance: f64,
+    query: Query,
+    leaving: Option<(f64, f64)>,
+}
+
+/// The clipping search of [`clip_patch_trimmed`] and [`clip_patch_leaving`].
+fn clip(
+    patch: &RationalBezierPatch,
+    region: (f64, f64, f64, f64),
+    ray: &Ray,
+    s: Search<'_>,
+    scratch: &mut ClipScratch,
+    stats: &mut ClipStats,
+) -> Option<PatchHit> {
+    let Search {
+        trim,
+        tolerance,
+        query,
+        leaving,
+    } = s;
     stats.calls += 1;
     // The trim as the region's own [0, 1]² sees it.
     let trim = trim.map(|t| t.restricted(region));
@@ -216,6 +285,13 @@ pub fn clip_patch_trimmed(
     // ray-frame coordinates.
     let res_floor = 0.25 * eta;
     let eps_t = eta / dlen.max(f64::MIN_POSITIVE);
+    // The root the ray leaves from, to ulps on this ray: found only when it
+    // lies before `tmin` (it is no hit), on the patch.
+    let patch_pad = (-EDGE_PAD, 1.0 + EDGE_PAD, -EDGE_PAD, 1.0 + EDGE_PAD);
+    let left = leaving
+        .and_then(|start| polish_newton(&scratch.root, n, m, start, patch_pad, res_floor))
+        .filter(|h| h.t <= ray.tmin)
+        .map(|h| (h.u, h.v));
 
     scratch.nets.clear();
     scratch.nets.extend_from_slice(&scratch.root);
@@ -259,6 +335,19 @@ pub fn clip_patch_trimmed(
                 break Outcome::Empty;
             }
             it.tlo = b.tmin;
+            // The box holds the root the ray leaves from (strictly inside,
+            // by more than its rounding) and at most one root: nothing else.
+            if let Some((lu, lv)) = left {
+                let pad = 8.0 * f64::EPSILON;
+                let inside = lu - it.u0 > pad
+                    && it.u1 - lu > pad
+                    && lv - it.v0 > pad
+                    && it.v1 - lv > pad;
+                if inside && injective(&scratch.nets[off..off + k], n, m) {
+                    stats.left_behind += 1;
+                    break Outcome::Empty;
+                }
+            }
             let psize = (it.u1 - it.u0) + (it.v1 - it.v0);
             // Accept a verified simple root by Newton polish. A closest-hit
             // query also needs it to be the region's only root: Newton from
@@ -275,8 +364,11 @@ pub fn clip_patch_trimmed(
                         }
                         it.polish_after = 0.5 * psize;
                     }
+                    // Any root will do for a shadow ray, but only one in
+                    // its range: a root before `tmin` (the one a ray leaves
+                    // from) must not take others of the box with it.
                     Some(h)
-                        if query == Query::Any
+                        if (query == Query::Any && h.t > ray.tmin && h.t < tmax)
                             || single_root(&scratch.root, &mut scratch.region, n, m, &it) =>
                     {
                         break Outcome::Root(h, true, h.t)

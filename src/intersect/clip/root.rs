@@ -45,7 +45,7 @@ pub(super) fn eval_hit(root: &[DVec4], n: usize, m: usize, u: f64, v: f64) -> Pa
 /// Newton may step this far (parameter units) beyond the patch: a root on a
 /// seam is, after rounding, as likely just outside the patch as inside; the
 /// converged point is clamped back onto it.
-const EDGE_PAD: f64 = 1e-12;
+pub(super) const EDGE_PAD: f64 = 1e-12;
 
 /// How far beyond the patch (parameter units) the Newton run of a size-
 /// accepted piece may go to tell a crossing just past the patch's edge
@@ -89,28 +89,87 @@ pub(super) fn single_root(
     region.extend_from_slice(root);
     restrict(region, n, m, Dir::U, u0, u1);
     restrict(region, n, m, Dir::V, v0, v1);
+    injective(region, n, m)
+}
+
+/// Whether the ray-frame net's map `G = (X, Y)` is injective over its box
+/// (so the ray crosses the piece at most once): every pair of control
+/// vectors of `∂G/∂u` and `∂G/∂v` has a determinant of the same strict
+/// sign (see [`single_root`]).
+///
+/// Each family of control vectors is reduced to the two extremes of the
+/// cone it spans; by bilinearity, the determinants of the four extreme
+/// pairs decide all of them. That needs each cone within a half-plane
+/// (every vector within 90° of the family's sum); when one is not, every
+/// pair is tested.
+pub(super) fn injective(net: &[DVec4], n: usize, m: usize) -> bool {
     let at = |i: usize, j: usize| {
-        let q = region[j * (n + 1) + i];
+        let q = net[j * (n + 1) + i];
         DVec2::new(q.x, q.y)
     };
+    let du = |k: usize| {
+        let (i, j) = (k % n, k / n);
+        at(i + 1, j) - at(i, j)
+    };
+    let dv = |k: usize| {
+        let (i, j) = (k % (n + 1), k / (n + 1));
+        at(i, j + 1) - at(i, j)
+    };
+    let (ku, kv) = (n * (m + 1), (n + 1) * m);
+    match (cone(ku, du), cone(kv, dv)) {
+        (Some((a_cw, a_ccw)), Some((b_cw, b_ccw))) => {
+            // The four extreme pairs, one strict sign beyond rounding.
+            let pairs = [(a_cw, b_cw), (a_cw, b_ccw), (a_ccw, b_cw), (a_ccw, b_ccw)];
+            let sign = a_cw.perp_dot(b_cw).signum();
+            pairs.iter().all(|&(a, b)| {
+                let det = a.perp_dot(b);
+                let floor = 16.0 * f64::EPSILON;
+                det * sign > 0.0 && det * det > floor * floor * a.length_squared() * b.length_squared()
+            })
+        }
+        _ => every_pair(ku, du, kv, dv),
+    }
+}
+
+/// The clockwise-most and counter-clockwise-most of the `k` vectors `at(i)`,
+/// when all of them lie within 90° of their sum (none zero).
+fn cone(k: usize, at: impl Fn(usize) -> DVec2) -> Option<(DVec2, DVec2)> {
+    let sum = (0..k).fold(DVec2::ZERO, |s, i| s + at(i));
+    let (mut cw, mut ccw) = (at(0), at(0));
+    for i in 0..k {
+        let a = at(i);
+        if !(sum.dot(a) > 0.0) {
+            return None;
+        }
+        if a.perp_dot(cw) > 0.0 {
+            cw = a;
+        }
+        if ccw.perp_dot(a) > 0.0 {
+            ccw = a;
+        }
+    }
+    Some((cw, ccw))
+}
+
+/// [`injective`]'s test on every pair of control vectors.
+fn every_pair(
+    ku: usize,
+    du: impl Fn(usize) -> DVec2,
+    kv: usize,
+    dv: impl Fn(usize) -> DVec2,
+) -> bool {
     let mut sign = 0.0;
-    for j in 0..=m {
-        for i in 0..n {
-            let a = at(i + 1, j) - at(i, j);
-            for jj in 0..m {
-                for ii in 0..=n {
-                    let b = at(ii, jj + 1) - at(ii, jj);
-                    let det = a.perp_dot(b);
-                    // Rounding of the determinant itself.
-                    if !(det.abs() > 4.0 * f64::EPSILON * a.length() * b.length()) {
-                        return false;
-                    }
-                    if sign == 0.0 {
-                        sign = det.signum();
-                    } else if det.signum() != sign {
-                        return false;
-                    }
-                }
+    for a in (0..ku).map(&du) {
+        for b in (0..kv).map(&dv) {
+            let det = a.perp_dot(b);
+            // Rounding of the determinant itself.
+            if !(det.abs() > 4.0 * f64::EPSILON * a.length() * b.length()) {
+                return false;
+            }
+            if sign == 0.0 {
+                sign = det.signum();
+            } else if det.signum() != sign {
+                return false;
             }
         }
     }

@@ -1,0 +1,145 @@
+//! Clipping a ray that leaves a patch from one of its points
+//! (`clip_patch_leaving`: the boxes that hold only that root are dropped)
+//! against the independent brute-force finder on the same ray: random
+//! folded rational patches (rays from a surface point often meet the patch
+//! again), torus patches (concave on the hole side) and the teapot's.
+//!
+//! Rays whose origin is nearly tangent (incidence below 1e-3), whose
+//! brute-force hit is tangent (below 1e-4) or lies within 1e-6 of `tmin`
+//! are left out: there either answer is right within tolerance.
+
+use crate::common;
+use common::brute::{self, Brute};
+use common::hybrid::load;
+use common::rng::Rng;
+use patchtrace::geometry::Ray;
+use patchtrace::intersect::{clip_patch_leaving, ClipScratch, ClipStats, Query};
+use patchtrace::surface::RationalBezierPatch;
+use patchtrace_converters::generate::torus_patches;
+
+/// A random folded patch: a height field of amplitude `amp` over `[-1, 1]²`
+/// with jittered control points and log-uniform weights in `[1e-2, 1e2]`.
+fn folded_patch(rng: &mut Rng, n: usize, m: usize, amp: f64) -> Vec<[f64; 4]> {
+    let mut pts = Vec::new();
+    for j in 0..=m {
+        for i in 0..=n {
+            let (x, y) = (
+                i as f64 / n as f64 * 2.0 - 1.0,
+                j as f64 / m as f64 * 2.0 - 1.0,
+            );
+            pts.push([
+                x + 0.3 * rng.range(-1.0, 1.0),
+                y + 0.3 * rng.range(-1.0, 1.0),
+                amp * rng.range(-1.0, 1.0),
+                10f64.powf(rng.range(-2.0, 2.0)),
+            ]);
+        }
+    }
+    pts
+}
+
+/// What the rays of one run found: rays compared, rays that met the patch
+/// again, and the clipping counters.
+#[derive(Default)]
+struct Tally {
+    compared: usize,
+    again: usize,
+    stats: ClipStats,
+}
+
+/// `rays` rays leaving `pts` (degree `n × m`) from random surface points in
+/// random directions, both queries against the brute-force finder.
+fn check(rng: &mut Rng, n: usize, m: usize, pts: &[[f64; 4]], rays: usize, tally: &mut Tally) {
+    let patch = RationalBezierPatch::from_euclidean(n, m, pts).unwrap();
+    let size = patch.bounds().diagonal();
+    let mut scratch = ClipScratch::default();
+    for k in 0..rays {
+        let (u0, v0) = (rng.range(0.02, 0.98), rng.range(0.02, 0.98));
+        let o = patch.eval(u0, v0);
+        let d = rng.unit();
+        if brute::incidence(n, m, pts, u0, v0, d.into()) < 1e-3 {
+            continue;
+        }
+        // The ray starts on the surface; tmin steps past that root.
+        let tmin = 1e-9 * size;
+        let ray = Ray {
+            tmin,
+            ..Ray::new(o, d)
+        };
+        let want = brute::closest(n, m, pts, o.into(), d.into(), tmin, f64::INFINITY);
+        let clear = match want {
+            Brute::Undecided => false,
+            Brute::Miss => true,
+            Brute::Hit(t, u, v) => {
+                brute::incidence(n, m, pts, u, v, d.into()) >= 1e-4 && t > tmin + 1e-6 * size
+            }
+        };
+        if !clear {
+            continue;
+        }
+        let (s, st) = (&mut scratch, &mut tally.stats);
+        let closest = clip_patch_leaving(&patch, None, (u0, v0), &ray, 1e-4, Query::Closest, s, st);
+        let any = clip_patch_leaving(&patch, None, (u0, v0), &ray, 1e-4, Query::Any, s, st);
+        tally.compared += 1;
+        match want {
+            Brute::Hit(t, ..) => {
+                tally.again += 1;
+                let h = closest.unwrap_or_else(|| {
+                    panic!("{n}x{m} ray {k} from ({u0}, {v0}) d {d:?}: missed the root at t = {t}")
+                });
+                assert!(
+                    (h.t - t).abs() <= 1e-9 * size,
+                    "{n}x{m} ray {k}: t = {} against {t}",
+                    h.t
+                );
+                let a = any.unwrap_or_else(|| panic!("{n}x{m} ray {k}: any-hit missed t = {t}"));
+                assert!(a.t > tmin, "{n}x{m} ray {k}: any-hit before tmin");
+            }
+            _ => {
+                assert!(closest.is_none(), "{n}x{m} ray {k}: false hit {closest:?}");
+                assert!(any.is_none(), "{n}x{m} ray {k}: false any-hit {any:?}");
+            }
+        }
+    }
+}
+
+#[test]
+fn rays_leaving_a_patch_find_what_brute_force_finds() {
+    let mut rng = Rng(0x1eaf_cafe);
+    let mut tally = Tally::default();
+    // Folded random patches of every degree up to 4.
+    for n in 1..=4 {
+        for m in 1..=4 {
+            for amp in [0.3, 1.5] {
+                let pts = folded_patch(&mut rng, n, m, amp);
+                check(&mut rng, n, m, &pts, 24, &mut tally);
+            }
+        }
+    }
+    // The torus (rational, concave on the hole side) and the teapot.
+    let torus: Vec<_> = torus_patches(1.0, 0.35)
+        .iter()
+        .map(|p| RationalBezierPatch::from_euclidean(p.degree.0, p.degree.1, &p.points).unwrap())
+        .collect();
+    let teapot = load("teapot.gltf");
+    let teapot = teapot.patches.iter().map(|p| p.patch.clone());
+    for patch in torus.into_iter().chain(teapot) {
+        let (n, m) = patch.degree();
+        let pts = patch.euclidean_points();
+        check(&mut rng, n, m, &pts, 12, &mut tally);
+    }
+    let Tally {
+        compared,
+        again,
+        stats,
+    } = tally;
+    eprintln!("compared {compared}, met again {again}, {stats:?}");
+    // The runs must exercise both answers and the shortcut itself.
+    assert!(compared > 800, "only {compared} rays compared");
+    assert!(again > 80, "only {again} rays met their patch again");
+    assert!(
+        stats.left_behind > compared as u64 / 2,
+        "the leaving root's boxes were dropped only {} times",
+        stats.left_behind
+    );
+}
