@@ -9,7 +9,8 @@ use crate::accel::{Bvh, Hit, Prim, SurfaceInteraction, TraceContext};
 use crate::geometry::{Aabb, BoxRay, CameraView, Ray};
 use crate::intersect::obstruction::refined_bounds;
 use crate::intersect::{
-    clip_patch_leaving, clip_patch_trimmed, triangle::intersect_triangle, Hybrid, NewtonOptions, PatchHit, Query,
+    clip_patch_leaving, clip_patch_trimmed, triangle::intersect_triangle, Hybrid, NewtonOptions,
+    PatchHit, Query,
 };
 use crate::scene::{ScenePatch, SurfaceInfo, TriangleMesh};
 use glam::{DAffine2, DVec2, DVec3};
@@ -299,7 +300,10 @@ impl ObjectAccel {
                     &sp.patch,
                     sp.trim_test(),
                     (origin.u, origin.v),
-                    &Ray { tmax, ..*traced.ray },
+                    &Ray {
+                        tmax,
+                        ..*traced.ray
+                    },
                     self.opts.tolerance,
                     traced.query,
                     &mut ctx.clip,

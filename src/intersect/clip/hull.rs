@@ -112,19 +112,10 @@ pub(super) fn clip_interval(
     let at = |i: usize, j: usize| net[j * (n + 1) + i];
     // Edges across the clipping direction give the line Ls (through the
     // origin, i.e. the ray); its normal measures progress along `dir`.
+    let (c00, cn0, c0m, cnm) = (p2(at(0, 0)), p2(at(n, 0)), p2(at(0, m)), p2(at(n, m)));
     let (e0, e1, along0, along1) = match dir {
-        Dir::U => (
-            p2(at(0, m)) - p2(at(0, 0)),
-            p2(at(n, m)) - p2(at(n, 0)),
-            p2(at(n, 0)) - p2(at(0, 0)),
-            p2(at(n, m)) - p2(at(0, m)),
-        ),
-        Dir::V => (
-            p2(at(n, 0)) - p2(at(0, 0)),
-            p2(at(n, m)) - p2(at(0, m)),
-            p2(at(0, m)) - p2(at(0, 0)),
-            p2(at(n, m)) - p2(at(n, 0)),
-        ),
+        Dir::U => (c0m - c00, cnm - cn0, cn0 - c00, cnm - c0m),
+        Dir::V => (cn0 - c00, cnm - c0m, c0m - c00, cnm - cn0),
     };
     let mut l = e0 + e1;
     let span = e0.length() + e1.length();
@@ -177,31 +168,14 @@ pub(super) fn clip_interval(
 /// the axis: the hull's crossing points all lie on segments between points of
 /// opposite sign, so the extremes over such segments bound it exactly.
 fn hull_zero_interval(lo: &[f64], hi: &[f64]) -> Option<(f64, f64)> {
-    let k = lo.len() - 1;
-    let x = |i: usize| i as f64 / k as f64;
-    let (mut a, mut b) = (f64::INFINITY, f64::NEG_INFINITY);
-    for i in 0..=k {
-        if lo[i] <= 0.0 && hi[i] >= 0.0 {
-            a = min_num(a, x(i));
-            b = max_num(b, x(i));
-        }
-    }
-    let mut cross = |x0: f64, y0: f64, x1: f64, y1: f64| {
-        if (y0 < 0.0 && y1 > 0.0) || (y0 > 0.0 && y1 < 0.0) {
-            let xc = x0 + (x1 - x0) * (y0 / (y0 - y1));
-            a = min_num(a, xc);
-            b = max_num(b, xc);
-        }
-    };
-    for i in 0..=k {
-        for j in (i + 1)..=k {
-            let (xi, xj) = (x(i), x(j));
-            cross(xi, lo[i], xj, lo[j]);
-            cross(xi, lo[i], xj, hi[j]);
-            cross(xi, hi[i], xj, lo[j]);
-            cross(xi, hi[i], xj, hi[j]);
-        }
-    }
+    // The hull is bounded below by the lower hull of the `lo` points (a
+    // convex function L) and above by the upper hull of the `hi` points (a
+    // concave U): it meets the axis where L ≤ 0 ≤ U, the intersection of
+    // {L ≤ 0} and {U ≥ 0}, each an interval whose ends are crossings of
+    // chords between points of opposite sign.
+    let (al, bl) = sublevel(lo, 1.0)?;
+    let (au, bu) = sublevel(hi, -1.0)?;
+    let (a, b) = (al.max(au), bl.min(bu));
     if a > b {
         return None;
     }
@@ -209,6 +183,64 @@ fn hull_zero_interval(lo: &[f64], hi: &[f64]) -> Option<(f64, f64)> {
     // crossing formula, so boundary roots survive.
     let pad = 16.0 * f64::EPSILON;
     Some(((a - pad).max(0.0), (b + pad).min(1.0)))
+}
+
+/// Where the lower convex hull of the points `(i/k, s·y_i)` is at or below
+/// zero (`s = 1`; `s = −1`: where the upper hull of `y` is at or above zero),
+/// or `None` when nowhere.
+///
+/// The hull is a convex function `L` with `L(0) = y_0`, `L(1) = y_k`: at or
+/// below zero from 0 when `y_0 ≤ 0`; otherwise from the first crossing of a
+/// chord from a positive point to a later point at or below zero (chords lie
+/// on or above `L`, and `L`'s own crossing is one of theirs). Likewise at the
+/// right end.
+#[inline(always)]
+fn sublevel(y: &[f64], s: f64) -> Option<(f64, f64)> {
+    let k = y.len() - 1;
+    let x = |i: usize| i as f64 / k as f64;
+    let (first, last) = (s * y[0], s * y[k]);
+    let crossing = |i: usize, j: usize, yi: f64, yj: f64| {
+        let (x0, x1) = (x(i), x(j));
+        x0 + (x1 - x0) * (yi / (yi - yj))
+    };
+    let a = if first <= 0.0 {
+        0.0
+    } else {
+        let mut a = f64::INFINITY;
+        for i in 0..k {
+            let yi = s * y[i];
+            if yi > 0.0 {
+                for j in (i + 1)..=k {
+                    let yj = s * y[j];
+                    if yj <= 0.0 {
+                        a = min_num(a, crossing(i, j, yi, yj));
+                    }
+                }
+            }
+        }
+        a
+    };
+    if a > 1.0 {
+        return None;
+    }
+    let b = if last <= 0.0 {
+        1.0
+    } else {
+        let mut b = f64::NEG_INFINITY;
+        for i in 0..k {
+            let yi = s * y[i];
+            if yi <= 0.0 {
+                for j in (i + 1)..=k {
+                    let yj = s * y[j];
+                    if yj > 0.0 {
+                        b = max_num(b, crossing(i, j, yi, yj));
+                    }
+                }
+            }
+        }
+        b
+    };
+    Some((a, b))
 }
 
 /// Restrict the net in place to `[a, b]` (local) in direction `dir`.

@@ -35,10 +35,9 @@ use crate::geometry::{max_num, Ray};
 use crate::surface::RationalBezierPatch;
 use crate::trim::TrimTest;
 use glam::DVec4;
-use hull::{clip_interval, euclid, max4, min4, restrict, split_item, Dir, NetBounds};
+use hull::{clip_interval, max4, min4, restrict, split_item, Dir, NetBounds};
 use root::{
-    clamp_hit, eval_hit, injective, on_patch, polish, polish_newton, single_root, BEYOND,
-    EDGE_PAD,
+    clamp_hit, eval_hit, injective, on_patch, polish, polish_newton, single_root, BEYOND, EDGE_PAD,
 };
 
 /// Which root a query wants.
@@ -256,16 +255,20 @@ fn clip(
     // Map the net into the ray frame; measure the rounding floor and scale.
     scratch.root.clear();
     let olen = frame.o.length();
-    let mut reach: f64 = 0.0;
+    // The largest squared Euclidean norm of a control point (one root at
+    // the end, not one per point).
+    let mut norm2: f64 = 0.0;
     let (mut lo, mut hi) = (DVec4::splat(f64::INFINITY), DVec4::splat(f64::NEG_INFINITY));
     for h in patch.homogeneous_points() {
         let q = frame.project(*h);
-        reach = max_num(reach, (h.truncate() / h.w).length() + olen);
-        let e = euclid(q);
+        let inv = 1.0 / h.w;
+        norm2 = max_num(norm2, h.truncate().length_squared() * (inv * inv));
+        let e = DVec4::new(q.x * inv, q.y * inv, q.z * inv, 0.0);
         lo = min4(lo, e);
         hi = max4(hi, e);
         scratch.root.push(q);
     }
+    let reach = norm2.sqrt() + olen;
     let (u0, u1, v0, v1) = region;
     restrict(&mut scratch.root, n, m, Dir::U, u0, u1);
     restrict(&mut scratch.root, n, m, Dir::V, v0, v1);
@@ -339,10 +342,8 @@ fn clip(
             // by more than its rounding) and at most one root: nothing else.
             if let Some((lu, lv)) = left {
                 let pad = 8.0 * f64::EPSILON;
-                let inside = lu - it.u0 > pad
-                    && it.u1 - lu > pad
-                    && lv - it.v0 > pad
-                    && it.v1 - lv > pad;
+                let inside =
+                    lu - it.u0 > pad && it.u1 - lu > pad && lv - it.v0 > pad && it.v1 - lv > pad;
                 if inside && injective(&scratch.nets[off..off + k], n, m) {
                     stats.left_behind += 1;
                     break Outcome::Empty;
@@ -383,7 +384,7 @@ fn clip(
             // rounding floor keeps a stretch ~η/sin α long of boxes it cannot
             // reject, and demanding that boxes be tiny along the ray too made
             // closest-hit crawl through that stretch a box at a time.
-            if b.ext1.hypot(b.ext2) <= eps_geo {
+            if within(b.ext1, b.ext2, eps_geo) {
                 let (u, v) = (0.5 * (it.u0 + it.u1), 0.5 * (it.v0 + it.v1));
                 // The piece is only within eps_geo of the ray; at grazing
                 // incidence that spans eps_geo/sin α along it. Newton from the
@@ -490,6 +491,13 @@ fn clip(
     }
     stats.boxes += boxes;
     best
+}
+
+/// Whether `hypot(x, y) <= eps` (non-negative `x`, `y`): the cheap test on
+/// the larger first, which nearly every box fails.
+#[inline]
+fn within(x: f64, y: f64, eps: f64) -> bool {
+    x.max(y) <= eps && x.hypot(y) <= eps
 }
 
 enum Outcome {

@@ -11,19 +11,19 @@ use glam::{DVec2, DVec4};
 /// Evaluate the ray-frame net: homogeneous value and first derivatives.
 #[inline]
 fn eval_frame(root: &[DVec4], n: usize, m: usize, u: f64, v: f64) -> (DVec4, DVec4, DVec4) {
-    let bu = BernsteinBasis::new(n, u);
-    let bv = BernsteinBasis::new(m, v);
+    let (bu, du) = BernsteinBasis::values_and_derivatives(n, u);
+    let (bv, dv) = BernsteinBasis::values_and_derivatives(m, v);
     let (mut h, mut hu, mut hv) = (DVec4::ZERO, DVec4::ZERO, DVec4::ZERO);
     for j in 0..=m {
         let row = &root[j * (n + 1)..(j + 1) * (n + 1)];
         let (mut r0, mut r1) = (DVec4::ZERO, DVec4::ZERO);
         for i in 0..=n {
-            r0 += bu.b[i] * row[i];
-            r1 += bu.d1[i] * row[i];
+            r0 += bu[i] * row[i];
+            r1 += du[i] * row[i];
         }
-        h += bv.b[j] * r0;
-        hu += bv.b[j] * r1;
-        hv += bv.d1[j] * r0;
+        h += bv[j] * r0;
+        hu += bv[j] * r1;
+        hv += dv[j] * r0;
     }
     (h, hu, hv)
 }
@@ -98,10 +98,9 @@ pub(super) fn single_root(
 /// sign (see [`single_root`]).
 ///
 /// Each family of control vectors is reduced to the two extremes of the
-/// cone it spans; by bilinearity, the determinants of the four extreme
-/// pairs decide all of them. That needs each cone within a half-plane
-/// (every vector within 90° of the family's sum); when one is not, every
-/// pair is tested.
+/// cone it spans (which must be under 180°, or the test fails anyway); by
+/// bilinearity, the determinants of the four extreme pairs decide all the
+/// others: a vector of a cone is a non-negative combination of its extremes.
 pub(super) fn injective(net: &[DVec4], n: usize, m: usize) -> bool {
     let at = |i: usize, j: usize| {
         let q = net[j * (n + 1) + i];
@@ -115,65 +114,51 @@ pub(super) fn injective(net: &[DVec4], n: usize, m: usize) -> bool {
         let (i, j) = (k % (n + 1), k / (n + 1));
         at(i, j + 1) - at(i, j)
     };
-    let (ku, kv) = (n * (m + 1), (n + 1) * m);
-    match (cone(ku, du), cone(kv, dv)) {
-        (Some((a_cw, a_ccw)), Some((b_cw, b_ccw))) => {
-            // The four extreme pairs, one strict sign beyond rounding.
-            let pairs = [(a_cw, b_cw), (a_cw, b_ccw), (a_ccw, b_cw), (a_ccw, b_ccw)];
-            let sign = a_cw.perp_dot(b_cw).signum();
-            pairs.iter().all(|&(a, b)| {
-                let det = a.perp_dot(b);
-                let floor = 16.0 * f64::EPSILON;
-                det * sign > 0.0 && det * det > floor * floor * a.length_squared() * b.length_squared()
-            })
-        }
-        _ => every_pair(ku, du, kv, dv),
-    }
+    let (Some((a_cw, a_ccw)), Some((b_cw, b_ccw))) = (cone(n * (m + 1), du), cone((n + 1) * m, dv))
+    else {
+        return false;
+    };
+    // The four extreme pairs: one strict sign, beyond the rounding of the
+    // determinants and of the choice of extremes.
+    let sign = a_cw.perp_dot(b_cw).signum();
+    [(a_cw, b_cw), (a_cw, b_ccw), (a_ccw, b_cw), (a_ccw, b_ccw)]
+        .iter()
+        .all(|&(a, b)| {
+            let det = a.perp_dot(b);
+            let floor = 16.0 * f64::EPSILON;
+            det * sign > 0.0 && det * det > floor * floor * a.length_squared() * b.length_squared()
+        })
 }
 
 /// The clockwise-most and counter-clockwise-most of the `k` vectors `at(i)`,
-/// when all of them lie within 90° of their sum (none zero).
+/// when they span a cone of less than 180° (none zero); `None` otherwise.
+///
+/// The cone grows one vector at a time: a vector outside it becomes its new
+/// clockwise or counter-clockwise edge, whichever keeps the cone under 180°;
+/// when neither does, the vectors span a half-plane or more.
 fn cone(k: usize, at: impl Fn(usize) -> DVec2) -> Option<(DVec2, DVec2)> {
-    let sum = (0..k).fold(DVec2::ZERO, |s, i| s + at(i));
-    let (mut cw, mut ccw) = (at(0), at(0));
-    for i in 0..k {
+    let first = at(0);
+    if first == DVec2::ZERO || !first.is_finite() {
+        return None;
+    }
+    let (mut cw, mut ccw) = (first, first);
+    for i in 1..k {
         let a = at(i);
-        if !(sum.dot(a) > 0.0) {
-            return None;
+        let (from_cw, to_ccw) = (cw.perp_dot(a), a.perp_dot(ccw));
+        // Inside (or on an edge): within 90° of the nearer edge, too, or an
+        // opposite vector whose determinants round to zero would pass.
+        if from_cw >= 0.0 && to_ccw >= 0.0 && (a.dot(cw) > 0.0 || a.dot(ccw) > 0.0) {
+            continue;
         }
-        if a.perp_dot(cw) > 0.0 {
-            cw = a;
-        }
-        if ccw.perp_dot(a) > 0.0 {
+        if ccw.perp_dot(a) > 0.0 && from_cw > 0.0 {
             ccw = a;
+        } else if a.perp_dot(cw) > 0.0 && to_ccw > 0.0 {
+            cw = a;
+        } else {
+            return None;
         }
     }
     Some((cw, ccw))
-}
-
-/// [`injective`]'s test on every pair of control vectors.
-fn every_pair(
-    ku: usize,
-    du: impl Fn(usize) -> DVec2,
-    kv: usize,
-    dv: impl Fn(usize) -> DVec2,
-) -> bool {
-    let mut sign = 0.0;
-    for a in (0..ku).map(&du) {
-        for b in (0..kv).map(&dv) {
-            let det = a.perp_dot(b);
-            // Rounding of the determinant itself.
-            if !(det.abs() > 4.0 * f64::EPSILON * a.length() * b.length()) {
-                return false;
-            }
-            if sign == 0.0 {
-                sign = det.signum();
-            } else if det.signum() != sign {
-                return false;
-            }
-        }
-    }
-    true
 }
 
 /// Newton's method on the projected 2D system (Eq. 6–9) from the box centre,
@@ -253,4 +238,81 @@ pub(super) fn polish_newton(
         }
     }
     None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::injective;
+    use glam::{DVec2, DVec4};
+
+    /// The definition: every pair of control vectors of `∂G/∂u` and
+    /// `∂G/∂v`, one strict sign (with the rounding floor of one ulp).
+    fn every_pair(net: &[DVec4], n: usize, m: usize) -> bool {
+        let at = |i: usize, j: usize| DVec2::new(net[j * (n + 1) + i].x, net[j * (n + 1) + i].y);
+        let mut signs = Vec::new();
+        for j in 0..=m {
+            for i in 0..n {
+                let a = at(i + 1, j) - at(i, j);
+                for jj in 0..m {
+                    for ii in 0..=n {
+                        let b = at(ii, jj + 1) - at(ii, jj);
+                        let det = a.perp_dot(b);
+                        if det.abs() <= 64.0 * f64::EPSILON * a.length() * b.length() {
+                            return false;
+                        }
+                        signs.push(det > 0.0);
+                    }
+                }
+            }
+        }
+        signs.iter().all(|&s| s == signs[0])
+    }
+
+    /// A small xorshift generator (the tests' own, no dependency).
+    struct Rng(u64);
+    impl Rng {
+        fn next(&mut self) -> f64 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            (self.0 >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    #[test]
+    fn the_cone_test_decides_as_every_pair_does() {
+        let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+        let (mut yes, mut no) = (0, 0);
+        for case in 0..20_000 {
+            let (n, m) = (1 + case % 4, 1 + (case / 4) % 4);
+            // A skewed, sheared grid plus noise of every size: from clearly
+            // injective to folded.
+            let noise = [0.0, 0.05, 0.3, 1.0][(case / 16) % 4];
+            let (sx, sy) = (rng.next() - 0.5, rng.next() - 0.5);
+            let net: Vec<DVec4> = (0..=m)
+                .flat_map(|j| (0..=n).map(move |i| (i, j)))
+                .map(|(i, j)| (i as f64 / n as f64, j as f64 / m as f64))
+                .map(|(x, y)| {
+                    let w = 0.1 + rng.next();
+                    let p = DVec2::new(x + sx * y, y + sy * x)
+                        + noise * DVec2::new(rng.next() - 0.5, rng.next() - 0.5);
+                    DVec4::new(w * p.x, w * p.y, rng.next(), w)
+                })
+                .collect();
+            let (fast, slow) = (injective(&net, n, m), every_pair(&net, n, m));
+            // Never injective where a pair says otherwise; the same answer
+            // away from the rounding floor.
+            assert!(
+                !fast || slow,
+                "case {case}: the cone test passed a net with a bad pair"
+            );
+            assert_eq!(fast, slow, "case {case} ({n}x{m}, noise {noise})");
+            if fast {
+                yes += 1;
+            } else {
+                no += 1;
+            }
+        }
+        assert!(yes > 2000 && no > 2000, "{yes} injective, {no} not");
+    }
 }
