@@ -235,15 +235,24 @@ impl ObjectAccel {
             tmax,
             ..*traced.ray
         };
-        self.bvh.any(&ray, |i| {
-            match (self.prims[i], own) {
-                (Prim::Patch(p), Some((o, origin))) if p == o => {
-                    self.own_patch(p, origin, traced, tmax, ctx)
-                }
-                _ => self.test_prim(i, traced, tmax, ctx),
+        // The patch the ray leaves from is tested last, if the walk reaches
+        // it and nothing else blocks the ray: its self-test costs the most
+        // (a root at the very start of the ray), and any occluder found
+        // first makes it needless. The answer is the same in any order.
+        let mut own_reached = false;
+        let blocked = self.bvh.any(&ray, |i| match (self.prims[i], own) {
+            (Prim::Patch(p), Some((o, _))) if p == o => {
+                own_reached = true;
+                false
             }
-            .is_some()
-        })
+            _ => self.test_prim(i, traced, tmax, ctx).is_some(),
+        });
+        match own {
+            Some((o, origin)) if !blocked && own_reached => {
+                self.own_patch(o, origin, traced, tmax, ctx).is_some()
+            }
+            _ => blocked,
+        }
     }
 
     /// A secondary ray against the patch it leaves from: the §5 grid walk
