@@ -172,6 +172,9 @@ pub(crate) fn png_bytes(
     let mut encoder = png::Encoder::new(&mut out, width, height);
     encoder.set_color(png::ColorType::Rgb);
     encoder.set_depth(png::BitDepth::Eight);
+    // fdeflate: several times faster than the default zlib level, files a
+    // little larger (a render's first image waits for this on one core).
+    encoder.set_compression(png::Compression::Fast);
     if let Some(i) = info {
         encoder
             .add_text_chunk(INFO_KEY.to_string(), i.to_text())
