@@ -185,7 +185,17 @@ pub fn run(a: RenderArgs) -> Result<()> {
         z_up: a.z_up,
         time,
     };
-    let mut scene = load_scene(&a.scene, &load)?;
+    // Hash the scene file for the image's description beside the load.
+    let (scene, scene_hash) = std::thread::scope(|s| {
+        let hash = s.spawn(|| super::tiles::scene_hash(&a.scene));
+        let scene = load_scene(&a.scene, &load);
+        let hash = hash
+            .join()
+            .unwrap_or_else(|_| Err(anyhow::anyhow!("hashing the scene file failed")));
+        (scene, hash)
+    });
+    let mut scene = scene?;
+    let scene_hash = scene_hash?;
     let load_seconds = t_setup.elapsed().as_secs_f64();
     let patches_stored = scene.patches.len()
         + scene
@@ -203,6 +213,7 @@ pub fn run(a: RenderArgs) -> Result<()> {
     let window = super::tiles::window(a.crop, a.tile, width, height)?;
     let info = super::tiles::image_info(
         &a.scene,
+        scene_hash,
         serde_json::to_value(&a)?,
         time,
         width,

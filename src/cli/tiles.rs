@@ -96,22 +96,21 @@ pub fn window(
 }
 
 /// The description an image of `scene` carries: the scene (its file name
-/// and a hash of its bytes), the options that change pixels (`options`, an
-/// object), the scene time and the patchtrace version; the whole image's
-/// size and `window`.
+/// and `scene_hash`, from [`scene_hash`]), the options that change pixels
+/// (`options`, an object), the scene time and the patchtrace version; the
+/// whole image's size and `window`.
 ///
 /// # Errors
-/// The scene file cannot be read; `options` is not a JSON object.
+/// `options` is not a JSON object.
 pub fn image_info(
     scene: &Path,
+    scene_hash: u64,
     options: Value,
     time: Option<f64>,
     width: u32,
     height: u32,
     window: PixelWindow,
 ) -> Result<ImageInfo> {
-    let bytes =
-        std::fs::read(scene).with_context(|| format!("{}: reading the scene", scene.display()))?;
     let Value::Object(mut render) = options else {
         bail!("the render options are not a JSON object");
     };
@@ -120,10 +119,7 @@ pub fn image_info(
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
     render.insert("scene".into(), name.into());
-    render.insert(
-        "scene_fnv1a64".into(),
-        format!("{:016x}", fnv1a64(&bytes)).into(),
-    );
+    render.insert("scene_fnv1a64".into(), format!("{scene_hash:016x}").into());
     render.insert("time".into(), time.map_or(Value::Null, Value::from));
     render.insert("patchtrace".into(), env!("CARGO_PKG_VERSION").into());
     Ok(ImageInfo {
@@ -134,6 +130,27 @@ pub fn image_info(
     })
 }
 
+/// FNV-1a of the scene file's bytes, read a megabyte at a time (the render
+/// hashes it beside the load, in a thread of its own, without a second copy
+/// of the file in memory).
+///
+/// # Errors
+/// The scene file cannot be read.
+pub fn scene_hash(scene: &Path) -> Result<u64> {
+    use std::io::Read;
+    let context = || format!("{}: reading the scene", scene.display());
+    let mut file = std::fs::File::open(scene).with_context(context)?;
+    let mut buf = vec![0u8; 1 << 20];
+    let mut h = FNV_OFFSET;
+    loop {
+        let n = file.read(&mut buf).with_context(context)?;
+        if n == 0 {
+            return Ok(h);
+        }
+        h = fnv1a64_from(h, &buf[..n]);
+    }
+}
+
 /// The map with its keys in order (serde_json's map already is; kept
 /// explicit so the text is the same whatever its features).
 fn sorted(m: Map<String, Value>) -> Map<String, Value> {
@@ -142,9 +159,17 @@ fn sorted(m: Map<String, Value>) -> Map<String, Value> {
     v.into_iter().collect()
 }
 
+/// FNV-1a's starting value (64 bits).
+const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
+
 /// FNV-1a, 64 bits: tells scene files apart (not a defence against forgery).
+#[cfg(test)]
 fn fnv1a64(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    fnv1a64_from(FNV_OFFSET, bytes)
+}
+
+/// FNV-1a, 64 bits, carried on from the hash `h` of the bytes before.
+fn fnv1a64_from(mut h: u64, bytes: &[u8]) -> u64 {
     for &b in bytes {
         h ^= b as u64;
         h = h.wrapping_mul(0x0100_0000_01b3);
@@ -162,6 +187,21 @@ mod tests {
         assert_eq!(fnv1a64(b""), 0xcbf2_9ce4_8422_2325);
         assert_eq!(fnv1a64(b"a"), 0xaf63_dc4c_8601_ec8c);
         assert_eq!(fnv1a64(b"foobar"), 0x8594_4171_f739_67e8);
+    }
+
+    #[test]
+    fn the_scene_file_hashed_a_megabyte_at_a_time_is_the_whole_files_hash() {
+        // 2.5 MB: two whole reads and a part.
+        let bytes: Vec<u8> = (0..2_500_000u32)
+            .map(|i| (i.wrapping_mul(2_654_435_761) >> 24) as u8)
+            .collect();
+        let path = std::env::temp_dir().join(format!("patchtrace-hash-{}.bin", std::process::id()));
+        std::fs::write(&path, &bytes).unwrap();
+        let streamed = scene_hash(&path).unwrap();
+        std::fs::remove_file(&path).unwrap();
+        assert_eq!(streamed, fnv1a64(&bytes));
+        let missing = scene_hash(&path).unwrap_err().to_string();
+        assert!(missing.contains("reading the scene"), "{missing}");
     }
 
     #[test]
