@@ -117,10 +117,11 @@ pub const FAN_RAYS: usize = 32;
 /// A patch's obstruction grid pays for its build once about this many
 /// camera rays (as [`CameraView::expected_rays`] counts them from its box)
 /// meet the patch; fewer, and clipping each ray is cheaper (see
-/// [`Accelerator::plan_view`]). Measured on a field of 1,000 teapots (1024²,
-/// 1 spp: fastest with no grid at all) and on the paper's scenes (512²,
-/// 4 spp, depth 3: as fast as with every grid up to 2,048).
-pub const GRID_MIN_RAYS: f64 = 1024.0;
+/// [`Accelerator::plan_view`]). Measured on fields of 100 and 1,000 teapots
+/// (1024², 1 spp, depth 1: 512 is 0.93-0.94x the time of 1,024, 256 is
+/// 1.06x, 128 1.4x) and on the paper's scenes (512², 4 spp, depth 3: the
+/// same time from 512 to 2,048).
+pub const GRID_MIN_RAYS: f64 = 512.0;
 
 /// Give the world and each instanced object its surfaces' texture maps
 /// (where a surface's material is textured).
