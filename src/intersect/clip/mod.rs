@@ -355,11 +355,19 @@ fn clip(
             // the centre of a box holding a close pair (a grazing entry and
             // exit) converges to either, and the nearer would be lost.
             if psize <= cv && psize <= it.polish_after {
+                // The box's only root: a root inside the box whose own net
+                // is injective (no restriction needed), else the single-root
+                // test on the region the polish searched.
+                let only_root = |h: &PatchHit, s: &mut ClipScratch| {
+                    let inside = (it.u0..=it.u1).contains(&h.u) && (it.v0..=it.v1).contains(&h.v);
+                    (inside && injective(&s.nets[off..off + k], n, m))
+                        || single_root(&s.root, &mut s.region, n, m, &it)
+                };
                 match polish(&scratch.root, n, m, &it, res_floor) {
                     // Trimmed away: no hit. The box is done if that root is
                     // its only one; otherwise clipping goes on.
                     Some(h) if trimmed_out(&h) => {
-                        if single_root(&scratch.root, &mut scratch.region, n, m, &it) {
+                        if only_root(&h, scratch) {
                             stats.trimmed += 1;
                             break Outcome::Empty;
                         }
@@ -370,7 +378,7 @@ fn clip(
                     // from) must not take others of the box with it.
                     Some(h)
                         if (query == Query::Any && h.t > ray.tmin && h.t < tmax)
-                            || single_root(&scratch.root, &mut scratch.region, n, m, &it) =>
+                            || only_root(&h, scratch) =>
                     {
                         break Outcome::Root(h, true, h.t)
                     }
