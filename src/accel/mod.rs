@@ -126,6 +126,11 @@ pub struct TraceStats {
     pub lead_tests: u64,
     /// Of those, rays whose closest hit was on that primitive again.
     pub lead_kept: u64,
+    /// Shadow rays that tried Newton on the patch that blocked the previous
+    /// shadow ray of their scanline before walking the BVH.
+    pub shadow_lead_tests: u64,
+    /// Of those, rays Newton proved blocked there (no walk at all).
+    pub shadow_lead_kept: u64,
     /// Rays traced as part of a fan (a scanline from one origin): the BVH
     /// was walked once for the fan, and each ray tested only the leaves it
     /// reached.
@@ -148,6 +153,8 @@ impl TraceStats {
         self.self_avoided += o.self_avoided;
         self.lead_tests += o.lead_tests;
         self.lead_kept += o.lead_kept;
+        self.shadow_lead_tests += o.shadow_lead_tests;
+        self.shadow_lead_kept += o.shadow_lead_kept;
         self.fan_rays += o.fan_rays;
         self.fan_leaves += o.fan_leaves;
     }
@@ -169,6 +176,11 @@ pub struct TraceContext {
     pub(crate) cur_lead: Option<u32>,
     /// The BVH leaves the current fan of rays may enter.
     pub(crate) fan_leaves: Vec<bvh::FanLeaf>,
+    /// The scene's own patch that blocked the previous shadow ray of the
+    /// scanline, and the root there: where the next one tries Newton first.
+    pub(crate) shadow_lead: Option<(u32, f64, f64)>,
+    /// The scene's own patch and root that blocked the current shadow ray.
+    pub(crate) shadow_found: Option<(u32, f64, f64)>,
 }
 
 impl TraceContext {
@@ -181,6 +193,7 @@ impl TraceContext {
         self.coherence.start_scanline();
         self.prev_lead = None;
         self.cur_lead = None;
+        self.shadow_lead = None;
     }
 
     /// What the current ray found becomes what the next ray starts from.

@@ -272,6 +272,8 @@ impl RenderStats {
                 "rays": t.rays,
                 "patch_tests": t.patch_tests,
                 "triangle_tests": t.triangle_tests,
+                "shadow_lead_tests": t.shadow_lead_tests,
+                "shadow_lead_kept": t.shadow_lead_kept,
                 "clip": {
                     "calls": c.calls,
                     "hits": c.hits,

@@ -15,7 +15,7 @@ use common::hybrid::*;
 use common::rng::Rng;
 use glam::DVec3;
 use patchtrace::accel::{Accelerator, ExactAccel, Hit, Method, Prim, TraceContext};
-use patchtrace::geometry::Ray;
+use patchtrace::geometry::{Aabb, Ray};
 use patchtrace::intersect::NewtonVariant;
 use patchtrace::render::spawn::spawn_ray_to;
 use patchtrace::scene::Scene;
@@ -154,5 +154,101 @@ fn shadow_rays_from_surface_points_agree_with_clipping() {
         eprintln!("{name}: {checked} shadow rays, {occluded} occluded");
         assert!(checked > 1000, "{name}: only {checked} shadow rays");
         assert!(occluded > checked / 50 && occluded < checked, "{name}");
+    }
+}
+
+#[test]
+fn coherent_shadow_rays_seeded_from_their_blocker_agree_with_clipping() {
+    // Scanlines of camera rays from one eye, each hit's shadow ray to one
+    // light, in order on one context (as the renderer traces a row): the
+    // patch that blocked the previous shadow ray is tried first by Newton.
+    // The answers must be clipping's whatever that shortcut does.
+    for name in ["teapot.gltf", "rings.gltf", "gallery.gltf"] {
+        let Setup {
+            scene,
+            clip,
+            hybrid,
+            around,
+        } = setup(name);
+        let mut rng = Rng(0x5eed_0000_0000_0003 ^ name.len() as u64);
+        let (mut checked, mut occluded, mut cut) = (0usize, 0usize, 0usize);
+        let mut ctx = TraceContext::default();
+        // The patches' bounds (a floor would dwarf them).
+        let b = scene
+            .patches
+            .iter()
+            .fold(Aabb::EMPTY, |b, p| b.union(p.patch.bounds()));
+        let (c, size) = (b.center(), b.diagonal());
+        for line in 0..16 {
+            let mut far = || c + (around(&mut rng) - c).normalize() * 1.5 * size;
+            let eye = far();
+            // Lights far away, and (every other line) among the patches,
+            // where a blocker can lie beyond the light.
+            let light = if line % 2 == 0 {
+                far()
+            } else {
+                around(&mut rng)
+            };
+            // A scanline through the scene's centre, across the view.
+            let forward = (c - eye).normalize();
+            let side = forward.any_orthonormal_vector();
+            ctx.start_scanline();
+            for i in 0..400 {
+                let x = (i as f64 / 399.0 - 0.5) * 0.6 * size;
+                let first = Ray::new(eye, c + side * x - eye);
+                // Patches and the floor alike: shadows on the floor count.
+                let Some(h) = clip.closest_hit(&first, &mut TraceContext::default()) else {
+                    continue;
+                };
+                let si = clip.interaction(&first, &h);
+                if si.ng.dot(light - si.p) * si.ng.dot(eye - si.p) <= 0.0 {
+                    continue; // the light is behind the surface
+                }
+                let ray = spawn_ray_to(&si, light);
+                let reference = clip.closest_hit_from(&ray, &h, &mut TraceContext::default());
+                if !clear(&scene, &ray, &reference) {
+                    continue;
+                }
+                let got = hybrid.occluded_from(&ray, &h, &mut ctx);
+                assert_eq!(
+                    got,
+                    reference.is_some(),
+                    "{name} shadow ray {ray:?} from {h:?}: occluded {got}, clipping found {reference:?}"
+                );
+                checked += 1;
+                occluded += got as usize;
+                // Every fourth blocked ray again, cut short before its
+                // blocker (a light in front of it): the blocker it now tries
+                // first lies beyond the segment's end and must not count.
+                // (Unblocked, it leaves the next ray no blocker to try.)
+                if let Some(r) = reference.filter(|_| occluded % 4 == 0) {
+                    let short = Ray {
+                        tmax: 0.5 * r.t,
+                        ..ray
+                    };
+                    let reference = clip.closest_hit_from(&short, &h, &mut TraceContext::default());
+                    if clear(&scene, &short, &reference) {
+                        let got = hybrid.occluded_from(&short, &h, &mut ctx);
+                        assert_eq!(got, reference.is_some(), "{name} short {short:?}");
+                        cut += 1;
+                    }
+                }
+            }
+        }
+        let (tried, kept) = (ctx.stats.shadow_lead_tests, ctx.stats.shadow_lead_kept);
+        assert!(
+            cut > 40,
+            "{name}: only {cut} rays cut short of their blocker"
+        );
+        eprintln!("{name}: {checked} shadow rays, {occluded} occluded, lead {kept} of {tried}");
+        assert!(
+            checked > 1000 && occluded > 100,
+            "{name}: {checked} rays, {occluded} occluded"
+        );
+        // The shortcut itself ran and settled a good share of the blocked rays.
+        assert!(
+            kept as usize > occluded / 4,
+            "{name}: lead kept {kept} of {occluded} blocked"
+        );
     }
 }

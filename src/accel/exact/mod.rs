@@ -401,7 +401,27 @@ impl ExactAccel {
         ctx.stats.rays += 1;
         let traced = Traced::new(ray, Query::Any);
         let own = own_patch(origin);
-        if self.world.occluded(&traced, ray.tmax, own, ctx) {
+        // Coherence for shadow rays (beyond the paper): the patch that
+        // blocked the previous shadow ray of the scanline likely blocks this
+        // one near the same root. Any root in range proves the ray blocked,
+        // so Newton from there needs no verification; when it fails, the
+        // walk decides as always.
+        if self.opts.method == Method::Hybrid {
+            if let Some((p, u, v)) = ctx.shadow_lead {
+                if own.map(|(o, _)| o) != Some(p) {
+                    ctx.stats.shadow_lead_tests += 1;
+                    if let Some(h) = self.world.newton_any(p, ray, (u, v)) {
+                        ctx.stats.shadow_lead_kept += 1;
+                        ctx.shadow_lead = Some((p, h.u, h.v));
+                        return true;
+                    }
+                }
+            }
+        }
+        ctx.shadow_found = None;
+        let blocked = self.world.occluded(&traced, ray.tmax, own, ctx);
+        ctx.shadow_lead = ctx.shadow_found.filter(|_| blocked);
+        if blocked {
             return true;
         }
         if self.instances.is_empty() {

@@ -9,12 +9,20 @@ use crate::accel::{Bvh, Hit, Prim, SurfaceInteraction, TraceContext};
 use crate::geometry::{Aabb, BoxRay, CameraView, Ray};
 use crate::intersect::obstruction::refined_bounds;
 use crate::intersect::{
-    clip_patch_leaving, clip_patch_trimmed, triangle::intersect_triangle, Hybrid, NewtonOptions,
-    PatchHit, Query,
+    clip_patch_leaving, clip_patch_trimmed, newton, triangle::intersect_triangle, Hybrid,
+    NewtonOptions, NewtonOutcome, PatchHit, Query, RayFrame,
 };
 use crate::scene::{ScenePatch, SurfaceInfo, TriangleMesh};
 use glam::{DAffine2, DVec2, DVec3};
 use rayon::prelude::*;
+
+/// Keep the patch and root that blocked a shadow ray (for the next one's
+/// Newton, see `ExactAccel::any_hit`); triangles are not kept.
+fn note_blocker(ctx: &mut TraceContext, h: &Hit) {
+    if let Prim::Patch(p) = h.prim {
+        ctx.shadow_found = Some((p, h.u, h.v));
+    }
+}
 
 /// The geometry of one object and the structures that trace it.
 pub(super) struct ObjectAccel {
@@ -245,13 +253,40 @@ impl ObjectAccel {
                 own_reached = true;
                 false
             }
-            _ => self.test_prim(i, traced, tmax, ctx).is_some(),
+            _ => self
+                .test_prim(i, traced, tmax, ctx)
+                .map(|h| note_blocker(ctx, &h))
+                .is_some(),
         });
         match own {
-            Some((o, origin)) if !blocked && own_reached => {
-                self.own_patch(o, origin, traced, tmax, ctx).is_some()
-            }
+            Some((o, origin)) if !blocked && own_reached => self
+                .own_patch(o, origin, traced, tmax, ctx)
+                .map(|h| note_blocker(ctx, &h))
+                .is_some(),
             _ => blocked,
+        }
+    }
+
+    /// A root of patch `p` on `ray` within `(ray.tmin, ray.tmax)` by Newton
+    /// from `start` alone (no claim that it is the closest): for a shadow
+    /// ray, proof that it is blocked.
+    pub fn newton_any(&self, p: u32, ray: &Ray, start: (f64, f64)) -> Option<PatchHit> {
+        let sp = self.patches.get(p as usize)?;
+        let newton_opts = NewtonOptions {
+            variant: self.opts.newton,
+            max_iterations: self.opts.max_iterations,
+            tolerance: self.opts.tolerance,
+        };
+        let frame = RayFrame::new(ray);
+        match newton(&sp.patch, &frame, start, &newton_opts) {
+            NewtonOutcome::Converged(h, _)
+                if h.t > ray.tmin
+                    && h.t < ray.tmax
+                    && sp.trim_test().is_none_or(|t| t.contains(h.u, h.v)) =>
+            {
+                Some(h)
+            }
+            _ => None,
         }
     }
 
