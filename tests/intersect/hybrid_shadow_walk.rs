@@ -69,6 +69,29 @@ fn setup(name: &str) -> Setup {
     }
 }
 
+/// The shadow ray from `h` (the reference's hit of `first`, cast from
+/// `eye`) to a point light at `light`, spawned as the renderer spawns it
+/// (off the surface on the light's side), and the reference's closest hit
+/// on it; `None` when the light is behind the surface or the reference's
+/// answer is not clear.
+fn shadow_ray(
+    s: &Setup,
+    first: &Ray,
+    h: &Hit,
+    eye: DVec3,
+    light: DVec3,
+) -> Option<(Ray, Option<Hit>)> {
+    let si = s.clip.interaction(first, h);
+    if si.ng.dot(light - si.p) * si.ng.dot(eye - si.p) <= 0.0 {
+        return None;
+    }
+    let ray = spawn_ray_to(&si, light);
+    let reference = s
+        .clip
+        .closest_hit_from(&ray, h, &mut TraceContext::default());
+    clear(&s.scene, &ray, &reference).then_some((ray, reference))
+}
+
 #[test]
 fn shadow_segments_through_grids_agree_with_clipping() {
     for name in ["teapot.gltf", "rings.gltf", "gallery.gltf"] {
@@ -108,41 +131,29 @@ fn shadow_segments_through_grids_agree_with_clipping() {
 #[test]
 fn shadow_rays_from_surface_points_agree_with_clipping() {
     for name in ["teapot.gltf", "rings.gltf"] {
-        let Setup {
-            scene,
-            clip,
-            hybrid,
-            around,
-        } = setup(name);
+        let s = setup(name);
         let mut rng = Rng(0x5eed_0000_0000_0002 ^ name.len() as u64);
         let (mut checked, mut occluded) = (0usize, 0usize);
         let mut ctx = TraceContext::default();
         for k in 0..3000 {
             // A surface point: where a random ray into the scene first hits.
-            let mut point = || around(&mut rng);
+            let mut point = || (s.around)(&mut rng);
             let (a, light) = (point(), point());
             // Aimed at a random point of a random patch.
-            let sp = &scene.patches[rng.below(scene.patches.len())];
+            let sp = &s.scene.patches[rng.below(s.scene.patches.len())];
             let z = sp.patch.eval(rng.next(), rng.next());
             let first = Ray::new(a, z - a);
-            let Some(h) = clip.closest_hit(&first, &mut TraceContext::default()) else {
+            let Some(h) = s.clip.closest_hit(&first, &mut TraceContext::default()) else {
                 continue;
             };
             if !matches!(h.prim, Prim::Patch(_)) {
                 continue;
             }
-            // A shadow ray from there to a random point light, spawned as the
-            // renderer spawns it (off the surface on the light's side).
-            let si = clip.interaction(&first, &h);
-            if si.ng.dot(light - si.p) * si.ng.dot(a - si.p) <= 0.0 {
-                continue; // the light is behind the surface
-            }
-            let ray = spawn_ray_to(&si, light);
-            let reference = clip.closest_hit_from(&ray, &h, &mut TraceContext::default());
-            if !clear(&scene, &ray, &reference) {
+            // A shadow ray from there to a random point light.
+            let Some((ray, reference)) = shadow_ray(&s, &first, &h, a, light) else {
                 continue;
-            }
-            let got = hybrid.occluded_from(&ray, &h, &mut ctx);
+            };
+            let got = s.hybrid.occluded_from(&ray, &h, &mut ctx);
             assert_eq!(
                 got,
                 reference.is_some(),
@@ -164,30 +175,26 @@ fn coherent_shadow_rays_seeded_from_their_blocker_agree_with_clipping() {
     // patch that blocked the previous shadow ray is tried first by Newton.
     // The answers must be clipping's whatever that shortcut does.
     for name in ["teapot.gltf", "rings.gltf", "gallery.gltf"] {
-        let Setup {
-            scene,
-            clip,
-            hybrid,
-            around,
-        } = setup(name);
+        let s = setup(name);
         let mut rng = Rng(0x5eed_0000_0000_0003 ^ name.len() as u64);
         let (mut checked, mut occluded, mut cut) = (0usize, 0usize, 0usize);
         let mut ctx = TraceContext::default();
         // The patches' bounds (a floor would dwarf them).
-        let b = scene
+        let b = s
+            .scene
             .patches
             .iter()
             .fold(Aabb::EMPTY, |b, p| b.union(p.patch.bounds()));
         let (c, size) = (b.center(), b.diagonal());
         for line in 0..16 {
-            let mut far = || c + (around(&mut rng) - c).normalize() * 1.5 * size;
+            let mut far = || c + ((s.around)(&mut rng) - c).normalize() * 1.5 * size;
             let eye = far();
             // Lights far away, and (every other line) among the patches,
             // where a blocker can lie beyond the light.
             let light = if line % 2 == 0 {
                 far()
             } else {
-                around(&mut rng)
+                (s.around)(&mut rng)
             };
             // A scanline through the scene's centre, across the view.
             let forward = (c - eye).normalize();
@@ -197,19 +204,13 @@ fn coherent_shadow_rays_seeded_from_their_blocker_agree_with_clipping() {
                 let x = (i as f64 / 399.0 - 0.5) * 0.6 * size;
                 let first = Ray::new(eye, c + side * x - eye);
                 // Patches and the floor alike: shadows on the floor count.
-                let Some(h) = clip.closest_hit(&first, &mut TraceContext::default()) else {
+                let Some(h) = s.clip.closest_hit(&first, &mut TraceContext::default()) else {
                     continue;
                 };
-                let si = clip.interaction(&first, &h);
-                if si.ng.dot(light - si.p) * si.ng.dot(eye - si.p) <= 0.0 {
-                    continue; // the light is behind the surface
-                }
-                let ray = spawn_ray_to(&si, light);
-                let reference = clip.closest_hit_from(&ray, &h, &mut TraceContext::default());
-                if !clear(&scene, &ray, &reference) {
+                let Some((ray, reference)) = shadow_ray(&s, &first, &h, eye, light) else {
                     continue;
-                }
-                let got = hybrid.occluded_from(&ray, &h, &mut ctx);
+                };
+                let got = s.hybrid.occluded_from(&ray, &h, &mut ctx);
                 assert_eq!(
                     got,
                     reference.is_some(),
@@ -226,9 +227,11 @@ fn coherent_shadow_rays_seeded_from_their_blocker_agree_with_clipping() {
                         tmax: 0.5 * r.t,
                         ..ray
                     };
-                    let reference = clip.closest_hit_from(&short, &h, &mut TraceContext::default());
-                    if clear(&scene, &short, &reference) {
-                        let got = hybrid.occluded_from(&short, &h, &mut ctx);
+                    let reference =
+                        s.clip
+                            .closest_hit_from(&short, &h, &mut TraceContext::default());
+                    if clear(&s.scene, &short, &reference) {
+                        let got = s.hybrid.occluded_from(&short, &h, &mut ctx);
                         assert_eq!(got, reference.is_some(), "{name} short {short:?}");
                         cut += 1;
                     }
