@@ -200,7 +200,12 @@ fn second_difference_bounds(patch: &RationalBezierPatch) -> (f64, f64, f64) {
 fn measured_deviation(patch: &RationalBezierPatch, nu: usize, nv: usize) -> (f64, f64) {
     let (hu, hv) = (1.0 / nu as f64, 1.0 / nv as f64);
     let (mut du, mut dv) = (0.0f64, 0.0f64);
-    let at = |i: usize, j: usize| patch.eval(i as f64 * hu, j as f64 * hv);
+    // The grid's vertices once (each is shared by up to four cells).
+    let grid: Vec<DVec3> = (0..=nv)
+        .flat_map(|j| (0..=nu).map(move |i| (i, j)))
+        .map(|(i, j)| patch.eval(i as f64 * hu, j as f64 * hv))
+        .collect();
+    let at = |i: usize, j: usize| grid[j * (nu + 1) + i];
     for j in 0..=nv {
         for i in 0..=nu {
             let p00 = at(i, j);
