@@ -246,7 +246,7 @@ mod tests {
     use glam::{DVec2, DVec4};
 
     /// The definition: every pair of control vectors of `∂G/∂u` and
-    /// `∂G/∂v`, one strict sign (with the rounding floor of one ulp).
+    /// `∂G/∂v`, one strict sign (beyond a rounding floor of 64 ulps).
     fn every_pair(net: &[DVec4], n: usize, m: usize) -> bool {
         let at = |i: usize, j: usize| DVec2::new(net[j * (n + 1) + i].x, net[j * (n + 1) + i].y);
         let mut signs = Vec::new();
