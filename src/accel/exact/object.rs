@@ -339,21 +339,9 @@ impl ObjectAccel {
             // the boxes that hold only the root the ray leaves from.
             Some(_) if self.opts.self_skip => {
                 ctx.stats.patch_tests += 1;
-                let sp = &self.patches[p as usize];
-                clip_patch_leaving(
-                    &sp.patch,
-                    sp.trim_test(),
-                    (origin.u, origin.v),
-                    &Ray {
-                        tmax,
-                        ..*traced.ray
-                    },
-                    self.opts.tolerance,
-                    traced.query,
-                    &mut ctx.clip,
-                    &mut ctx.stats.clip,
-                )
-                .map(|h| patch_hit(p, h))
+                let leaving = Some((origin.u, origin.v));
+                self.clip_patch(p, traced.ray, tmax, traced.query, leaving, ctx)
+                    .map(|h| patch_hit(p, h))
             }
             _ => self.test_prim(self.prim_of_patch(p), traced, tmax, ctx),
         }
@@ -398,7 +386,7 @@ impl ObjectAccel {
                         let mut work = ctx.walk_scratch();
                         hybrid.any_on_patch(&self.patches, p, ray, &traced.br, tmax, &mut work)
                     }
-                    _ => self.clip_patch(p, ray, tmax, traced.query, ctx),
+                    _ => self.clip_patch(p, ray, tmax, traced.query, None, ctx),
                 }
                 .map(|h| patch_hit(p, h))
             }
@@ -418,7 +406,8 @@ impl ObjectAccel {
     }
 
     /// Patch `p` against `ray` within `(ray.tmin, tmax)` by Bézier clipping of
-    /// the whole patch.
+    /// the whole patch; `leaving`: the `(u, v)` of the root on it the ray
+    /// leaves from (see [`clip_patch_leaving`]).
     #[inline]
     fn clip_patch(
         &self,
@@ -426,18 +415,37 @@ impl ObjectAccel {
         ray: &Ray,
         tmax: f64,
         query: Query,
+        leaving: Option<(f64, f64)>,
         ctx: &mut TraceContext,
     ) -> Option<PatchHit> {
-        clip_patch_trimmed(
-            &self.patches[p as usize].patch,
-            (0.0, 1.0, 0.0, 1.0),
-            self.patches[p as usize].trim_test(),
-            &Ray { tmax, ..*ray },
-            self.opts.tolerance,
-            query,
-            &mut ctx.clip,
-            &mut ctx.stats.clip,
-        )
+        let sp = &self.patches[p as usize];
+        let ray = Ray { tmax, ..*ray };
+        let (tol, scratch, stats) = (self.opts.tolerance, &mut ctx.clip, &mut ctx.stats.clip);
+        match leaving {
+            Some(uv) => clip_patch_leaving(
+                &sp.patch,
+                sp.trim_test(),
+                uv,
+                &ray,
+                tol,
+                query,
+                scratch,
+                stats,
+            ),
+            None => {
+                let whole = (0.0, 1.0, 0.0, 1.0);
+                clip_patch_trimmed(
+                    &sp.patch,
+                    whole,
+                    sp.trim_test(),
+                    &ray,
+                    tol,
+                    query,
+                    scratch,
+                    stats,
+                )
+            }
+        }
     }
 
     /// Full surface data for a hit on this object, in its own space
