@@ -286,3 +286,33 @@ pub fn incidence(n: usize, m: usize, pts: &[[f64; 4]], u: f64, v: f64, d: V3) ->
         dot(nn, d).abs() / l
     }
 }
+
+/// A random patch: a wavy height field (so it has a clear shape) plus noise,
+/// with log-uniform weights in [1e-3, 1e3]; `wild`: taller and more
+/// jittered, so it folds (Euclidean points `[x, y, z, w]`, u fastest).
+pub fn random_patch(
+    rng: &mut crate::common::rng::Rng,
+    n: usize,
+    m: usize,
+    wild: bool,
+) -> Vec<[f64; 4]> {
+    let mut pts = Vec::new();
+    for j in 0..=m {
+        for i in 0..=n {
+            let (x, y) = (
+                i as f64 / n as f64 * 2.0 - 1.0,
+                j as f64 / m as f64 * 2.0 - 1.0,
+            );
+            let amp = if wild { 1.0 } else { 0.4 };
+            let z = amp * rng.range(-1.0, 1.0);
+            let jit = if wild { 0.6 } else { 0.1 };
+            pts.push([
+                x + jit * rng.range(-1.0, 1.0),
+                y + jit * rng.range(-1.0, 1.0),
+                z,
+                10f64.powf(rng.range(-3.0, 3.0)),
+            ]);
+        }
+    }
+    pts
+}

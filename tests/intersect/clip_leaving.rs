@@ -1,42 +1,22 @@
 //! Clipping a ray that leaves a patch from one of its points
 //! (`clip_patch_leaving`: the boxes that hold only that root are dropped)
 //! against the independent brute-force finder on the same ray: random
-//! folded rational patches (rays from a surface point often meet the patch
-//! again), torus patches (concave on the hole side) and the teapot's.
+//! rational height fields, calm and folded (rays from a surface point often
+//! meet the patch again), torus patches (concave on the hole side) and the
+//! teapot's.
 //!
 //! Rays whose origin is nearly tangent (incidence below 1e-3), whose
 //! brute-force hit is tangent (below 1e-4) or lies within 1e-6 of `tmin`
 //! are left out: there either answer is right within tolerance.
 
 use crate::common;
-use common::brute::{self, Brute};
+use common::brute::{self, random_patch, Brute};
 use common::hybrid::load;
 use common::rng::Rng;
 use patchtrace::geometry::Ray;
 use patchtrace::intersect::{clip_patch_leaving, ClipScratch, ClipStats, Query};
 use patchtrace::surface::RationalBezierPatch;
 use patchtrace_converters::generate::torus_patches;
-
-/// A random folded patch: a height field of amplitude `amp` over `[-1, 1]²`
-/// with jittered control points and log-uniform weights in `[1e-2, 1e2]`.
-fn folded_patch(rng: &mut Rng, n: usize, m: usize, amp: f64) -> Vec<[f64; 4]> {
-    let mut pts = Vec::new();
-    for j in 0..=m {
-        for i in 0..=n {
-            let (x, y) = (
-                i as f64 / n as f64 * 2.0 - 1.0,
-                j as f64 / m as f64 * 2.0 - 1.0,
-            );
-            pts.push([
-                x + 0.3 * rng.range(-1.0, 1.0),
-                y + 0.3 * rng.range(-1.0, 1.0),
-                amp * rng.range(-1.0, 1.0),
-                10f64.powf(rng.range(-2.0, 2.0)),
-            ]);
-        }
-    }
-    pts
-}
 
 /// What the rays of one run found: rays compared, rays that met the patch
 /// again, and the clipping counters.
@@ -107,11 +87,12 @@ fn check(rng: &mut Rng, n: usize, m: usize, pts: &[[f64; 4]], rays: usize, tally
 fn rays_leaving_a_patch_find_what_brute_force_finds() {
     let mut rng = Rng(0x1eaf_cafe);
     let mut tally = Tally::default();
-    // Folded random patches of every degree up to 4.
+    // Random rational height fields of every degree up to 4, calm and wild
+    // (folded), weights 1e-3..1e3.
     for n in 1..=4 {
         for m in 1..=4 {
-            for amp in [0.3, 1.5] {
-                let pts = folded_patch(&mut rng, n, m, amp);
+            for wild in [false, true] {
+                let pts = random_patch(&mut rng, n, m, wild);
                 check(&mut rng, n, m, &pts, 24, &mut tally);
             }
         }

@@ -2,37 +2,13 @@
 //! rational patches (weights 1e-3..1e3, degrees 1..6) and rays.
 
 use crate::common;
-use common::brute::{self, Brute};
+use common::brute::{self, random_patch, Brute};
 use glam::DVec3;
 use patchtrace::geometry::Ray;
 use patchtrace::intersect::{clip_patch, ClipScratch, ClipStats, Query};
 use patchtrace::surface::RationalBezierPatch;
 
 use common::rng::Rng;
-
-/// A random patch: a wavy height field (so it has a clear shape) plus noise,
-/// with log-uniform weights in [1e-3, 1e3].
-fn random_patch(rng: &mut Rng, n: usize, m: usize, wild: bool) -> Vec<[f64; 4]> {
-    let mut pts = Vec::new();
-    for j in 0..=m {
-        for i in 0..=n {
-            let (x, y) = (
-                i as f64 / n as f64 * 2.0 - 1.0,
-                j as f64 / m as f64 * 2.0 - 1.0,
-            );
-            let amp = if wild { 1.0 } else { 0.4 };
-            let z = amp * rng.range(-1.0, 1.0);
-            let jit = if wild { 0.6 } else { 0.1 };
-            pts.push([
-                x + jit * rng.range(-1.0, 1.0),
-                y + jit * rng.range(-1.0, 1.0),
-                z,
-                10f64.powf(rng.range(-3.0, 3.0)),
-            ]);
-        }
-    }
-    pts
-}
 
 /// The random patches of a run: degrees `(n, m)`, wild weights or not.
 #[derive(Clone, Copy)]
