@@ -220,6 +220,7 @@ pub fn render(
     let rows: Vec<Row> = pool.install(|| {
         (window.y0..window.y1())
             .into_par_iter()
+            .with_max_len(1)
             .map_init(
                 || ThreadState::new(opts.max_depth),
                 |st, y| {
