@@ -113,9 +113,46 @@ pub fn linear_to_srgb(v: f64) -> f64 {
     }
 }
 
-/// A linear value as an 8-bit sRGB code (rounded to nearest).
+/// A linear value as an 8-bit sRGB code (rounded to nearest): the code
+/// `⌊255 · linear_to_srgb(v) + ½⌋`, found among the 255 linear values where
+/// that formula steps up (a binary search: a 1024² image is 3M channels,
+/// and `powf` for each took longer than the rest of writing the PNG).
 pub fn encode_srgb8(v: f64) -> u8 {
+    // NaN, negatives and zero are code 0.
+    if !(v > 0.0) {
+        return 0;
+    }
+    srgb8_steps().partition_point(|&s| s <= v) as u8
+}
+
+/// The formula [`encode_srgb8`] follows, one `powf` per value.
+fn encode_srgb8_by_formula(v: f64) -> u8 {
     (linear_to_srgb(v) * 255.0 + 0.5).floor() as u8
+}
+
+/// For code `k` in 1..=255, at index `k − 1`: the least `f64` in `(0, 1]`
+/// that the formula maps to `k` or above (it is non-decreasing, so the code
+/// of `v` is the number of steps at or below `v`). Found once by bisection
+/// over the bit patterns of positive doubles, which order as the values do.
+fn srgb8_steps() -> &'static [f64; 255] {
+    static STEPS: std::sync::OnceLock<[f64; 255]> = std::sync::OnceLock::new();
+    STEPS.get_or_init(|| {
+        let mut steps = [1.0; 255];
+        for (k, step) in (1..=255u8).zip(steps.iter_mut()) {
+            // encode(lo) < k ≤ encode(hi).
+            let (mut lo, mut hi) = (0u64, 1f64.to_bits());
+            while hi - lo > 1 {
+                let mid = lo + (hi - lo) / 2;
+                if encode_srgb8_by_formula(f64::from_bits(mid)) >= k {
+                    hi = mid;
+                } else {
+                    lo = mid;
+                }
+            }
+            *step = f64::from_bits(hi);
+        }
+        steps
+    })
 }
 
 #[cfg(test)]
@@ -133,5 +170,30 @@ mod tests {
         assert!((linear_to_srgb(0.214) - 0.5).abs() < 1e-3);
         let k = 0.003_130_8;
         assert!((12.92 * k - (1.055 * f64::powf(k, 1.0 / 2.4) - 0.055)).abs() < 1e-6);
+    }
+
+    /// The searched code equals the formula's on every value near each step
+    /// (a thousand doubles either side), on random values over the whole
+    /// range and past it, and on the special values.
+    #[test]
+    fn searched_srgb_codes_equal_the_formula() {
+        let mut values = vec![0.0, -0.0, 1.0, 1.5, f64::INFINITY, -f64::INFINITY];
+        values.extend([f64::MIN_POSITIVE, 5e-324, 0.003_130_8, f64::NAN]);
+        for &s in srgb8_steps() {
+            let b = s.to_bits();
+            values.extend((b - 1000..=b + 1000).map(f64::from_bits));
+        }
+        let mut rng = crate::test_rng::Lcg(8);
+        values.extend((0..200_000).map(|_| 1.3 * rng.next() - 0.1));
+        values.extend((0..50_000).map(|_| 0.01 * rng.next()));
+        for v in values {
+            assert_eq!(encode_srgb8(v), encode_srgb8_by_formula(v), "v = {v:e}");
+        }
+        // Every code is reached, in order.
+        let steps = srgb8_steps();
+        assert!(steps.windows(2).all(|w| w[0] < w[1]));
+        for (k, &s) in (1..=255u8).zip(steps.iter()) {
+            assert_eq!(encode_srgb8_by_formula(s), k);
+        }
     }
 }
