@@ -16,6 +16,7 @@
 use super::ScenePatch;
 use crate::surface::RationalBezierPatch;
 use glam::{DVec3, DVec4};
+use rayon::prelude::*;
 
 /// An edge of a patch's parameter square `[0, 1]²`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -65,13 +66,22 @@ impl Edge {
     /// Homogeneous control points of this edge of `p`, in the edge's own
     /// parameter order.
     pub fn control_points(self, p: &RationalBezierPatch) -> Vec<DVec4> {
+        self.control_point_iter(p).collect()
+    }
+
+    /// [`Edge::control_points`] without collecting them.
+    fn control_point_iter(self, p: &RationalBezierPatch) -> impl Iterator<Item = DVec4> + '_ {
         let (n, m) = p.degree();
-        match self {
-            Edge::V0 => (0..=n).map(|i| p.control_point(i, 0)).collect(),
-            Edge::V1 => (0..=n).map(|i| p.control_point(i, m)).collect(),
-            Edge::U1 => (0..=m).map(|j| p.control_point(n, j)).collect(),
-            Edge::U0 => (0..=m).map(|j| p.control_point(0, j)).collect(),
-        }
+        let (count, at): (usize, (usize, usize, bool)) = match self {
+            Edge::V0 => (n, (0, 0, true)),
+            Edge::V1 => (n, (0, m, true)),
+            Edge::U1 => (m, (n, 0, false)),
+            Edge::U0 => (m, (0, 0, false)),
+        };
+        (0..=count).map(move |k| match at {
+            (_, j, true) => p.control_point(k, j),
+            (i, _, false) => p.control_point(i, k),
+        })
     }
 }
 
@@ -139,51 +149,76 @@ fn same_edge(a: &[DVec4], b: &[DVec4], tol: f64) -> Option<bool> {
 /// common factor), if any. Collapsed edges (poles) are never matched.
 pub fn shared_edges(patches: &[ScenePatch], tol_abs: f64) -> Vec<Neighbours> {
     let np = patches.len();
-    let mut edges = Vec::with_capacity(4 * np);
-    for (pi, sp) in patches.iter().enumerate() {
-        let collapsed = sp.patch.collapsed_edges();
-        for e in Edge::ALL {
-            if collapsed[e.index()] {
-                continue;
+    // Every edge but the poles, keyed by the x of its (reversal-invariant)
+    // control-point centroid; patches in parallel, in order.
+    let mut edges: Vec<(f64, u32, Edge)> = patches
+        .par_iter()
+        .enumerate()
+        .flat_map_iter(|(pi, sp)| {
+            let collapsed = sp.patch.collapsed_edges();
+            Edge::ALL
+                .into_iter()
+                .filter(move |e| !collapsed[e.index()])
+                .map(move |e| {
+                    let (sum, count) = e
+                        .control_point_iter(&sp.patch)
+                        .fold((DVec3::ZERO, 0usize), |(s, c), h| {
+                            (s + h.truncate() / h.w, c + 1)
+                        });
+                    ((sum / count as f64).x, pi as u32, e)
+                })
+        })
+        .collect();
+    // Sweep in x (a stable sort: ties stay in patch order).
+    edges.par_sort_by(|a, b| a.0.total_cmp(&b.0));
+    // The pairs of the same curve, found in parallel, in sweep order.
+    const CHUNK: usize = 4096;
+    let pairs: Vec<(usize, usize, bool)> = (0..edges.len().div_ceil(CHUNK))
+        .into_par_iter()
+        .flat_map_iter(|c| {
+            let mut found = Vec::new();
+            for i in c * CHUNK..((c + 1) * CHUNK).min(edges.len()) {
+                let (xa, pa, ea) = edges[i];
+                let mut a = None;
+                for &(xb, pb, eb) in &edges[i + 1..] {
+                    if xb - xa > tol_abs {
+                        break;
+                    }
+                    if pa == pb && ea == eb {
+                        continue;
+                    }
+                    let a = a.get_or_insert_with(|| ea.control_points(&patches[pa as usize].patch));
+                    let b = eb.control_points(&patches[pb as usize].patch);
+                    if let Some(reversed) = same_edge(a, &b, tol_abs) {
+                        found.push((i, pb as usize * 4 + eb.index(), reversed));
+                    }
+                }
             }
-            let pts = e.control_points(&sp.patch);
-            let c = pts.iter().map(|h| h.truncate() / h.w).sum::<DVec3>() / pts.len() as f64;
-            edges.push((c.x, pi, e, pts));
-        }
-    }
-    // Sweep in x of the (reversal-invariant) centroid.
-    edges.sort_by(|a, b| a.0.total_cmp(&b.0));
+            found
+        })
+        .collect();
+    // Keep, for each edge, its lowest-numbered match.
     let mut out = vec![[None; 4]; np];
-    for i in 0..edges.len() {
-        for j in i + 1..edges.len() {
-            if edges[j].0 - edges[i].0 > tol_abs {
-                break;
-            }
-            let (_, pa, ea, ref a) = edges[i];
-            let (_, pb, eb, ref b) = edges[j];
-            if pa == pb && ea == eb {
-                continue;
-            }
-            if let Some(reversed) = same_edge(a, b, tol_abs) {
-                let better = |cur: Option<EdgeMatch>, p: usize, e: Edge| match cur {
-                    Some(m) => (p, e) < (m.patch as usize, m.edge),
-                    None => true,
-                };
-                if better(out[pa][ea.index()], pb, eb) {
-                    out[pa][ea.index()] = Some(EdgeMatch {
-                        patch: pb as u32,
-                        edge: eb,
-                        reversed,
-                    });
-                }
-                if better(out[pb][eb.index()], pa, ea) {
-                    out[pb][eb.index()] = Some(EdgeMatch {
-                        patch: pa as u32,
-                        edge: ea,
-                        reversed,
-                    });
-                }
-            }
+    let better = |cur: Option<EdgeMatch>, p: usize, e: Edge| match cur {
+        Some(m) => (p, e) < (m.patch as usize, m.edge),
+        None => true,
+    };
+    for (i, b, reversed) in pairs {
+        let (_, pa, ea) = edges[i];
+        let (pa, pb, eb) = (pa as usize, b / 4, Edge::ALL[b % 4]);
+        if better(out[pa][ea.index()], pb, eb) {
+            out[pa][ea.index()] = Some(EdgeMatch {
+                patch: pb as u32,
+                edge: eb,
+                reversed,
+            });
+        }
+        if better(out[pb][eb.index()], pa, ea) {
+            out[pb][eb.index()] = Some(EdgeMatch {
+                patch: pa as u32,
+                edge: ea,
+                reversed,
+            });
         }
     }
     out

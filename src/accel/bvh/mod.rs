@@ -70,7 +70,7 @@ struct BuildInput<'a> {
 /// Nodes with more primitives than this build their two subtrees in
 /// parallel (each subtree depends on its own primitives alone, so the tree
 /// is the same for any number of threads).
-const PARALLEL_MIN: usize = 32 * 1024;
+const PARALLEL_MIN: usize = 2048;
 
 impl BuildInput<'_> {
     /// The subtree over `slice` (the primitives `start..start + slice.len()`
