@@ -173,6 +173,9 @@ struct Queues {
     batch: Vec<PathRay>,
     hits: Vec<Option<Hit>>,
     shadows: Vec<ShadowRay>,
+    /// Indices into `shadows`, grouped by light (and counts per light).
+    shadow_order: Vec<u32>,
+    per_light: Vec<u32>,
 }
 
 impl ThreadState {
@@ -339,10 +342,19 @@ impl<'a> Whitted<'a> {
             }
         }
         // Shadow rays, grouped by light (neighbouring points towards one
-        // light walk the same parts of the scene).
-        q.shadows.sort_by_key(|s| s.light);
+        // light walk the same parts of the scene), each light's in the order
+        // queued: a counting sort of indices (moving the rays themselves,
+        // 150 bytes each, cost more than tracing some of them).
+        group_by_light(
+            &q.shadows,
+            |s| s.light,
+            self.lights.len(),
+            &mut q.per_light,
+            &mut q.shadow_order,
+        );
         let t0 = Instant::now();
-        for s in &q.shadows {
+        for &i in &q.shadow_order {
+            let s = &q.shadows[i as usize];
             if !self
                 .accel
                 .occluded_from(&s.ray, &s.origin, &mut st.shadow_ctx)
@@ -555,6 +567,63 @@ impl<'a> Whitted<'a> {
                 value: at.throughput * (f * ls.irradiance),
                 slot: at.slot,
             });
+        }
+    }
+}
+
+/// Into `order`, the indices of `shadows` grouped by `light` (each below
+/// `lights`), lights in ascending order and each light's rays in queue
+/// order (what a stable sort by light gives); `counts` is working space.
+fn group_by_light<T>(
+    shadows: &[T],
+    light: impl Fn(&T) -> u32,
+    lights: usize,
+    counts: &mut Vec<u32>,
+    order: &mut Vec<u32>,
+) {
+    counts.clear();
+    counts.resize(lights + 1, 0);
+    for s in shadows {
+        counts[light(s) as usize + 1] += 1;
+    }
+    for l in 1..counts.len() {
+        counts[l] += counts[l - 1];
+    }
+    order.clear();
+    order.resize(shadows.len(), 0);
+    for (i, s) in shadows.iter().enumerate() {
+        let at = &mut counts[light(s) as usize];
+        order[*at as usize] = i as u32;
+        *at += 1;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::group_by_light;
+
+    /// The grouping is the order a stable sort by light gives.
+    #[test]
+    fn shadow_rays_group_by_light_as_a_stable_sort_would() {
+        let mut rng = crate::test_rng::Lcg(15);
+        let (mut counts, mut order) = (Vec::new(), Vec::new());
+        for lights in [1usize, 2, 3, 7, 40] {
+            for n in [0usize, 1, 5, 300] {
+                // (light, position queued)
+                let rays: Vec<(u32, usize)> = (0..n)
+                    .map(|k| {
+                        (
+                            ((rng.next() * lights as f64) as u32).min(lights as u32 - 1),
+                            k,
+                        )
+                    })
+                    .collect();
+                group_by_light(&rays, |r| r.0, lights, &mut counts, &mut order);
+                let mut sorted = rays.clone();
+                sorted.sort_by_key(|r| r.0);
+                let grouped: Vec<(u32, usize)> = order.iter().map(|&i| rays[i as usize]).collect();
+                assert_eq!(grouped, sorted, "{lights} lights, {n} rays");
+            }
         }
     }
 }
