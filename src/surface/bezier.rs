@@ -352,6 +352,15 @@ impl RationalBezierPatch {
     /// (and likewise in u), then, for doubly degenerate points, the normal a
     /// short step towards the patch centre.
     pub fn normal(&self, u: f64, v: f64) -> DVec3 {
+        // Regular points (nearly all) need only first derivatives, and no
+        // bounds: the patch's squared size is at most 12·magnitude², so a
+        // cross product past that test passes the exact one below.
+        let (_, du, dv) = self.first_derivatives(u, v);
+        let n = du.cross(dv);
+        let big2 = 12.0 * self.magnitude * self.magnitude;
+        if n.length_squared() > 1e-20 * big2 * big2 {
+            return n.normalize();
+        }
         let d = self.derivatives(u, v);
         let n = d.du.cross(d.dv);
         let scale2 = self.size_squared();

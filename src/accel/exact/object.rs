@@ -470,7 +470,9 @@ impl ObjectAccel {
                 // Evaluation error: a few ulps of the control points' magnitude
                 // per de Casteljau level, plus the ray/surface gap of the root.
                 let (du, dv) = sp.patch.degree();
-                let mag = sp.patch.bounds().max_abs().max(p.abs().max_element());
+                // (The magnitude bound, not the control points' bounds: it
+                // is stored, and at least their largest coordinate.)
+                let mag = sp.patch.magnitude_bound().max(p.abs().max_element());
                 let p_error =
                     4.0 * (du + dv + 2) as f64 * f64::EPSILON * mag + (ray.at(hit.t) - p).length();
                 SurfaceInteraction {
