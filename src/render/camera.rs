@@ -58,6 +58,8 @@ pub struct RenderCamera {
     width: u32,
     height: u32,
     aspect: f64,
+    /// [`Camera::frame`], once (a `tan` per ray was 1% of a render).
+    frame: Option<(f64, glam::DVec3)>,
 }
 
 impl RenderCamera {
@@ -72,6 +74,7 @@ impl RenderCamera {
             width,
             height,
             aspect: width as f64 / height as f64,
+            frame: camera.frame(),
         }
     }
 
@@ -102,7 +105,8 @@ impl RenderCamera {
         let ndc_y = 1.0 - 2.0 * y / self.height as f64;
         Ray::new(
             self.camera.origin(ndc_x, ndc_y, self.aspect),
-            self.camera.direction(ndc_x, ndc_y, self.aspect),
+            self.camera
+                .direction_in(self.frame, ndc_x, ndc_y, self.aspect),
         )
     }
 

@@ -241,13 +241,29 @@ impl Camera {
     /// orthographic camera.
     #[inline]
     pub fn direction(&self, x: f64, y: f64, aspect: f64) -> DVec3 {
+        self.direction_in(self.frame(), x, y, aspect)
+    }
+
+    /// What [`Camera::direction`] computes once per camera: for a perspective
+    /// camera, `tan(yfov / 2)` and the right vector.
+    #[inline]
+    pub fn frame(&self) -> Option<(f64, DVec3)> {
         match self.projection {
             Projection::Perspective { yfov } => {
-                let h = (0.5 * yfov).tan();
-                let right = self.forward.cross(self.up);
+                Some(((0.5 * yfov).tan(), self.forward.cross(self.up)))
+            }
+            Projection::Orthographic { .. } => None,
+        }
+    }
+
+    /// [`Camera::direction`] with its [`Camera::frame`] given.
+    #[inline]
+    pub fn direction_in(&self, frame: Option<(f64, DVec3)>, x: f64, y: f64, aspect: f64) -> DVec3 {
+        match frame {
+            Some((h, right)) => {
                 (self.forward + (x * h * aspect) * right + (y * h) * self.up).normalize()
             }
-            Projection::Orthographic { .. } => self.forward,
+            None => self.forward,
         }
     }
 
