@@ -5,6 +5,11 @@
 //! meet the patch again), torus patches (concave on the hole side) and the
 //! teapot's.
 //!
+//! The same on pieces of a patch holding the known root (the obstruction
+//! grid's walk clips those), for rays leaving the root and for rays that
+//! arrive at it, the segment ending before it (a Newton hit being
+//! verified).
+//!
 //! Rays whose origin is nearly tangent (incidence below 1e-3), whose
 //! brute-force hit is tangent (below 1e-4) or lies within 1e-6 of `tmin`
 //! are left out: there either answer is right within tolerance.
@@ -17,6 +22,9 @@ use patchtrace::geometry::Ray;
 use patchtrace::intersect::{clip_patch_leaving, ClipScratch, ClipStats, Query};
 use patchtrace::surface::RationalBezierPatch;
 use patchtrace_converters::generate::torus_patches;
+
+/// The whole patch as a region.
+const WHOLE: (f64, f64, f64, f64) = (0.0, 1.0, 0.0, 1.0);
 
 /// What the rays of one run found: rays compared, rays that met the patch
 /// again, and the clipping counters.
@@ -58,8 +66,18 @@ fn check(rng: &mut Rng, n: usize, m: usize, pts: &[[f64; 4]], rays: usize, tally
             continue;
         }
         let (s, st) = (&mut scratch, &mut tally.stats);
-        let closest = clip_patch_leaving(&patch, None, (u0, v0), &ray, 1e-4, Query::Closest, s, st);
-        let any = clip_patch_leaving(&patch, None, (u0, v0), &ray, 1e-4, Query::Any, s, st);
+        let closest = clip_patch_leaving(
+            &patch,
+            WHOLE,
+            None,
+            (u0, v0),
+            &ray,
+            1e-4,
+            Query::Closest,
+            s,
+            st,
+        );
+        let any = clip_patch_leaving(&patch, WHOLE, None, (u0, v0), &ray, 1e-4, Query::Any, s, st);
         tally.compared += 1;
         match want {
             Brute::Hit(t, ..) => {
@@ -80,6 +98,157 @@ fn check(rng: &mut Rng, n: usize, m: usize, pts: &[[f64; 4]], rays: usize, tally
                 assert!(any.is_none(), "{n}x{m} ray {k}: false any-hit {any:?}");
             }
         }
+    }
+}
+
+/// `rays` rays through random points `(u0, v0)` of `pts`, each clipped on a
+/// random piece holding that point with the point as the known root, the
+/// ray leaving it or (`arriving`) arriving at it with the segment ending
+/// just before it; both queries against the brute-force finder on the
+/// piece.
+fn check_region(
+    rng: &mut Rng,
+    (n, m): (usize, usize),
+    pts: &[[f64; 4]],
+    rays: usize,
+    arriving: bool,
+    tally: &mut Tally,
+) {
+    let patch = RationalBezierPatch::from_euclidean(n, m, pts).unwrap();
+    let size = patch.bounds().diagonal();
+    let mut scratch = ClipScratch::default();
+    for k in 0..rays {
+        let (u0, v0) = (rng.range(0.02, 0.98), rng.range(0.02, 0.98));
+        let region = (
+            rng.range(0.0, u0),
+            rng.range(u0, 1.0),
+            rng.range(0.0, v0),
+            rng.range(v0, 1.0),
+        );
+        let (a, b, c, e) = region;
+        let piece = patch.sub_patch(a, b, c, e).euclidean_points();
+        let p = patch.eval(u0, v0);
+        let d = rng.unit();
+        if brute::incidence(n, m, pts, u0, v0, d.into()) < 1e-3 {
+            continue;
+        }
+        // Leaving the point, or arriving at it from up to a patch size away.
+        let ray = if arriving {
+            let back = rng.range(0.1, 1.0) * size;
+            Ray {
+                tmin: 0.0,
+                tmax: back * (1.0 - 1e-9),
+                ..Ray::new(p - back * d, d)
+            }
+        } else {
+            Ray {
+                tmin: 1e-9 * size,
+                ..Ray::new(p, d)
+            }
+        };
+        let want = brute::closest(n, m, &piece, ray.o.into(), d.into(), ray.tmin, ray.tmax);
+        let clear = match want {
+            Brute::Undecided => false,
+            Brute::Miss => true,
+            Brute::Hit(t, u, v) => {
+                brute::incidence(n, m, &piece, u, v, d.into()) >= 1e-4
+                    && t > ray.tmin + 1e-6 * size
+                    && t < ray.tmax - 1e-6 * size
+            }
+        };
+        if !clear {
+            continue;
+        }
+        let (s, st) = (&mut scratch, &mut tally.stats);
+        let closest = clip_patch_leaving(
+            &patch,
+            region,
+            None,
+            (u0, v0),
+            &ray,
+            1e-4,
+            Query::Closest,
+            s,
+            st,
+        );
+        let any = clip_patch_leaving(
+            &patch,
+            region,
+            None,
+            (u0, v0),
+            &ray,
+            1e-4,
+            Query::Any,
+            s,
+            st,
+        );
+        tally.compared += 1;
+        let what = if arriving { "arriving" } else { "leaving" };
+        match want {
+            Brute::Hit(t, u, v) => {
+                tally.again += 1;
+                let h = closest.unwrap_or_else(|| {
+                    panic!("{n}x{m} {what} ray {k} on {region:?}: missed the root at t = {t}")
+                });
+                assert!(
+                    (h.t - t).abs() <= 1e-9 * size && (h.u - u).abs() + (h.v - v).abs() < 1e-4,
+                    "{n}x{m} {what} ray {k}: ({}, {}, {}) against ({t}, {u}, {v})",
+                    h.t,
+                    h.u,
+                    h.v
+                );
+                let a =
+                    any.unwrap_or_else(|| panic!("{n}x{m} {what} ray {k}: any-hit missed t = {t}"));
+                assert!(
+                    a.t > ray.tmin && a.t < ray.tmax,
+                    "{n}x{m} {what} ray {k}: any-hit outside"
+                );
+            }
+            _ => {
+                assert!(
+                    closest.is_none(),
+                    "{n}x{m} {what} ray {k}: false hit {closest:?}"
+                );
+                assert!(
+                    any.is_none(),
+                    "{n}x{m} {what} ray {k}: false any-hit {any:?}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn rays_leaving_or_reaching_a_root_on_a_piece_find_what_brute_force_finds() {
+    let mut rng = Rng(0x9_1ece_5eed);
+    let teapot = load("teapot.gltf");
+    for arriving in [false, true] {
+        let mut tally = Tally::default();
+        for n in 1..=4 {
+            for m in 1..=4 {
+                for wild in [false, true] {
+                    let pts = random_patch(&mut rng, n, m, wild);
+                    check_region(&mut rng, (n, m), &pts, 40, arriving, &mut tally);
+                }
+            }
+        }
+        for patch in teapot.patches.iter().map(|p| &p.patch) {
+            let pts = patch.euclidean_points();
+            check_region(&mut rng, patch.degree(), &pts, 16, arriving, &mut tally);
+        }
+        let Tally {
+            compared,
+            again,
+            stats,
+        } = tally;
+        eprintln!("arriving {arriving}: compared {compared}, met again {again}, {stats:?}");
+        assert!(compared > 600, "only {compared} rays compared");
+        assert!(again > 40, "only {again} rays met the piece");
+        assert!(
+            stats.left_behind > compared as u64 / 2,
+            "the known root's boxes were dropped only {} times",
+            stats.left_behind
+        );
     }
 }
 

@@ -424,6 +424,7 @@ impl ObjectAccel {
         match leaving {
             Some(uv) => clip_patch_leaving(
                 &sp.patch,
+                (0.0, 1.0, 0.0, 1.0),
                 sp.trim_test(),
                 uv,
                 &ray,

@@ -190,17 +190,20 @@ pub fn clip_patch_trimmed(
     clip(patch, region, ray, s, scratch, stats)
 }
 
-/// [`clip_patch_trimmed`] on the whole patch for a ray that leaves it from
-/// its root near `leaving = (u, v)` (a secondary or shadow ray from a hit
-/// on this patch, `ray.tmin` past that root). Beyond the paper (its §5 at
-/// the scale of a clipped box, without a grid): the root the ray leaves
-/// from is found once by Newton from `leaving`; a box that holds it and
-/// provably no other root ([`single_root`]'s test on the box's own net) is
-/// dropped at once, instead of being clipped down until its `t` range falls
-/// below `ray.tmin`. Same roots as [`clip_patch_trimmed`] on the same ray.
+/// [`clip_patch_trimmed`] for a ray that leaves the patch from its root
+/// near `leaving = (u, v)` (patch parameters: a secondary or shadow ray
+/// from a hit on this patch, `ray.tmin` past that root), on the sub-patch
+/// over `region` (the whole patch, or a piece of its obstruction grid).
+/// Beyond the paper (its §5 at the scale of a clipped box): the root the ray
+/// leaves from is found once by Newton from `leaving`; a box that holds it
+/// and provably no other root ([`single_root`]'s test on the box's own net)
+/// is dropped at once, instead of being clipped down until its `t` range
+/// falls below `ray.tmin`. Same roots as [`clip_patch_trimmed`] on the same
+/// ray and region; the root's `(u, v)` are local to the region.
 #[allow(clippy::too_many_arguments)]
 pub fn clip_patch_leaving(
     patch: &RationalBezierPatch,
+    region: (f64, f64, f64, f64),
     trim: Option<TrimTest>,
     leaving: (f64, f64),
     ray: &Ray,
@@ -209,17 +212,19 @@ pub fn clip_patch_leaving(
     scratch: &mut ClipScratch,
     stats: &mut ClipStats,
 ) -> Option<PatchHit> {
+    let (u0, u1, v0, v1) = region;
     let s = Search {
         trim,
         tolerance,
         query,
-        leaving: Some(leaving),
+        leaving: Some(((leaving.0 - u0) / (u1 - u0), (leaving.1 - v0) / (v1 - v0))),
     };
-    clip(patch, (0.0, 1.0, 0.0, 1.0), ray, s, scratch, stats)
+    clip(patch, region, ray, s, scratch, stats)
 }
 
 /// What one clipping search is for: its trim, tolerance and query, and the
-/// root the ray leaves from, if it leaves the patch.
+/// root the ray leaves from, if it leaves the patch (in the region's own
+/// parameters).
 #[derive(Clone, Copy)]
 struct Search<'a> {
     trim: Option<TrimTest<'a>>,
@@ -288,12 +293,12 @@ fn clip(
     // ray-frame coordinates.
     let res_floor = 0.25 * eta;
     let eps_t = eta / dlen.max(f64::MIN_POSITIVE);
-    // The root the ray leaves from, to ulps on this ray: found only when it
-    // lies before `tmin` (it is no hit), on the patch.
+    // The root the ray leaves from (or a known root past `tmax`), to ulps on
+    // this ray: kept only when it lies outside (tmin, tmax) (it is no hit).
     let patch_pad = (-EDGE_PAD, 1.0 + EDGE_PAD, -EDGE_PAD, 1.0 + EDGE_PAD);
     let left = leaving
         .and_then(|start| polish_newton(&scratch.root, n, m, start, patch_pad, res_floor))
-        .filter(|h| h.t <= ray.tmin)
+        .filter(|h| h.t <= ray.tmin || h.t >= ray.tmax)
         .map(|h| (h.u, h.v));
 
     scratch.nets.clear();

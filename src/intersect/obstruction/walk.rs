@@ -9,8 +9,8 @@ use super::mailbox::Mailbox;
 use super::ObstructionGrid;
 use crate::geometry::{BoxRay, Ray};
 use crate::intersect::{
-    clip_patch_trimmed, newton, ClipScratch, ClipStats, NewtonOptions, NewtonOutcome,
-    NewtonVariant, PatchHit, Query, RayFrame,
+    clip_patch_leaving, clip_patch_trimmed, newton, ClipScratch, ClipStats, NewtonOptions,
+    NewtonOutcome, NewtonVariant, PatchHit, Query, RayFrame,
 };
 use crate::surface::RationalBezierPatch;
 use crate::trim::TrimTest;
@@ -186,9 +186,30 @@ impl ObstructionGrid {
                     tmax,
                     ..*ray
                 };
-                if let Some(h) =
-                    clip_patch_trimmed(patch, region, trim, &rr, tolerance, query, scratch, stats)
-                {
+                // A piece holding the known root (outside the segment) drops
+                // the boxes that provably hold only it, instead of clipping
+                // down onto it.
+                let (u0, u1, v0, v1) = region;
+                let hit = match own {
+                    Some((u, v)) if (u0..=u1).contains(&u) && (v0..=v1).contains(&v) => {
+                        counters.clips_holding_root += 1;
+                        clip_patch_leaving(
+                            patch,
+                            region,
+                            trim,
+                            (u, v),
+                            &rr,
+                            tolerance,
+                            query,
+                            scratch,
+                            stats,
+                        )
+                    }
+                    _ => clip_patch_trimmed(
+                        patch, region, trim, &rr, tolerance, query, scratch, stats,
+                    ),
+                };
+                if let Some(h) = hit {
                     tmax = h.t;
                     best = Some(PatchHit {
                         t: h.t,
@@ -335,6 +356,9 @@ pub struct GridCounters {
     /// Of `sub_clips`, those of walks from a known root (verifying a Newton
     /// hit, or a secondary ray leaving its own patch).
     pub clips_from_root: u64,
+    /// Of `clips_from_root`, those of the piece holding the known root
+    /// (clipped with that root found first and its boxes dropped).
+    pub clips_holding_root: u64,
 }
 
 impl GridCounters {
@@ -347,5 +371,6 @@ impl GridCounters {
         self.own_skipped += o.own_skipped;
         self.own_clipped += o.own_clipped;
         self.clips_from_root += o.clips_from_root;
+        self.clips_holding_root += o.clips_holding_root;
     }
 }
