@@ -79,6 +79,8 @@ fn pass_hits(accel: &ExactAccel, lines: &[Vec<Ray>]) -> (f64, TraceStats, Vec<Ve
     let t = Instant::now();
     let per_line: Vec<(TraceStats, Vec<Option<Hit>>)> = lines
         .par_iter()
+        // One scanline per task (they cost unevenly; see `render`).
+        .with_max_len(1)
         .map_init(TraceContext::default, |ctx, rays| {
             ctx.stats = TraceStats::default();
             let mut hits: Vec<Option<Hit>> = vec![None; rays.len()];

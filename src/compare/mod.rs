@@ -125,7 +125,10 @@ fn trace_primary(
 ) -> (f64, Vec<Option<PrimarySample>>) {
     let t0 = Instant::now();
     let hits: Vec<Option<Hit>> = pool.install(|| {
+        // One row per task: rows cost unevenly (the object sits in some),
+        // and rayon's default chunks left one thread the last of them.
         rays.par_chunks(width)
+            .with_max_len(1)
             .map_init(TraceContext::default, |ctx, row| {
                 let mut hits = vec![None; row.len()];
                 accel.closest_hits(row, &mut hits, ctx);
