@@ -20,6 +20,7 @@
 
 use super::error::LoadError;
 use super::gltf_buffers::{self, Context};
+use crate::scene::gltf_buffers::Buffer;
 use glam::{DQuat, DVec3, DVec4};
 use serde_json::Value;
 use std::collections::HashMap;
@@ -81,7 +82,7 @@ struct Keys {
 pub(crate) fn poses_at(
     raw: &Value,
     doc: &gltf::Document,
-    buffers: &[Vec<u8>],
+    buffers: &[Buffer<'_>],
     cx: &Context<'_>,
     time: f64,
 ) -> Result<HashMap<usize, NodePose>, LoadError> {
@@ -160,7 +161,7 @@ fn read_keys(
     spath: &str,
     property: Property,
     accessors: &[gltf::Accessor],
-    buffers: &[Vec<u8>],
+    buffers: &[Buffer<'_>],
     cx: &Context<'_>,
 ) -> Result<Keys, LoadError> {
     let interpolation = match sampler.get("interpolation").map(|v| v.as_str()) {

@@ -11,7 +11,12 @@ use super::error::{LoadError, LoadErrorKind};
 use super::paths;
 use base64::Engine as _;
 use gltf::accessor::{DataType, Dimensions};
+use std::borrow::Cow;
 use std::path::Path;
+
+/// A buffer's bytes: borrowed from the GLB file's binary chunk, or owned
+/// (decoded from a `data:` URI, read from a `.bin` file).
+pub(crate) type Buffer<'a> = Cow<'a, [u8]>;
 
 /// Where the reader is: the glTF file, its folder, and the options.
 pub(crate) struct Context<'a> {
@@ -47,31 +52,30 @@ impl Context<'_> {
     }
 }
 
-/// The bytes of every buffer of `doc`, in order.
-pub(crate) fn load(
+/// The bytes of every buffer of `doc`, in order (the binary chunk
+/// borrowed, not copied: it is most of a large scene's file).
+pub(crate) fn load<'b>(
     doc: &gltf::Document,
-    blob: Option<&[u8]>,
+    blob: Option<&'b [u8]>,
     cx: &Context<'_>,
-) -> Result<Vec<Vec<u8>>, LoadError> {
+) -> Result<Vec<Buffer<'b>>, LoadError> {
     let mut out = Vec::new();
     for b in doc.buffers() {
         let path = format!("buffers[{}]", b.index());
-        let data = match b.source() {
-            gltf::buffer::Source::Bin => blob
-                .ok_or_else(|| {
-                    cx.invalid(
-                        &path,
-                        "refers to the GLB binary chunk, but the file has none",
-                    )
-                })?
-                .to_vec(),
-            gltf::buffer::Source::Uri(uri) if uri.starts_with("data:") => {
-                decode_data_uri(uri).map_err(|what| cx.invalid(format!("{path}.uri"), what))?
-            }
+        let data: Buffer<'b> = match b.source() {
+            gltf::buffer::Source::Bin => Cow::Borrowed(blob.ok_or_else(|| {
+                cx.invalid(
+                    &path,
+                    "refers to the GLB binary chunk, but the file has none",
+                )
+            })?),
+            gltf::buffer::Source::Uri(uri) if uri.starts_with("data:") => Cow::Owned(
+                decode_data_uri(uri).map_err(|what| cx.invalid(format!("{path}.uri"), what))?,
+            ),
             gltf::buffer::Source::Uri(uri) => {
                 let upath = format!("{path}.uri");
                 let file = cx.resolve(&upath, uri)?;
-                std::fs::read(&file).map_err(|e| {
+                Cow::Owned(std::fs::read(&file).map_err(|e| {
                     cx.err(
                         &upath,
                         LoadErrorKind::Referenced(Box::new(LoadError::new(
@@ -80,7 +84,7 @@ pub(crate) fn load(
                             LoadErrorKind::Io(e.to_string()),
                         ))),
                     )
-                })?
+                })?)
             }
         };
         if data.len() < b.length() {
@@ -115,7 +119,7 @@ pub(crate) fn decode_data_uri(uri: &str) -> Result<Vec<u8>, String> {
 /// element lies inside its buffer view and buffer.
 fn elements<'b>(
     acc: &gltf::Accessor<'_>,
-    buffers: &'b [Vec<u8>],
+    buffers: &'b [Buffer<'b>],
     cx: &Context<'_>,
     elem_size: usize,
 ) -> Result<Vec<&'b [u8]>, LoadError> {
@@ -182,7 +186,7 @@ fn elements<'b>(
 /// When the accessor has another type, is sparse, or does not fit its buffer.
 pub(crate) fn read_vec3(
     acc: &gltf::Accessor<'_>,
-    buffers: &[Vec<u8>],
+    buffers: &[Buffer<'_>],
     cx: &Context<'_>,
 ) -> Result<Vec<glam::DVec3>, LoadError> {
     if acc.dimensions() != Dimensions::Vec3 || acc.data_type() != DataType::F32 {
@@ -216,7 +220,7 @@ pub(crate) fn read_vec3(
 /// or holds a non-finite number.
 pub(crate) fn read_f32_scalars(
     acc: &gltf::Accessor<'_>,
-    buffers: &[Vec<u8>],
+    buffers: &[Buffer<'_>],
     cx: &Context<'_>,
 ) -> Result<Vec<f64>, LoadError> {
     let path = format!("accessors[{}]", acc.index());
@@ -246,7 +250,7 @@ pub(crate) fn read_f32_scalars(
 /// When the accessor has another type, is sparse, or does not fit its buffer.
 pub(crate) fn read_indices(
     acc: &gltf::Accessor<'_>,
-    buffers: &[Vec<u8>],
+    buffers: &[Buffer<'_>],
     cx: &Context<'_>,
 ) -> Result<Vec<u32>, LoadError> {
     let size = match (acc.dimensions(), acc.data_type()) {
@@ -280,7 +284,7 @@ pub(crate) fn read_indices(
 pub(crate) fn read_vec_n(
     acc: &gltf::Accessor<'_>,
     width: usize,
-    buffers: &[Vec<u8>],
+    buffers: &[Buffer<'_>],
     cx: &Context<'_>,
 ) -> Result<Vec<glam::DVec4>, LoadError> {
     let want = if width == 4 {
@@ -344,12 +348,12 @@ pub(crate) const KNOT_BYTES: usize = 8;
 pub(crate) struct Views<'a> {
     /// `bufferViews` of the document (`Null` when absent).
     views: &'a serde_json::Value,
-    buffers: &'a [Vec<u8>],
+    buffers: &'a [Buffer<'a>],
 }
 
 impl<'a> Views<'a> {
     /// The views `views` (the document's `bufferViews`) over `buffers`.
-    pub fn new(views: &'a serde_json::Value, buffers: &'a [Vec<u8>]) -> Self {
+    pub fn new(views: &'a serde_json::Value, buffers: &'a [Buffer<'a>]) -> Self {
         Views { views, buffers }
     }
 
@@ -449,7 +453,7 @@ pub(crate) fn f64s_le(bytes: &[u8]) -> impl Iterator<Item = f64> + '_ {
 /// or holds a non-finite number.
 pub(crate) fn read_texcoords(
     acc: &gltf::Accessor<'_>,
-    buffers: &[Vec<u8>],
+    buffers: &[Buffer<'_>],
     cx: &Context<'_>,
 ) -> Result<Vec<glam::DVec2>, LoadError> {
     let path = format!("accessors[{}]", acc.index());

@@ -35,7 +35,7 @@ use super::build::{push_surface, SceneBuilder};
 use super::error::{LoadError, LoadErrorKind, Location};
 use super::glb;
 use super::gltf_animation::{self, NodePose};
-use super::gltf_buffers::{self, Context};
+use super::gltf_buffers::{self, Buffer, Context};
 use super::gltf_extras::{self, ExtraSurface};
 use super::gltf_textures::TextureReader;
 use super::range;
@@ -153,7 +153,7 @@ struct Reader<'a> {
     cx: Context<'a>,
     raw: &'a Value,
     doc: &'a gltf::Document,
-    buffers: Vec<Vec<u8>>,
+    buffers: Vec<Buffer<'a>>,
     builder: SceneBuilder,
     bpt_cache: HashMap<PathBuf, Vec<SurfaceData>>,
     /// The scene asked for ([`LoadOptions::scene`]), else the default.

@@ -13,6 +13,7 @@ use super::error::{LoadError, LoadErrorKind, Location};
 use super::gltf_buffers::{decode_data_uri, Context};
 use super::texture::{Filter, MaterialTexturing, Sampler, Texels, TextureImage, TextureRef, Wrap};
 use super::types::Material;
+use crate::scene::gltf_buffers::Buffer;
 use glam::{DAffine2, DMat2, DVec2, DVec3};
 use serde_json::Value;
 use std::collections::HashMap;
@@ -38,7 +39,7 @@ const MIRRORED_REPEAT: u64 = 33648;
 pub(crate) struct TextureReader<'a> {
     cx: &'a Context<'a>,
     raw: &'a Value,
-    buffers: &'a [Vec<u8>],
+    buffers: &'a [Buffer<'a>],
     images: HashMap<usize, Arc<TextureImage>>,
     /// Texels decoded so far, against [`MAX_SCENE_TEXTURE_PIXELS`].
     texels: u64,
@@ -46,7 +47,7 @@ pub(crate) struct TextureReader<'a> {
 
 impl<'a> TextureReader<'a> {
     /// A reader of the document `raw` (its loaded `buffers`).
-    pub fn new(cx: &'a Context<'a>, raw: &'a Value, buffers: &'a [Vec<u8>]) -> Self {
+    pub fn new(cx: &'a Context<'a>, raw: &'a Value, buffers: &'a [Buffer<'a>]) -> Self {
         TextureReader {
             cx,
             raw,
