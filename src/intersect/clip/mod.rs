@@ -190,16 +190,18 @@ pub fn clip_patch_trimmed(
     clip(patch, region, ray, s, scratch, stats)
 }
 
-/// [`clip_patch_trimmed`] for a ray that leaves the patch from its root
-/// near `leaving = (u, v)` (patch parameters: a secondary or shadow ray
-/// from a hit on this patch, `ray.tmin` past that root), on the sub-patch
-/// over `region` (the whole patch, or a piece of its obstruction grid).
-/// Beyond the paper (its §5 at the scale of a clipped box): the root the ray
-/// leaves from is found once by Newton from `leaving`; a box that holds it
-/// and provably no other root ([`single_root`]'s test on the box's own net)
-/// is dropped at once, instead of being clipped down until its `t` range
-/// falls below `ray.tmin`. Same roots as [`clip_patch_trimmed`] on the same
-/// ray and region; the root's `(u, v)` are local to the region.
+/// [`clip_patch_trimmed`] for a ray with a known root near `leaving =
+/// (u, v)` (patch parameters) outside its range: the root it leaves the
+/// patch from (a secondary or shadow ray from a hit on this patch,
+/// `ray.tmin` past that root), or the one it arrives at (a Newton hit being
+/// verified, `ray.tmax` short of it); on the sub-patch over `region` (the
+/// whole patch, or a piece of its obstruction grid). Beyond the paper (its
+/// §5 at the scale of a clipped box): that root is found once by Newton from
+/// `leaving`; a box that holds it and provably no other root
+/// ([`single_root`]'s test on the box's own net) is dropped at once,
+/// instead of being clipped down until its `t` range leaves the ray's.
+/// Same roots as [`clip_patch_trimmed`] on the same ray and region; the
+/// root's `(u, v)` are local to the region.
 #[allow(clippy::too_many_arguments)]
 pub fn clip_patch_leaving(
     patch: &RationalBezierPatch,
