@@ -8,6 +8,7 @@ use patchtrace::accel::{
 };
 use patchtrace::geometry::Ray;
 use patchtrace::intersect::NewtonVariant;
+use patchtrace::render::Pool;
 use patchtrace::scene::{load_scene, write_atomically, LoadOptions, Scene};
 use rayon::prelude::*;
 use std::path::PathBuf;
@@ -77,15 +78,20 @@ fn pass(accel: &ExactAccel, lines: &[Vec<Ray>]) -> (f64, TraceStats, usize) {
 /// One timed pass returning every hit, scanline by scanline.
 fn pass_hits(accel: &ExactAccel, lines: &[Vec<Ray>]) -> (f64, TraceStats, Vec<Vec<Option<Hit>>>) {
     let t = Instant::now();
+    // One scanline per task (they cost unevenly; see `render`), each on a
+    // context from a pool (a fresh one per row would grow its buffers anew).
+    let contexts = Pool::new();
     let per_line: Vec<(TraceStats, Vec<Option<Hit>>)> = lines
         .par_iter()
-        // One scanline per task (they cost unevenly; see `render`).
         .with_max_len(1)
-        .map_init(TraceContext::default, |ctx, rays| {
+        .map(|rays| {
+            let mut ctx: TraceContext = contexts.take_or(TraceContext::default);
             ctx.stats = TraceStats::default();
             let mut hits: Vec<Option<Hit>> = vec![None; rays.len()];
-            accel.closest_hits(rays, &mut hits, ctx);
-            (ctx.stats, hits)
+            accel.closest_hits(rays, &mut hits, &mut ctx);
+            let stats = ctx.stats;
+            contexts.give(ctx);
+            (stats, hits)
         })
         .collect();
     let secs = t.elapsed().as_secs_f64();

@@ -127,11 +127,14 @@ fn trace_primary(
     let hits: Vec<Option<Hit>> = pool.install(|| {
         // One row per task: rows cost unevenly (the object sits in some),
         // and rayon's default chunks left one thread the last of them.
+        let contexts = crate::render::Pool::new();
         rays.par_chunks(width)
             .with_max_len(1)
-            .map_init(TraceContext::default, |ctx, row| {
+            .map(|row| {
+                let mut ctx = contexts.take_or(TraceContext::default);
                 let mut hits = vec![None; row.len()];
-                accel.closest_hits(row, &mut hits, ctx);
+                accel.closest_hits(row, &mut hits, &mut ctx);
+                contexts.give(ctx);
                 hits
             })
             .flatten_iter()

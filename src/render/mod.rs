@@ -33,6 +33,7 @@ pub mod light;
 pub mod material;
 mod merge;
 mod output;
+mod pool;
 mod progress;
 mod sampler;
 pub mod spawn;
@@ -52,6 +53,7 @@ pub use output::{
     encode_image, write_atomically, write_image, write_image_with, write_image_with_info,
     ImageFormat, ImageOptions, OutputError,
 };
+pub use pool::Pool;
 pub use progress::{Progress, SHOW_AFTER};
 pub use sampler::{centre_sample, pixel_samples};
 pub use stats::{AccelTime, RayCounts, RayKind, RenderStats, TraceByKind};
@@ -217,20 +219,23 @@ pub fn render(
     );
 
     let start = Instant::now();
+    // One row per task, so that threads share out uneven rows evenly (rayon's
+    // default chunks left one thread the last quarter of an image); the
+    // scratch state goes from task to task through a pool.
+    let states = Pool::new();
     let rows: Vec<Row> = pool.install(|| {
         (window.y0..window.y1())
             .into_par_iter()
             .with_max_len(1)
-            .map_init(
-                || ThreadState::new(opts.max_depth),
-                |st, y| {
-                    let row = render_row(&whitted, accel, &cam, opts, y, window, st);
-                    if let Some(f) = on_row {
-                        f();
-                    }
-                    row
-                },
-            )
+            .map(|y| {
+                let mut st = states.take_or(|| ThreadState::new(opts.max_depth));
+                let row = render_row(&whitted, accel, &cam, opts, y, window, &mut st);
+                states.give(st);
+                if let Some(f) = on_row {
+                    f();
+                }
+                row
+            })
             .collect()
     });
     let render_time = start.elapsed();
