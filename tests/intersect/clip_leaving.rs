@@ -35,83 +35,25 @@ struct Tally {
     stats: ClipStats,
 }
 
-/// `rays` rays leaving `pts` (degree `n × m`) from random surface points in
-/// random directions, both queries against the brute-force finder.
-fn check(rng: &mut Rng, n: usize, m: usize, pts: &[[f64; 4]], rays: usize, tally: &mut Tally) {
-    let patch = RationalBezierPatch::from_euclidean(n, m, pts).unwrap();
-    let size = patch.bounds().diagonal();
-    let mut scratch = ClipScratch::default();
-    for k in 0..rays {
-        let (u0, v0) = (rng.range(0.02, 0.98), rng.range(0.02, 0.98));
-        let o = patch.eval(u0, v0);
-        let d = rng.unit();
-        if brute::incidence(n, m, pts, u0, v0, d.into()) < 1e-3 {
-            continue;
-        }
-        // The ray starts on the surface; tmin steps past that root.
-        let tmin = 1e-9 * size;
-        let ray = Ray {
-            tmin,
-            ..Ray::new(o, d)
-        };
-        let want = brute::closest(n, m, pts, o.into(), d.into(), tmin, f64::INFINITY);
-        let clear = match want {
-            Brute::Undecided => false,
-            Brute::Miss => true,
-            Brute::Hit(t, u, v) => {
-                brute::incidence(n, m, pts, u, v, d.into()) >= 1e-4 && t > tmin + 1e-6 * size
-            }
-        };
-        if !clear {
-            continue;
-        }
-        let (s, st) = (&mut scratch, &mut tally.stats);
-        let closest = clip_patch_leaving(
-            &patch,
-            WHOLE,
-            None,
-            (u0, v0),
-            &ray,
-            1e-4,
-            Query::Closest,
-            s,
-            st,
-        );
-        let any = clip_patch_leaving(&patch, WHOLE, None, (u0, v0), &ray, 1e-4, Query::Any, s, st);
-        tally.compared += 1;
-        match want {
-            Brute::Hit(t, ..) => {
-                tally.again += 1;
-                let h = closest.unwrap_or_else(|| {
-                    panic!("{n}x{m} ray {k} from ({u0}, {v0}) d {d:?}: missed the root at t = {t}")
-                });
-                assert!(
-                    (h.t - t).abs() <= 1e-9 * size,
-                    "{n}x{m} ray {k}: t = {} against {t}",
-                    h.t
-                );
-                let a = any.unwrap_or_else(|| panic!("{n}x{m} ray {k}: any-hit missed t = {t}"));
-                assert!(a.t > tmin, "{n}x{m} ray {k}: any-hit before tmin");
-            }
-            _ => {
-                assert!(closest.is_none(), "{n}x{m} ray {k}: false hit {closest:?}");
-                assert!(any.is_none(), "{n}x{m} ray {k}: false any-hit {any:?}");
-            }
-        }
-    }
+/// Which rays a run shoots: from the root or toward it, on the whole patch
+/// or on random pieces holding the root.
+#[derive(Clone, Copy)]
+struct Rays {
+    arriving: bool,
+    pieces: bool,
 }
 
-/// `rays` rays through random points `(u0, v0)` of `pts`, each clipped on a
-/// random piece holding that point with the point as the known root, the
-/// ray leaving it or (`arriving`) arriving at it with the segment ending
-/// just before it; both queries against the brute-force finder on the
-/// piece.
-fn check_region(
+/// `rays` rays through random points `(u0, v0)` of `pts`, each clipped with
+/// the point as the known root, on the whole patch or (`pieces`) on a random
+/// piece holding it, the ray leaving the point or (`arriving`) arriving at
+/// it with the segment ending just before it; both queries against the
+/// brute-force finder on the piece.
+fn check(
     rng: &mut Rng,
     (n, m): (usize, usize),
     pts: &[[f64; 4]],
     rays: usize,
-    arriving: bool,
+    Rays { arriving, pieces }: Rays,
     tally: &mut Tally,
 ) {
     let patch = RationalBezierPatch::from_euclidean(n, m, pts).unwrap();
@@ -119,12 +61,16 @@ fn check_region(
     let mut scratch = ClipScratch::default();
     for k in 0..rays {
         let (u0, v0) = (rng.range(0.02, 0.98), rng.range(0.02, 0.98));
-        let region = (
-            rng.range(0.0, u0),
-            rng.range(u0, 1.0),
-            rng.range(0.0, v0),
-            rng.range(v0, 1.0),
-        );
+        let region = if pieces {
+            (
+                rng.range(0.0, u0),
+                rng.range(u0, 1.0),
+                rng.range(0.0, v0),
+                rng.range(v0, 1.0),
+            )
+        } else {
+            WHOLE
+        };
         let (a, b, c, e) = region;
         let piece = patch.sub_patch(a, b, c, e).euclidean_points();
         let p = patch.eval(u0, v0);
@@ -218,35 +164,20 @@ fn check_region(
     }
 }
 
-#[test]
-fn rays_leaving_or_reaching_a_root_on_a_piece_find_what_brute_force_finds() {
-    let mut rng = Rng(0x9_1ece_5eed);
-    let teapot = load("teapot.gltf");
-    for arriving in [false, true] {
-        let mut tally = Tally::default();
-        for n in 1..=4 {
-            for m in 1..=4 {
-                for wild in [false, true] {
-                    let pts = random_patch(&mut rng, n, m, wild);
-                    check_region(&mut rng, (n, m), &pts, 40, arriving, &mut tally);
-                }
-            }
-        }
-        for patch in teapot.patches.iter().map(|p| &p.patch) {
-            let pts = patch.euclidean_points();
-            check_region(&mut rng, patch.degree(), &pts, 16, arriving, &mut tally);
-        }
+impl Tally {
+    /// The run must exercise both answers and the shortcut itself.
+    fn assert_exercised(&self, what: &str, compared: usize, again: usize) {
         let Tally {
-            compared,
-            again,
+            compared: c,
+            again: a,
             stats,
-        } = tally;
-        eprintln!("arriving {arriving}: compared {compared}, met again {again}, {stats:?}");
-        assert!(compared > 600, "only {compared} rays compared");
-        assert!(again > 40, "only {again} rays met the piece");
+        } = self;
+        eprintln!("{what}: compared {c}, met again {a}, {stats:?}");
+        assert!(*c > compared, "{what}: only {c} rays compared");
+        assert!(*a > again, "{what}: only {a} rays met the patch again");
         assert!(
-            stats.left_behind > compared as u64 / 2,
-            "the known root's boxes were dropped only {} times",
+            stats.left_behind > *c as u64 / 2,
+            "{what}: the known root's boxes were dropped only {} times",
             stats.left_behind
         );
     }
@@ -256,13 +187,17 @@ fn rays_leaving_or_reaching_a_root_on_a_piece_find_what_brute_force_finds() {
 fn rays_leaving_a_patch_find_what_brute_force_finds() {
     let mut rng = Rng(0x1eaf_cafe);
     let mut tally = Tally::default();
+    let rays = Rays {
+        arriving: false,
+        pieces: false,
+    };
     // Random rational height fields of every degree up to 4, calm and wild
     // (folded), weights 1e-3..1e3.
     for n in 1..=4 {
         for m in 1..=4 {
             for wild in [false, true] {
                 let pts = random_patch(&mut rng, n, m, wild);
-                check(&mut rng, n, m, &pts, 24, &mut tally);
+                check(&mut rng, (n, m), &pts, 24, rays, &mut tally);
             }
         }
     }
@@ -274,22 +209,39 @@ fn rays_leaving_a_patch_find_what_brute_force_finds() {
     let teapot = load("teapot.gltf");
     let teapot = teapot.patches.iter().map(|p| p.patch.clone());
     for patch in torus.into_iter().chain(teapot) {
-        let (n, m) = patch.degree();
         let pts = patch.euclidean_points();
-        check(&mut rng, n, m, &pts, 12, &mut tally);
+        check(&mut rng, patch.degree(), &pts, 12, rays, &mut tally);
     }
-    let Tally {
-        compared,
-        again,
-        stats,
-    } = tally;
-    eprintln!("compared {compared}, met again {again}, {stats:?}");
-    // The runs must exercise both answers and the shortcut itself.
-    assert!(compared > 800, "only {compared} rays compared");
-    assert!(again > 80, "only {again} rays met their patch again");
-    assert!(
-        stats.left_behind > compared as u64 / 2,
-        "the leaving root's boxes were dropped only {} times",
-        stats.left_behind
-    );
+    tally.assert_exercised("whole patches", 800, 80);
+}
+
+#[test]
+fn rays_leaving_or_reaching_a_root_on_a_piece_find_what_brute_force_finds() {
+    let mut rng = Rng(0x9_1ece_5eed);
+    let teapot = load("teapot.gltf");
+    for arriving in [false, true] {
+        let mut tally = Tally::default();
+        let rays = Rays {
+            arriving,
+            pieces: true,
+        };
+        for n in 1..=4 {
+            for m in 1..=4 {
+                for wild in [false, true] {
+                    let pts = random_patch(&mut rng, n, m, wild);
+                    check(&mut rng, (n, m), &pts, 40, rays, &mut tally);
+                }
+            }
+        }
+        for patch in teapot.patches.iter().map(|p| &p.patch) {
+            let pts = patch.euclidean_points();
+            check(&mut rng, patch.degree(), &pts, 16, rays, &mut tally);
+        }
+        let what = if arriving {
+            "arriving on pieces"
+        } else {
+            "leaving on pieces"
+        };
+        tally.assert_exercised(what, 600, 40);
+    }
 }
