@@ -105,29 +105,11 @@ fn check(
         if !clear {
             continue;
         }
-        let (s, st) = (&mut scratch, &mut tally.stats);
-        let closest = clip_patch_leaving(
-            &patch,
-            region,
-            None,
-            (u0, v0),
-            &ray,
-            1e-4,
-            Query::Closest,
-            s,
-            st,
-        );
-        let any = clip_patch_leaving(
-            &patch,
-            region,
-            None,
-            (u0, v0),
-            &ray,
-            1e-4,
-            Query::Any,
-            s,
-            st,
-        );
+        let mut clip = |query| {
+            let (s, st) = (&mut scratch, &mut tally.stats);
+            clip_patch_leaving(&patch, region, None, (u0, v0), &ray, 1e-4, query, s, st)
+        };
+        let (closest, any) = (clip(Query::Closest), clip(Query::Any));
         tally.compared += 1;
         let what = if arriving { "arriving" } else { "leaving" };
         match want {
@@ -164,6 +146,19 @@ fn check(
     }
 }
 
+/// [`check`] with `per` rays on random rational height fields of every
+/// degree up to 4, calm and wild (folded), weights 1e-3..1e3.
+fn random_patches(rng: &mut Rng, per: usize, rays: Rays, tally: &mut Tally) {
+    for n in 1..=4 {
+        for m in 1..=4 {
+            for wild in [false, true] {
+                let pts = random_patch(rng, n, m, wild);
+                check(rng, (n, m), &pts, per, rays, tally);
+            }
+        }
+    }
+}
+
 impl Tally {
     /// The run must exercise both answers and the shortcut itself.
     fn assert_exercised(&self, what: &str, compared: usize, again: usize) {
@@ -191,16 +186,7 @@ fn rays_leaving_a_patch_find_what_brute_force_finds() {
         arriving: false,
         pieces: false,
     };
-    // Random rational height fields of every degree up to 4, calm and wild
-    // (folded), weights 1e-3..1e3.
-    for n in 1..=4 {
-        for m in 1..=4 {
-            for wild in [false, true] {
-                let pts = random_patch(&mut rng, n, m, wild);
-                check(&mut rng, (n, m), &pts, 24, rays, &mut tally);
-            }
-        }
-    }
+    random_patches(&mut rng, 24, rays, &mut tally);
     // The torus (rational, concave on the hole side) and the teapot.
     let torus: Vec<_> = torus_patches(1.0, 0.35)
         .iter()
@@ -225,14 +211,7 @@ fn rays_leaving_or_reaching_a_root_on_a_piece_find_what_brute_force_finds() {
             arriving,
             pieces: true,
         };
-        for n in 1..=4 {
-            for m in 1..=4 {
-                for wild in [false, true] {
-                    let pts = random_patch(&mut rng, n, m, wild);
-                    check(&mut rng, (n, m), &pts, 40, rays, &mut tally);
-                }
-            }
-        }
+        random_patches(&mut rng, 40, rays, &mut tally);
         for patch in teapot.patches.iter().map(|p| &p.patch) {
             let pts = patch.euclidean_points();
             check(&mut rng, patch.degree(), &pts, 16, rays, &mut tally);
