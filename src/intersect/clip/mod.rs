@@ -70,8 +70,9 @@ pub struct ClipStats {
     pub capped: u64,
     /// Roots rejected because the trim cuts their point away.
     pub trimmed: u64,
-    /// Boxes dropped because they hold one root at most, and that the one
-    /// the ray leaves from ([`clip_patch_leaving`]).
+    /// Boxes dropped because they hold one root at most, and that the known
+    /// root outside the ray's range ([`clip_patch_leaving`]: the one a ray
+    /// leaves from, or a Newton hit the segment ends short of).
     pub left_behind: u64,
 }
 
@@ -345,8 +346,9 @@ fn clip(
                 break Outcome::Empty;
             }
             it.tlo = b.tmin;
-            // The box holds the root the ray leaves from (strictly inside,
-            // by more than its rounding) and at most one root: nothing else.
+            // The box holds the known root outside the ray's range (strictly
+            // inside, by more than its rounding) and at most one root:
+            // nothing in range.
             if let Some((lu, lv)) = left {
                 let pad = 8.0 * f64::EPSILON;
                 let inside =
