@@ -132,8 +132,10 @@ pub fn newton(
             // leaves it by more is a root of the neighbour, not of this patch.
             let mut last = f64::INFINITY;
             // The evaluation at the final point, when the last polish step
-            // was too small to move it (saves evaluating it again).
+            // was too small to move it (saves evaluating it again), or its
+            // expansion from the point before, off by at most `remainder`.
             let mut settled = None;
+            let mut remainder = 0.0;
             for _ in 0..3 {
                 let (p, pu, pv) = patch.first_derivatives(u, v);
                 let q = p - frame.o;
@@ -163,16 +165,26 @@ pub fn newton(
                     // converged towards it from inside, near an edge): (d).
                     return NewtonOutcome::LeftDomain { u: ru, v: rv };
                 }
-                u = ru.clamp(0.0, 1.0);
-                v = rv.clamp(0.0, 1.0);
-                last = s;
+                let (ru, rv) = (ru.clamp(0.0, 1.0), rv.clamp(0.0, 1.0));
                 if s <= QUADRATIC_LAST_STEP {
                     // Newton converges quadratically here: the step after
                     // this one would be of order s² (below the rounding of
                     // the parameters), so the position check below is all
-                    // that is left, without the derivatives.
+                    // that is left, without the derivatives. On a
+                    // polynomial patch the expansion from this point gives
+                    // that position, its remainder (at most c·s², about
+                    // 1e-17 of the patch's size) added to the residual.
+                    if let Some(c) = patch.taylor_bound() {
+                        let (a, b) = (ru - u, rv - v);
+                        let q = q + pu * a + pv * b;
+                        settled = Some((q, DVec2::new(frame.n1.dot(q), frame.n2.dot(q))));
+                        remainder = c * (a.abs() + b.abs()) * (a.abs() + b.abs());
+                    }
+                    (u, v) = (ru, rv);
                     break;
                 }
+                (u, v) = (ru, rv);
+                last = s;
             }
             // The polished point must be a root to the rounding floor of the
             // evaluation (a few ulps of the coordinates per de Casteljau
@@ -186,7 +198,7 @@ pub fn newton(
             });
             let (dn, dm) = patch.degree();
             let mag = patch.magnitude_bound() + frame.o.abs().max_element();
-            if !(f.length() <= 4.0 * (dn + dm + 2) as f64 * f64::EPSILON * mag) {
+            if !(f.length() + remainder <= 4.0 * (dn + dm + 2) as f64 * f64::EPSILON * mag) {
                 return NewtonOutcome::MaxIterations;
             }
             let t = frame.dt.dot(q);

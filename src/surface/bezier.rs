@@ -417,6 +417,50 @@ impl RationalBezierPatch {
         self.magnitude
     }
 
+    /// Whether every weight is the same (a polynomial patch, whose second
+    /// derivatives are bounded by its net: see
+    /// [`RationalBezierPatch::taylor_bound`]).
+    ///
+    /// ```
+    /// use patchtrace::surface::RationalBezierPatch;
+    /// let flat = [[0.0, 0.0, 0.0, 1.0], [1.0, 0.0, 0.0, 1.0],
+    ///             [0.0, 1.0, 0.0, 1.0], [1.0, 1.0, 0.0, 2.0]];
+    /// assert!(!RationalBezierPatch::from_euclidean(1, 1, &flat).unwrap().is_polynomial());
+    /// ```
+    pub fn is_polynomial(&self) -> bool {
+        self.equal_weights
+    }
+
+    /// For a polynomial patch, a bound `c` on the remainder of its first-order
+    /// Taylor expansion: `|P(u + a, v + b) − P(u, v) − a·∂P/∂u − b·∂P/∂v| ≤
+    /// c·(|a| + |b|)²` over the patch. Each second partial derivative is a
+    /// Bézier net of second differences of the control points scaled by
+    /// `n(n−1)`, `nm` or `m(m−1)`, each difference at most `4·√3·magnitude`
+    /// long (the magnitude bounds coordinates, not lengths), so the integral
+    /// form of the remainder is at most `½·4·√3·magnitude·max(n(n−1), nm,
+    /// m(m−1))·(|a| + |b|)²`. `None` for a rational patch, whose weights can
+    /// make the second derivatives far larger.
+    ///
+    /// ```
+    /// use patchtrace::surface::RationalBezierPatch;
+    /// // A bilinear saddle P = (u, v, uv): the remainder is a·b exactly.
+    /// let p = RationalBezierPatch::from_euclidean(1, 1, &[
+    ///     [0.0, 0.0, 0.0, 1.0], [1.0, 0.0, 0.0, 1.0],
+    ///     [0.0, 1.0, 0.0, 1.0], [1.0, 1.0, 1.0, 1.0],
+    /// ]).unwrap();
+    /// let c = p.taylor_bound().unwrap();
+    /// let (a, b) = (0.25, 0.5);
+    /// let (x, du, dv) = p.first_derivatives(0.25, 0.25);
+    /// let r = (p.eval(0.5, 0.75) - x - a * du - b * dv).length();
+    /// assert!(r <= c * (a + b) * (a + b));
+    /// ```
+    pub fn taylor_bound(&self) -> Option<f64> {
+        let (n, m) = (self.nu as f64, self.nv as f64);
+        let k = (n * (n - 1.0)).max(n * m).max(m * (m - 1.0));
+        self.equal_weights
+            .then_some(2.0 * 3f64.sqrt() * self.magnitude * k)
+    }
+
     /// Axis-aligned bounds of the Euclidean control points; they contain the
     /// patch because all weights are positive.
     pub fn bounds(&self) -> Aabb {
