@@ -253,7 +253,7 @@ impl Hybrid {
         // The surface's own box (tighter than the net's): a ray that misses it
         // needs neither a seed nor a walk.
         let grid = self.grid(sp, p);
-        br.interval(&grid.bounds(), ray.tmin, tmax)?;
+        let span = br.interval(&grid.bounds(), ray.tmin, tmax)?;
         // A root Newton reached on this patch in this ray after crossing in
         // from a neighbour, else Newton from this patch's seed.
         let mut walk_end = tmax;
@@ -307,7 +307,7 @@ impl Hybrid {
             let end = (h.t - self.gap[p as usize] / ray.d.length()).min(tmax);
             let closer = if end > ray.tmin {
                 let seg = self.segment(sp, ray, br, end, Some((h.u, h.v)), Query::Closest);
-                grid.closest_on_segment(&seg, work)
+                grid.closest_on_segment_in(&seg, Some(span), work)
             } else {
                 None
             };
@@ -329,7 +329,7 @@ impl Hybrid {
         // slab boxes the ray enters (the grid finds them; a ray that enters
         // the patch's box but none of them costs no clipping at all).
         let seg = self.segment(sp, ray, br, walk_end, None, Query::Closest);
-        let h = grid.closest_on_segment(&seg, work)?;
+        let h = grid.closest_on_segment_in(&seg, Some(span), work)?;
         stats.clip_hits += 1;
         coherence.push_seed(p, &h, None);
         Some(h)

@@ -63,6 +63,19 @@ impl ObstructionGrid {
     /// parameters; with [`Query::Any`] the first root proven on the segment,
     /// not necessarily the closest.
     pub fn closest_on_segment(&self, seg: &Segment, work: &mut WalkScratch) -> Option<PatchHit> {
+        self.closest_on_segment_in(seg, None, work)
+    }
+
+    /// [`ObstructionGrid::closest_on_segment`] for a caller that has the
+    /// interval `known` of `(seg.t0, t)` the ray spends in the grid's
+    /// [`bounds`](ObstructionGrid::bounds), for some `t ≥ seg.t1` (the
+    /// hybrid tests the box before it looks for a seed).
+    pub(crate) fn closest_on_segment_in(
+        &self,
+        seg: &Segment,
+        known: Option<(f64, f64)>,
+        work: &mut WalkScratch,
+    ) -> Option<PatchHit> {
         let Segment {
             patch,
             ray,
@@ -94,7 +107,18 @@ impl ObstructionGrid {
             // The ray crosses the whole patch once: at the known root.
             return None;
         }
-        let (ta, tb) = br.interval(&self.bounds, t0, t1)?;
+        // The box's interval, cut to the segment: the ends `interval` would
+        // give for `(t0, t1)`, bit for bit (its end is padded after the cut).
+        let (ta, tb) = match known {
+            Some((a, z)) => {
+                let (a, z) = (a.max(t0), z.min(t1 + 4.0 * f64::EPSILON * t1.abs()));
+                if !(a <= z) {
+                    return None;
+                }
+                (a, z)
+            }
+            None => br.interval(&self.bounds, t0, t1)?,
+        };
         let o_rel = ray.o - self.bounds.min;
         let (ta, tb) = self.root_slab.ray_interval(o_rel, ray.d, ta, tb)?;
         // The coarse slabs the segment enters, leaving out those whose pieces
@@ -127,13 +151,13 @@ impl ObstructionGrid {
         let mut tested = Mailbox::new();
         // The ray's Newton frame, made when first needed.
         let mut frame = None;
+        // The pieces of a voxel that need clipping, clipped together below.
+        let mut pending = Pending::default();
         loop {
             counters.voxels += 1;
             let cell_exit = next[0].min(next[1]).min(next[2]);
             let items = self.voxels.items(idx);
-            // The pieces of this voxel that need clipping, clipped together
-            // below.
-            let mut pending = Pending::default();
+            pending.clear();
             for &s in items {
                 let si = s as usize;
                 if (skip_lo..skip_hi).contains(&si) || !tested.first_visit(s) {
@@ -298,6 +322,13 @@ struct Pending {
 const PENDING: usize = 8;
 
 impl Pending {
+    /// Empty it for the next voxel.
+    #[inline]
+    fn clear(&mut self) {
+        self.len = 0;
+        self.more.clear();
+    }
+
     #[inline]
     fn push(&mut self, r: (f64, f64, f64, f64)) {
         if self.len < PENDING {
