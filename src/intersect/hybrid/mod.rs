@@ -19,6 +19,7 @@
 mod seed;
 
 pub use seed::Coherence;
+use seed::History;
 
 use super::obstruction::{CrossingCone, ObstructionGrid, Segment, WalkScratch};
 use super::{newton, NewtonOptions, NewtonOutcome, PatchHit, Query, RayFrame};
@@ -257,9 +258,9 @@ impl Hybrid {
         // A root Newton reached on this patch in this ray after crossing in
         // from a neighbour, else Newton from this patch's seed.
         let mut walk_end = tmax;
-        let mut root: Option<(PatchHit, Option<(f64, f64)>)> = None;
+        let mut root: Option<(PatchHit, History)> = None;
         if let Some(h) = coherence.take_handover(p) {
-            root = Some((h.root, h.prev));
+            root = Some((h.root, (h.prev, h.prev2)));
         } else if let Some(seed) = self.seed_for(p, coherence) {
             let frame = RayFrame::new(ray);
             let opts = self.newton;
@@ -268,7 +269,7 @@ impl Hybrid {
                 NewtonOutcome::Converged(h, iters) if h.t > ray.tmin => {
                     stats.newton_converged += 1;
                     stats.newton_iterations += iters as u64;
-                    root = Some((h, Some((seed.u, seed.v))));
+                    root = Some((h, (Some((seed.u, seed.v)), seed.prev)));
                 }
                 // A root behind the ray's start: no answer for this ray, and
                 // not a failure of Newton's (clipping decides).
@@ -319,7 +320,7 @@ impl Hybrid {
                 }
                 Some(c) => {
                     stats.not_closest += 1;
-                    coherence.push_seed(p, &c, None);
+                    coherence.push_seed(p, &c, (None, None));
                     c
                 }
             };
@@ -331,7 +332,7 @@ impl Hybrid {
         let seg = self.segment(sp, ray, br, walk_end, None, Query::Closest);
         let h = grid.closest_on_segment_in(&seg, Some(span), work)?;
         stats.clip_hits += 1;
-        coherence.push_seed(p, &h, None);
+        coherence.push_seed(p, &h, (None, None));
         Some(h)
     }
 
