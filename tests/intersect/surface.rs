@@ -433,3 +433,52 @@ fn first_derivatives_match_the_direct_sum() {
         }
     }
 }
+
+/// `taylor_bound` (what lets Newton skip its last evaluation) against the
+/// actual remainder of the first-order expansion, from the direct Bernstein
+/// sum and its central differences: random polynomial nets and
+/// checkerboard nets (control points at ±1 alternately, the largest second
+/// differences a net of that size can have), steps up to the whole patch.
+/// Rational nets get no bound.
+#[test]
+fn taylor_bound_holds_for_polynomial_patches() {
+    let mut rng = Rng(4242);
+    for (n, m) in [(1, 1), (2, 2), (3, 3), (3, 2), (2, 4), (4, 4)] {
+        for kind in ["random", "checkerboard"] {
+            let mut pts = random_patch(&mut rng, n, m, 0.5);
+            for (k, q) in pts.iter_mut().enumerate() {
+                q[3] = 1.0;
+                if kind == "checkerboard" {
+                    let (i, j) = (k % (n + 1), k / (n + 1));
+                    let s = if (i + j) % 2 == 0 { 1.0 } else { -1.0 };
+                    *q = [s, -s, s, 1.0];
+                }
+            }
+            let p = RationalBezierPatch::from_euclidean(n, m, &pts).unwrap();
+            let c = p.taylor_bound().expect("a polynomial patch has a bound");
+            let mut worst: f64 = 0.0;
+            for _ in 0..200 {
+                let (u, v) = (rng.range(0.0, 1.0), rng.range(0.0, 1.0));
+                let (a, b) = (rng.range(-u, 1.0 - u), rng.range(-v, 1.0 - v));
+                let h = 1e-6;
+                let at = |x: f64, y: f64| bezier_direct(n, m, &pts, x, y);
+                let du = (at(u + h, v) - at(u - h, v)) / (2.0 * h);
+                let dv = (at(u, v + h) - at(u, v - h)) / (2.0 * h);
+                let r = (at(u + a, v + b) - at(u, v) - a * du - b * dv).length();
+                let bound = c * (a.abs() + b.abs()).powi(2);
+                assert!(
+                    r <= bound + 1e-8,
+                    "{kind} {n}{m}: remainder {r} over the bound {bound}"
+                );
+                worst = worst.max(r / bound.max(1e-300));
+            }
+            // The bound is not vacuous: some steps come within a factor of
+            // 30 of it.
+            assert!(worst > 1.0 / 30.0, "{kind} {n}{m}: loosest ratio {worst}");
+        }
+    }
+    let mut pts = random_patch(&mut rng, 3, 3, 0.5);
+    pts[5][3] = 2.0;
+    let rational = RationalBezierPatch::from_euclidean(3, 3, &pts).unwrap();
+    assert!(rational.taylor_bound().is_none());
+}
