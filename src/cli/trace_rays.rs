@@ -188,6 +188,7 @@ fn stats_json(s: &TraceStats) -> Value {
         "grid_newton_pieces": s.grid.newton_pieces,
         "grid_own_skipped": s.grid.own_skipped,
         "grid_own_clipped": s.grid.own_clipped,
+        "grid_own_convex": s.grid.own_convex,
     })
 }
 

@@ -295,6 +295,7 @@ impl RenderStats {
                     "newton_pieces": t.grid.newton_pieces,
                     "own_skipped": t.grid.own_skipped,
                     "own_clipped": t.grid.own_clipped,
+                    "own_convex": t.grid.own_convex,
                     "clips_from_root": t.grid.clips_from_root,
                     "clips_holding_root": t.grid.clips_holding_root,
                 },

@@ -219,6 +219,7 @@ fn eq13_counterexample_on_the_teapot_bottom() {
         t0: 0.0,
         t1: h.t * (1.0 - 1e-9),
         own: Some((h.u, h.v)),
+        own_ends: true,
         tolerance: 1e-4,
         trim: None,
         query: Query::Closest,
@@ -234,5 +235,127 @@ fn eq13_counterexample_on_the_teapot_bottom() {
     assert!(
         (found.t - near.t).abs() < 1e-9 * near.t,
         "{found:?} vs {near:?}"
+    );
+}
+
+// ---------------------------------------------------------------------------
+// Beyond the cones: regions that bend away from the ray's side.
+// ---------------------------------------------------------------------------
+
+/// A biquadratic graph `z = a·x² + b·y² + c·x·y` over `[−½, ½]²` (exact
+/// Bernstein coefficients), normals towards `+z`.
+fn quadric(a: f64, b: f64, c: f64) -> patchtrace::surface::RationalBezierPatch {
+    let sq = [0.25, -0.25, 0.25];
+    let lin = [-0.5, 0.0, 0.5];
+    let pts: Vec<[f64; 4]> = (0..3)
+        .flat_map(|j| {
+            (0..3).map(move |i| {
+                let z = a * sq[i] + b * sq[j] + c * lin[i] * lin[j];
+                [i as f64 / 2.0 - 0.5, j as f64 / 2.0 - 0.5, z, 1.0]
+            })
+        })
+        .collect();
+    patchtrace::surface::RationalBezierPatch::from_euclidean(2, 2, &pts).unwrap()
+}
+
+/// Rays leaving a surface point and rays arriving at one, on either side,
+/// down to 1e-3 rad from the tangent plane, through the grid walk from that
+/// root against Bézier clipping of the whole patch on the same segment:
+/// every other root clipping finds, the walk finds. On a cap the walk
+/// proves most grazing rays free by the cap's bending (no cone can); on a
+/// saddle, a twisted quadric and the teapot, clipping does find roots
+/// beside the known one, which a bending proof claimed wrongly would skip.
+#[test]
+fn walks_from_a_root_skip_only_regions_bending_away() {
+    use patchtrace::geometry::BoxRay;
+    use patchtrace::intersect::obstruction::{GridCounters, ObstructionGrid, Segment, WalkScratch};
+    use patchtrace::intersect::{clip_patch, ClipScratch, ClipStats, Query};
+    let teapot = load("teapot.bpt");
+    let mut shapes = vec![
+        ("cap", quadric(-1.0, -0.6, 0.0)),
+        ("bowl", quadric(0.8, 1.0, 0.0)),
+        ("saddle", quadric(1.0, -1.0, 0.0)),
+        ("twisted", quadric(-1.0, -1.0, 3.0)),
+    ];
+    for (k, sp) in teapot.patches.iter().enumerate() {
+        shapes.push((
+            if k < 12 { "teapot body" } else { "teapot" },
+            sp.patch.clone(),
+        ));
+    }
+    let mut rng = common::rng::Rng(0xc0ffee);
+    let (mut sc, mut st) = (ClipScratch::default(), ClipStats::default());
+    let (mut convex_caps, mut rehits) = (0u64, 0usize);
+    for (name, patch) in &shapes {
+        let grid = ObstructionGrid::build(patch);
+        let size = patch.bounds().diagonal();
+        let mut counters = GridCounters::default();
+        for _ in 0..300 {
+            let (u, v) = (rng.range(0.02, 0.98), rng.range(0.02, 0.98));
+            let (x, pu, pv) = patch.first_derivatives(u, v);
+            let n = patch.normal(u, v);
+            let tangent = (rng.range(-1.0, 1.0) * pu.normalize()
+                + rng.range(-1.0, 1.0) * pv.normalize())
+            .try_normalize()
+            .unwrap_or(pu.normalize());
+            let tangent = (tangent - n * n.dot(tangent)).normalize();
+            let alpha = 10f64.powf(rng.range(-3.0, -0.3));
+            let side = if rng.next() < 0.5 { 1.0 } else { -1.0 };
+            let arriving = rng.next() < 0.5;
+            let up = tangent * alpha.cos() + n * (side * alpha.sin());
+            // Leaving x along `up`, or arriving at x along `-up` from a
+            // patch size away; the segment stops short of x by 1e-6 of it.
+            let (ray, t0, t1) = if arriving {
+                (Ray::new(x + size * up, -up), 0.0, size * (1.0 - 1e-6))
+            } else {
+                (Ray::new(x, up), 1e-6 * size, 4.0 * size)
+            };
+            let seg = Segment {
+                patch,
+                ray: &ray,
+                br: &BoxRay::new(&ray),
+                t0,
+                t1,
+                own: Some((u, v)),
+                own_ends: arriving,
+                tolerance: 1e-10,
+                trim: None,
+                query: Query::Closest,
+            };
+            let mut work = WalkScratch {
+                clip: &mut sc,
+                clip_stats: &mut st,
+                counters: &mut counters,
+            };
+            let got = grid.closest_on_segment(&seg, &mut work);
+            let range = Ray {
+                tmin: t0,
+                tmax: t1,
+                ..ray
+            };
+            let want = clip_patch(patch, &range, 1e-10, Query::Closest, &mut sc, &mut st);
+            match (got, want) {
+                (None, None) => {}
+                (Some(g), Some(w)) => assert!(
+                    (g.t - w.t).abs() <= 1e-7 * size,
+                    "{name}: walk {g:?}, clipping {w:?} for {ray:?}"
+                ),
+                _ => panic!(
+                    "{name}: walk {got:?}, clipping {want:?} for {ray:?} (arriving {arriving})"
+                ),
+            }
+            rehits += (want.is_some() && *name != "cap") as usize;
+        }
+        if *name == "cap" {
+            convex_caps = counters.own_convex;
+        }
+    }
+    assert!(
+        convex_caps > 50,
+        "the cap's bending proved {convex_caps} walks"
+    );
+    assert!(
+        rehits > 20,
+        "only {rehits} rays met a non-convex patch again"
     );
 }

@@ -307,7 +307,7 @@ impl Hybrid {
             // Obstruction detection: any root of this patch before h?
             let end = (h.t - self.gap[p as usize] / ray.d.length()).min(tmax);
             let closer = if end > ray.tmin {
-                let seg = self.segment(sp, ray, br, end, Some((h.u, h.v)), Query::Closest);
+                let seg = self.segment(sp, ray, br, end, Some(((h.u, h.v), true)), Query::Closest);
                 grid.closest_on_segment_in(&seg, Some(span), work)
             } else {
                 None
@@ -354,7 +354,7 @@ impl Hybrid {
         work: &mut WalkScratch,
     ) -> Option<PatchHit> {
         let sp = &patches[p as usize];
-        let seg = self.segment(sp, ray, br, ray.tmax, Some(own), query);
+        let seg = self.segment(sp, ray, br, ray.tmax, Some((own, false)), query);
         self.grid(sp, p).closest_on_segment(&seg, work)
     }
 
@@ -380,7 +380,8 @@ impl Hybrid {
     }
 
     /// The segment `(ray.tmin, t1)` of `ray` on patch `sp` (with its trim),
-    /// searched from the known root `own` (if any) at the hybrid's
+    /// searched from the known root `own` (if any; with `true` when the
+    /// segment ends there, `false` when it starts there) at the hybrid's
     /// tolerance, for the closest root or any (`query`).
     #[inline]
     fn segment<'a>(
@@ -389,7 +390,7 @@ impl Hybrid {
         ray: &'a Ray,
         br: &'a BoxRay,
         t1: f64,
-        own: Option<(f64, f64)>,
+        own: Option<((f64, f64), bool)>,
         query: Query,
     ) -> Segment<'a> {
         Segment {
@@ -398,7 +399,8 @@ impl Hybrid {
             br,
             t0: ray.tmin,
             t1,
-            own,
+            own: own.map(|(uv, _)| uv),
+            own_ends: own.is_some_and(|(_, ends)| ends),
             tolerance: self.newton.tolerance,
             trim: sp.trim_test(),
             query,

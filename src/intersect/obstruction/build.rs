@@ -15,6 +15,7 @@ use super::cone::{ConeScratch, CrossingCone, StoredCone};
 use super::constants::{
     COARSE_DEPTH, DYADIC, FLATNESS, MAX_CONE_SINE, MAX_SPLIT_DEPTH, REFINE, SAME_ROOT,
 };
+use super::convex::bending;
 use super::slab::StoredSlab;
 use super::tree::{TreeNode, LEAF, SPLIT_U, SPLIT_V};
 use super::{ObstructionGrid, SlabBox, StoredSub};
@@ -88,6 +89,7 @@ fn build_with(
         m,
         k,
         same_root: SAME_ROOT * patch.bounds().diagonal(),
+        polynomial: patch.is_polynomial(),
         s,
     };
     let full = DYADIC as u8;
@@ -185,6 +187,8 @@ struct Builder<'a> {
     /// Roots closer than this (world units along the ray) are one root
     /// (see [`SAME_ROOT`]).
     same_root: f64,
+    /// Whether the patch is polynomial (its nodes may be proven convex).
+    polynomial: bool,
     s: &'a mut BuildScratch,
 }
 
@@ -210,6 +214,13 @@ impl Builder<'_> {
         let slab = SlabBox::of_net(&net, &self.s.points);
         let aabb = refined_aabb(&self.s.points, (n, m));
         let mut cone = CrossingCone::of_net(&net, &mut self.s.cone);
+        // Convexity needs the cone of the true normals (below, a planar
+        // piece's cone may stand in for it) and a polynomial net.
+        let bends = if self.polynomial {
+            bending(&net, &cone)
+        } else {
+            0
+        };
         // Beyond the generator bound: a piece whose surface lies in a slab
         // so thin that a ray at sine s to it spends less than `same_root`
         // inside meets it at one root, up to roots that count as the same.
@@ -229,6 +240,7 @@ impl Builder<'_> {
             first,
             end: 0,
             split: LEAF,
+            bends,
         });
         let flat = slab.thickness() <= FLATNESS * slab.width() && cone.sin_half <= MAX_CONE_SINE;
         let c = |i, j| net.euclid(i, j);

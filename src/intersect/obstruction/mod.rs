@@ -16,7 +16,9 @@
 //! the net's derivative cross products proves it, for the sub-patch holding
 //! the point or, better, for the largest node of the subdivision tree around
 //! it, so neighbours of the point are skipped too (and a whole patch when it
-//! qualifies). So a Newton hit is either proven the closest on its patch, or
+//! qualifies); beyond the cones, a node of a polynomial patch proven to bend
+//! away from the side the ray runs on is skipped whatever the ray's angle.
+//! So a Newton hit is either proven the closest on its patch, or
 //! clipping returns the true closest (§3.2); and a secondary ray either
 //! provably leaves its own patch or the genuine self-hit is found (§5).
 //!
@@ -27,7 +29,8 @@
 //! voxel lists of `u16`.
 //!
 //! One concept per file: `slab` (oriented-slab boxes, Eq. 10–13), `cone`
-//! (crossing cones, the rigorous Eq. 13), `extreme` (the few
+//! (crossing cones, the rigorous Eq. 13), `convex` (regions that bend away
+//! from one side of all their tangent planes), `extreme` (the few
 //! generators a cone needs), `coarse` (the coarse slab
 //! boxes a walk tests first), `tree` (the subdivision tree), `build` (the
 //! adaptive subdivision), `cells` (the voxels), `walk` (the grid walk),
@@ -38,6 +41,7 @@ mod cells;
 mod coarse;
 mod cone;
 mod constants;
+mod convex;
 mod extreme;
 mod mailbox;
 mod slab;

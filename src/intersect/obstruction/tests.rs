@@ -110,6 +110,7 @@ fn stored_slab_boxes_hold_their_surface() {
                         t0: 0.0,
                         t1: end,
                         own: None,
+                        own_ends: false,
                         tolerance: 1e-10,
                         trim: None,
                         query: Query::Closest,
@@ -322,4 +323,69 @@ fn crossing_cones_hold_sampled_surface_normals() {
         }
     }
     assert!(admitted > 100, "only {admitted} cones admit any direction");
+}
+
+/// A biquadratic net of the graph `z = f(x, y)` over `[−½, ½]²` for `f =
+/// a·x² + b·y²` (exact: x², over `[−½, ½]`, has Bernstein coefficients ¼,
+/// −¼, ¼), normals `P_u × P_v` pointing to `+z`.
+fn quadric_patch(a: f64, b: f64) -> RationalBezierPatch {
+    let c = [0.25, -0.25, 0.25];
+    let pts: Vec<[f64; 4]> = (0..3)
+        .flat_map(|j| {
+            (0..3).map(move |i| {
+                [
+                    i as f64 / 2.0 - 0.5,
+                    j as f64 / 2.0 - 0.5,
+                    a * c[i] + b * c[j],
+                    1.0,
+                ]
+            })
+        })
+        .collect();
+    RationalBezierPatch::from_euclidean(2, 2, &pts).unwrap()
+}
+
+/// The bending proof on shapes whose answer is known: a cap (`z = −x² −
+/// y²`) bends away from its normals' side, a bowl towards it, a saddle and
+/// a cylinder neither; a rational net gets no proof.
+#[test]
+fn caps_and_bowls_bend_saddles_and_cylinders_do_not() {
+    use super::build::Net;
+    use super::cone::{ConeScratch, CrossingCone};
+    use super::convex::{bending, BENDS_FROM_AXIS, BENDS_TO_AXIS};
+    let bends = |p: &RationalBezierPatch| {
+        let net = Net::of(p);
+        bending(
+            &net,
+            &CrossingCone::of_net(&net, &mut ConeScratch::default()),
+        )
+    };
+    assert_eq!(bends(&quadric_patch(-1.0, -1.0)), BENDS_FROM_AXIS);
+    assert_eq!(bends(&quadric_patch(1.0, 0.5)), BENDS_TO_AXIS);
+    assert_eq!(bends(&quadric_patch(1.0, -1.0)), 0);
+    assert_eq!(bends(&quadric_patch(-1.0, 0.0)), 0);
+    // The teapot's body is convex in places: its grids prove some nodes.
+    let teapot = patches("teapot.bpt");
+    let proven = teapot
+        .iter()
+        .filter(|p| ObstructionGrid::build(p).tree.iter().any(|n| n.bends != 0))
+        .count();
+    assert!(proven >= 8, "{proven} teapot patches with a convex node");
+    // Rational nets are left alone by the build.
+    let mut pts: Vec<[f64; 4]> = (0..9)
+        .map(|k| {
+            [
+                (k % 3) as f64 / 2.0,
+                (k / 3) as f64 / 2.0,
+                -0.1 * ((k % 3) as f64 - 1.0).powi(2),
+                1.0,
+            ]
+        })
+        .collect();
+    pts[4][3] = 2.0;
+    let rational = RationalBezierPatch::from_euclidean(2, 2, &pts).unwrap();
+    assert!(ObstructionGrid::build(&rational)
+        .tree
+        .iter()
+        .all(|n| n.bends == 0));
 }

@@ -2,7 +2,9 @@
 //! each) and the queries that descend it to a parameter point.
 
 use super::cone::StoredCone;
+use super::convex::{BENDS_FROM_AXIS, BENDS_TO_AXIS};
 use super::ObstructionGrid;
+use crate::surface::RationalBezierPatch;
 use glam::DVec3;
 
 /// What a tree node does with its parameter box.
@@ -21,6 +23,11 @@ pub(super) struct TreeNode {
     pub(super) first: u16,
     pub(super) end: u16,
     pub(super) split: u8,
+    /// Which way the node's region provably bends
+    /// ([`convex::BENDS_FROM_AXIS`](super::convex::BENDS_FROM_AXIS) or
+    /// [`BENDS_TO_AXIS`](super::convex::BENDS_TO_AXIS) of its cone's axis),
+    /// 0 when not proven.
+    pub(super) bends: u8,
 }
 
 impl ObstructionGrid {
@@ -70,6 +77,61 @@ impl ObstructionGrid {
             let nd = self.tree[n];
             if nd.cone.single_crossing(d) {
                 return Some((nd.first as usize, nd.end as usize));
+            }
+            if nd.split == LEAF {
+                return None;
+            }
+            n = self.child(n, &mut bx, u, v);
+        }
+    }
+
+    /// The sub-patches `first..end` of the largest tree node around `(u, v)`
+    /// that a ray along `d` through the patch point at `(u, v)` provably
+    /// meets nowhere else: its cone admits `d` (a single crossing), or the
+    /// node bends away from the side of the surface the ray runs on there
+    /// ([`convex`](super::convex)), leaving the point or, with `arriving`,
+    /// arriving at it. The range, and whether the node's bending proved it
+    /// (its cone did not).
+    pub(super) fn skip_range(
+        &self,
+        patch: &RationalBezierPatch,
+        u: f64,
+        v: f64,
+        d: DVec3,
+        arriving: bool,
+    ) -> Option<(usize, usize, bool)> {
+        // The sign of n·d at the point (normals P_u × P_v), when first
+        // needed: +1 when the ray runs on the normal's side, −1 on the
+        // other, 0 when it runs too close to the tangent plane to tell.
+        let mut side: Option<i8> = None;
+        let mut side_of = || {
+            *side.get_or_insert_with(|| {
+                let (_, pu, pv) = patch.first_derivatives(u, v);
+                let nd = pu.cross(pv).dot(d);
+                let s = if arriving { -nd } else { nd };
+                let scale = pu.length() * pv.length() * d.length();
+                if !(nd.abs() > 1e-9 * scale) {
+                    0
+                } else if s > 0.0 {
+                    1
+                } else {
+                    -1
+                }
+            })
+        };
+        let (mut n, mut bx) = (0usize, (0.0, 1.0, 0.0, 1.0));
+        loop {
+            let nd = self.tree[n];
+            if nd.cone.single_crossing(d) {
+                return Some((nd.first as usize, nd.end as usize, false));
+            }
+            let bends_away = match nd.bends {
+                BENDS_FROM_AXIS => side_of() == 1,
+                BENDS_TO_AXIS => side_of() == -1,
+                _ => false,
+            };
+            if bends_away {
+                return Some((nd.first as usize, nd.end as usize, true));
             }
             if nd.split == LEAF {
                 return None;

@@ -32,6 +32,10 @@ pub struct Segment<'a> {
     /// origin of a secondary ray, a Newton hit): the pieces around it that
     /// the ray provably crosses only there are skipped.
     pub own: Option<(f64, f64)>,
+    /// Whether the segment ends at `own` (a Newton hit being verified, the
+    /// ray arriving at it) rather than starting there (a secondary ray
+    /// leaving it): which side of the surface the segment runs on.
+    pub own_ends: bool,
     /// The clipping tolerance Cv.
     pub tolerance: f64,
     /// The patch's trim, if its surface is trimmed: roots it cuts away are
@@ -83,6 +87,7 @@ impl ObstructionGrid {
             t0,
             t1,
             own,
+            own_ends,
             tolerance,
             trim,
             query,
@@ -93,16 +98,19 @@ impl ObstructionGrid {
             clip_stats: stats,
             counters,
         } = work;
-        // What the known root rules out (the rigorous Eq. 13).
-        let skip = own.and_then(|(u, v)| self.single_crossing_range(u, v, ray.d));
+        // What the known root rules out (the rigorous Eq. 13, or the region
+        // around it bending away from the ray's side).
+        let skip = own.and_then(|(u, v)| self.skip_range(patch, u, v, ray.d, own_ends));
         if own.is_some() {
-            if skip.is_some() {
-                counters.own_skipped += 1;
-            } else {
-                counters.own_clipped += 1;
+            match skip {
+                Some((_, _, by_bending)) => {
+                    counters.own_skipped += 1;
+                    counters.own_convex += by_bending as u64;
+                }
+                None => counters.own_clipped += 1,
             }
         }
-        let (skip_lo, skip_hi) = skip.unwrap_or((0, 0));
+        let (skip_lo, skip_hi) = skip.map_or((0, 0), |(lo, hi, _)| (lo, hi));
         if skip_lo == 0 && skip_hi == self.subs.len() {
             // The ray crosses the whole patch once: at the known root.
             return None;
@@ -384,6 +392,9 @@ pub struct GridCounters {
     /// Walks from a known root whose own sub-patch had to be clipped (no
     /// cone around it proved a single crossing).
     pub own_clipped: u64,
+    /// Of `own_skipped`, the walks whose skipped pieces the region's bending
+    /// away from the ray's side proved (no cone around the root did).
+    pub own_convex: u64,
     /// Of `sub_clips`, those of walks from a known root (verifying a Newton
     /// hit, or a secondary ray leaving its own patch).
     pub clips_from_root: u64,
@@ -401,6 +412,7 @@ impl GridCounters {
         self.newton_pieces += o.newton_pieces;
         self.own_skipped += o.own_skipped;
         self.own_clipped += o.own_clipped;
+        self.own_convex += o.own_convex;
         self.clips_from_root += o.clips_from_root;
         self.clips_holding_root += o.clips_holding_root;
     }
