@@ -62,8 +62,10 @@ impl ObstructionGrid {
     /// The closest root of the patch on the segment `(seg.t0, seg.t1)` of
     /// `seg.ray`, found by walking the grid and clipping only pieces whose
     /// slab boxes the segment enters; the pieces around `seg.own` that the
-    /// ray provably crosses only there are skipped (see
-    /// [`ObstructionGrid::single_crossing_range`]). Returns the root in patch
+    /// ray provably meets only there are skipped (the largest node of the
+    /// subdivision tree around it whose crossing cone admits the ray, as in
+    /// [`ObstructionGrid::single_crossing_range`], or that bends away from the
+    /// side of the surface the segment runs on). Returns the root in patch
     /// parameters; with [`Query::Any`] the first root proven on the segment,
     /// not necessarily the closest.
     pub fn closest_on_segment(&self, seg: &Segment, work: &mut WalkScratch) -> Option<PatchHit> {
@@ -112,7 +114,7 @@ impl ObstructionGrid {
         }
         let (skip_lo, skip_hi) = skip.map_or((0, 0), |(lo, hi, _)| (lo, hi));
         if skip_lo == 0 && skip_hi == self.subs.len() {
-            // The ray crosses the whole patch once: at the known root.
+            // The ray meets the whole patch only at the known root.
             return None;
         }
         // The box's interval, cut to the segment: the ends `interval` would
