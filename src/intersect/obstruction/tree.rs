@@ -33,13 +33,38 @@ pub(super) struct TreeNode {
 impl ObstructionGrid {
     /// The sub-patch holding patch parameters `(u, v)`.
     pub fn locate(&self, u: f64, v: f64) -> usize {
+        self.leaf(u, v).first as usize
+    }
+
+    /// The leaf holding patch parameters `(u, v)`.
+    #[inline]
+    fn leaf(&self, u: f64, v: f64) -> &TreeNode {
+        let leaf = |nd: &TreeNode| (nd.split == LEAF).then_some(());
+        let (n, ()) = self
+            .first_on_path(u, v, leaf)
+            .expect("a path ends at a leaf");
+        &self.tree[n]
+    }
+
+    /// The first node, from the root down to the leaf holding `(u, v)`, for
+    /// which `found` gives an answer: its index and that answer.
+    #[inline]
+    fn first_on_path<R>(
+        &self,
+        u: f64,
+        v: f64,
+        mut found: impl FnMut(&TreeNode) -> Option<R>,
+    ) -> Option<(usize, R)> {
         let (mut n, mut bx) = (0usize, (0.0, 1.0, 0.0, 1.0));
         loop {
-            let nd = self.tree[n];
-            match nd.split {
-                LEAF => return nd.first as usize,
-                _ => n = self.child(n, &mut bx, u, v),
+            let nd = &self.tree[n];
+            if let Some(r) = found(nd) {
+                return Some((n, r));
             }
+            if nd.split == LEAF {
+                return None;
+            }
+            n = self.child(n, &mut bx, u, v);
         }
     }
 
@@ -72,17 +97,9 @@ impl ObstructionGrid {
     /// that a ray along `d` provably crosses at most once, if any: a ray
     /// through the patch point at `(u, v)` meets none of them anywhere else.
     pub fn single_crossing_range(&self, u: f64, v: f64, d: DVec3) -> Option<(usize, usize)> {
-        let (mut n, mut bx) = (0usize, (0.0, 1.0, 0.0, 1.0));
-        loop {
-            let nd = self.tree[n];
-            if nd.cone.single_crossing(d) {
-                return Some((nd.first as usize, nd.end as usize));
-            }
-            if nd.split == LEAF {
-                return None;
-            }
-            n = self.child(n, &mut bx, u, v);
-        }
+        let admits = |nd: &TreeNode| nd.cone.single_crossing(d).then_some(());
+        let (n, ()) = self.first_on_path(u, v, admits)?;
+        Some((self.tree[n].first as usize, self.tree[n].end as usize))
     }
 
     /// The sub-patches `first..end` of the largest tree node around `(u, v)`
@@ -119,32 +136,23 @@ impl ObstructionGrid {
                 }
             })
         };
-        let (mut n, mut bx) = (0usize, (0.0, 1.0, 0.0, 1.0));
-        loop {
-            let nd = self.tree[n];
+        let proven = |nd: &TreeNode| {
             if nd.cone.single_crossing(d) {
-                return Some((nd.first as usize, nd.end as usize, false));
+                return Some(false);
             }
             let bends_away = match nd.bends {
                 BENDS_FROM_AXIS => side_of() == 1,
                 BENDS_TO_AXIS => side_of() == -1,
                 _ => false,
             };
-            if bends_away {
-                return Some((nd.first as usize, nd.end as usize, true));
-            }
-            if nd.split == LEAF {
-                return None;
-            }
-            n = self.child(n, &mut bx, u, v);
-        }
+            bends_away.then_some(true)
+        };
+        let (n, by_bending) = self.first_on_path(u, v, proven)?;
+        let nd = &self.tree[n];
+        Some((nd.first as usize, nd.end as usize, by_bending))
     }
 
     pub(super) fn leaf_cone(&self, u: f64, v: f64) -> StoredCone {
-        let (mut n, mut bx) = (0usize, (0.0, 1.0, 0.0, 1.0));
-        while self.tree[n].split != LEAF {
-            n = self.child(n, &mut bx, u, v);
-        }
-        self.tree[n].cone
+        self.leaf(u, v).cone
     }
 }
