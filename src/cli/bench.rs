@@ -85,13 +85,12 @@ fn pass_hits(accel: &ExactAccel, lines: &[Vec<Ray>]) -> (f64, TraceStats, Vec<Ve
         .par_iter()
         .with_max_len(1)
         .map(|rays| {
-            let mut ctx: TraceContext = contexts.take_or(TraceContext::default);
-            ctx.stats = TraceStats::default();
-            let mut hits: Vec<Option<Hit>> = vec![None; rays.len()];
-            accel.closest_hits(rays, &mut hits, &mut ctx);
-            let stats = ctx.stats;
-            contexts.give(ctx);
-            (stats, hits)
+            contexts.with(TraceContext::default, |ctx| {
+                ctx.stats = TraceStats::default();
+                let mut hits: Vec<Option<Hit>> = vec![None; rays.len()];
+                accel.closest_hits(rays, &mut hits, ctx);
+                (ctx.stats, hits)
+            })
         })
         .collect();
     let secs = t.elapsed().as_secs_f64();

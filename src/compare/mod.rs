@@ -131,11 +131,11 @@ fn trace_primary(
         rays.par_chunks(width)
             .with_max_len(1)
             .map(|row| {
-                let mut ctx = contexts.take_or(TraceContext::default);
-                let mut hits = vec![None; row.len()];
-                accel.closest_hits(row, &mut hits, &mut ctx);
-                contexts.give(ctx);
-                hits
+                contexts.with(TraceContext::default, |ctx| {
+                    let mut hits = vec![None; row.len()];
+                    accel.closest_hits(row, &mut hits, ctx);
+                    hits
+                })
             })
             .flatten_iter()
             .collect()

@@ -228,9 +228,10 @@ pub fn render(
             .into_par_iter()
             .with_max_len(1)
             .map(|y| {
-                let mut st = states.take_or(|| ThreadState::new(opts.max_depth));
-                let row = render_row(&whitted, accel, &cam, opts, y, window, &mut st);
-                states.give(st);
+                let row = states.with(
+                    || ThreadState::new(opts.max_depth),
+                    |st| render_row(&whitted, accel, &cam, opts, y, window, st),
+                );
                 if let Some(f) = on_row {
                     f();
                 }

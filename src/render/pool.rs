@@ -45,4 +45,23 @@ impl<T> Pool<T> {
             .unwrap_or_else(|e| e.into_inner())
             .push(value);
     }
+
+    /// `f` on a value taken from the pool (or `make()` when it is empty),
+    /// which goes back to the pool afterwards.
+    ///
+    /// ```
+    /// use patchtrace::render::Pool;
+    /// let pool: Pool<Vec<u8>> = Pool::new();
+    /// let len = pool.with(Vec::new, |buf| {
+    ///     buf.push(7);
+    ///     buf.len()
+    /// });
+    /// assert_eq!((len, pool.take_or(Vec::new)), (1, vec![7]));
+    /// ```
+    pub fn with<R>(&self, make: impl FnOnce() -> T, f: impl FnOnce(&mut T) -> R) -> R {
+        let mut value = self.take_or(make);
+        let r = f(&mut value);
+        self.give(value);
+        r
+    }
 }

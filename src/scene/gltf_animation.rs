@@ -19,8 +19,7 @@
 //! a target node are ignored (patchtrace has no morph targets).
 
 use super::error::LoadError;
-use super::gltf_buffers::{self, Context};
-use crate::scene::gltf_buffers::Buffer;
+use super::gltf_buffers::{self, Buffer, Context};
 use glam::{DQuat, DVec3, DVec4};
 use serde_json::Value;
 use std::collections::HashMap;

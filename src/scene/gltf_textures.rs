@@ -10,10 +10,9 @@
 //! ([`MAX_TEXTURE_SIDE`], [`MAX_TEXTURE_PIXELS`], [`MAX_SCENE_TEXTURE_PIXELS`]).
 
 use super::error::{LoadError, LoadErrorKind, Location};
-use super::gltf_buffers::{decode_data_uri, Context};
+use super::gltf_buffers::{decode_data_uri, Buffer, Context};
 use super::texture::{Filter, MaterialTexturing, Sampler, Texels, TextureImage, TextureRef, Wrap};
 use super::types::Material;
-use crate::scene::gltf_buffers::Buffer;
 use glam::{DAffine2, DMat2, DVec2, DVec3};
 use serde_json::Value;
 use std::collections::HashMap;
