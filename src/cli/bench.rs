@@ -566,14 +566,14 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
     println!("  setup (s)     clip {clip_setup:.4}, hybrid {hybrid_setup:.4} (obstruction grids)");
     println!();
     println!("Work per ray");
-    println!("  method        patch tests  triangle tests  clip calls  voxels  slab tests  sub clips  Newton pieces  own clipped  verify clips  clip boxes  clip passes");
+    println!("  method        patch tests  triangle tests  clip calls  voxels  slab tests  sub clips  Newton pieces  missed pieces  own clipped  verify clips  clip boxes  clip passes");
     let per = |x: u64| x as f64 / rays as f64;
     for (name, s) in [("hybrid", &sh), ("pure clipping", &sc)] {
         if s.rays == 0 {
             continue;
         }
         println!(
-            "  {name:<13} {:>11.3}  {:>14.3}  {:>10.3}  {:>6.3}  {:>10.3}  {:>9.3}  {:>13.3}  {:>11.3}  {:>12.3}  {:>10.3}  {:>11.3}",
+            "  {name:<13} {:>11.3}  {:>14.3}  {:>10.3}  {:>6.3}  {:>10.3}  {:>9.3}  {:>13.3}  {:>13.3}  {:>11.3}  {:>12.3}  {:>10.3}  {:>11.3}",
             per(s.patch_tests),
             per(s.triangle_tests),
             per(s.clip.calls),
@@ -581,6 +581,7 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
             per(s.grid.slab_tests),
             per(s.grid.sub_clips),
             per(s.grid.newton_pieces),
+            per(s.grid.pieces_missed),
             per(s.grid.own_clipped),
             per(s.grid.clips_from_root),
             per(s.clip.boxes),

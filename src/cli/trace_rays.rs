@@ -186,6 +186,7 @@ fn stats_json(s: &TraceStats) -> Value {
         "grid_slab_tests": s.grid.slab_tests,
         "grid_sub_clips": s.grid.sub_clips,
         "grid_newton_pieces": s.grid.newton_pieces,
+        "grid_pieces_missed": s.grid.pieces_missed,
         "grid_own_skipped": s.grid.own_skipped,
         "grid_own_clipped": s.grid.own_clipped,
         "grid_own_convex": s.grid.own_convex,

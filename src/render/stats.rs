@@ -293,6 +293,7 @@ impl RenderStats {
                     "slab_tests": t.grid.slab_tests,
                     "sub_clips": t.grid.sub_clips,
                     "newton_pieces": t.grid.newton_pieces,
+                    "pieces_missed": t.grid.pieces_missed,
                     "own_skipped": t.grid.own_skipped,
                     "own_clipped": t.grid.own_clipped,
                     "own_convex": t.grid.own_convex,

@@ -17,7 +17,7 @@ use super::constants::{
 };
 use super::convex::bending;
 use super::slab::StoredSlab;
-use super::tree::{TreeNode, LEAF, SPLIT_U, SPLIT_V};
+use super::tree::{TreeNode, LEAF, PLANAR_CONE, SPLIT_U, SPLIT_V};
 use super::{ObstructionGrid, SlabBox, StoredSub};
 use crate::geometry::Aabb;
 use crate::surface::{restrict_strided, RationalBezierPatch, MAX_ORDER};
@@ -216,7 +216,7 @@ impl Builder<'_> {
         let mut cone = CrossingCone::of_net(&net, &mut self.s.cone);
         // Convexity needs the cone of the true normals (below, a planar
         // piece's cone may stand in for it) and a polynomial net.
-        let bends = if self.polynomial {
+        let mut flags = if self.polynomial {
             bending(&net, &cone)
         } else {
             0
@@ -232,6 +232,7 @@ impl Builder<'_> {
                 axis: slab.n[0],
                 sin_half: planar,
             };
+            flags |= PLANAR_CONE;
         }
         let first = self.s.pieces.len() as u16;
         self.s.tree.push(TreeNode {
@@ -240,7 +241,7 @@ impl Builder<'_> {
             first,
             end: 0,
             split: LEAF,
-            bends,
+            flags,
         });
         let flat = slab.thickness() <= FLATNESS * slab.width() && cone.sin_half <= MAX_CONE_SINE;
         let c = |i, j| net.euclid(i, j);

@@ -49,6 +49,7 @@ mod slab;
 mod tests;
 mod tree;
 mod walk;
+mod winding;
 
 pub(crate) use build::refined_bounds;
 pub use cone::CrossingCone;

@@ -365,10 +365,11 @@ fn caps_and_bowls_bend_saddles_and_cylinders_do_not() {
     assert_eq!(bends(&quadric_patch(1.0, -1.0)), 0);
     assert_eq!(bends(&quadric_patch(-1.0, 0.0)), 0);
     // The teapot's body is convex in places: its grids prove some nodes.
+    let bent = |n: &super::tree::TreeNode| n.flags & (BENDS_FROM_AXIS | BENDS_TO_AXIS) != 0;
     let teapot = patches("teapot.bpt");
     let proven = teapot
         .iter()
-        .filter(|p| ObstructionGrid::build(p).tree.iter().any(|n| n.bends != 0))
+        .filter(|p| ObstructionGrid::build(p).tree.iter().any(bent))
         .count();
     assert!(proven >= 8, "{proven} teapot patches with a convex node");
     // Rational nets are left alone by the build.
@@ -387,5 +388,81 @@ fn caps_and_bowls_bend_saddles_and_cylinders_do_not() {
     assert!(ObstructionGrid::build(&rational)
         .tree
         .iter()
-        .all(|n| n.bends == 0));
+        .all(|n| !bent(n)));
+}
+
+/// The boundary winding proves misses only. On the pieces of the teapot's
+/// patches and of the rings' tori (rational), with directions each piece's
+/// cone admits: a ray through a point of the piece never gets winding 0, and
+/// every ray through a point elsewhere on the patch that gets it is a miss by
+/// Bézier clipping of the piece along the whole line. Most of the latter get
+/// it (the test is not vacuous).
+#[test]
+fn boundary_winding_proves_only_true_misses() {
+    use super::tree::PLANAR_CONE;
+    use super::winding::FramedNet;
+    use crate::intersect::{clip_patch_region, ClipStats, RayFrame};
+    let mut rng = Lcg(11);
+    let (mut through, mut beside, mut missed) = (0, 0, 0);
+    let mut scratch = ClipScratch::default();
+    for name in ["teapot.gltf", "rings.gltf"] {
+        let ps = patches(name);
+        for p in ps.iter().step_by(if name == "rings.gltf" { 9 } else { 1 }) {
+            let grid = ObstructionGrid::build(p);
+            let far = 10.0 * grid.bounds.diagonal();
+            for sub in &grid.subs {
+                let region = sub.region();
+                let (u0, u1, v0, v1) = region;
+                let leaf = grid.leaf(0.5 * (u0 + u1), 0.5 * (v0 + v1));
+                let d = DVec3::new(rng.next() - 0.5, rng.next() - 0.5, rng.next() - 0.5);
+                if leaf.flags & PLANAR_CONE != 0 || !leaf.cone.single_crossing(d) {
+                    continue;
+                }
+                let winding = |x: DVec3| {
+                    let ray = Ray::new(x - far * d, d);
+                    (FramedNet::new(p, &RayFrame::new(&ray)), ray)
+                };
+                // Through the piece.
+                let (u, v) = (u0 + (u1 - u0) * rng.next(), v0 + (v1 - v0) * rng.next());
+                let (framed, _) = winding(p.eval(u, v));
+                let w = framed
+                    .expect("bicubic and biquadratic nets")
+                    .boundary_winding(region);
+                assert_ne!(
+                    w,
+                    Some(0),
+                    "{name}: a ray through ({u}, {v}) proven to miss {region:?}"
+                );
+                through += 1;
+                // Through another point of the patch.
+                let (u, v) = (rng.next(), rng.next());
+                if (u0..=u1).contains(&u) && (v0..=v1).contains(&v) {
+                    continue;
+                }
+                let (framed, ray) = winding(p.eval(u, v));
+                beside += 1;
+                if framed.unwrap().boundary_winding(region) == Some(0) {
+                    missed += 1;
+                    let hit = clip_patch_region(
+                        p,
+                        region,
+                        &ray,
+                        1e-9,
+                        Query::Any,
+                        &mut scratch,
+                        &mut ClipStats::default(),
+                    );
+                    assert!(
+                        hit.is_none(),
+                        "{name}: {region:?} proven missed, clipping hits it at {hit:?}"
+                    );
+                }
+            }
+        }
+    }
+    assert!(through > 500, "{through} rays through pieces");
+    assert!(
+        missed * 10 > beside * 8,
+        "{missed} of {beside} rays beside pieces proven to miss"
+    );
 }

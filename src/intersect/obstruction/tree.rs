@@ -25,10 +25,17 @@ pub(super) struct TreeNode {
     pub(super) split: u8,
     /// Which way the node's region provably bends
     /// ([`convex::BENDS_FROM_AXIS`](super::convex::BENDS_FROM_AXIS) or
-    /// [`BENDS_TO_AXIS`](super::convex::BENDS_TO_AXIS) of its cone's axis),
-    /// 0 when not proven.
-    pub(super) bends: u8,
+    /// [`BENDS_TO_AXIS`](super::convex::BENDS_TO_AXIS) of its cone's axis,
+    /// neither when not proven), and [`PLANAR_CONE`] when its cone is the
+    /// build's stand-in for a piece too thin to be crossed twice.
+    pub(super) flags: u8,
 }
+
+/// A node's cone is the stand-in the build gives a piece whose surface lies
+/// in a slab too thin to be crossed twice (roots that close count as one),
+/// not a bound on its normals: it proves one root, not an injective
+/// projection along the ray.
+pub(super) const PLANAR_CONE: u8 = 4;
 
 impl ObstructionGrid {
     /// The sub-patch holding patch parameters `(u, v)`.
@@ -38,7 +45,7 @@ impl ObstructionGrid {
 
     /// The leaf holding patch parameters `(u, v)`.
     #[inline]
-    fn leaf(&self, u: f64, v: f64) -> &TreeNode {
+    pub(super) fn leaf(&self, u: f64, v: f64) -> &TreeNode {
         let leaf = |nd: &TreeNode| (nd.split == LEAF).then_some(());
         let (n, ()) = self
             .first_on_path(u, v, leaf)
@@ -140,7 +147,7 @@ impl ObstructionGrid {
             if nd.cone.single_crossing(d) {
                 return Some(false);
             }
-            let bends_away = match nd.bends {
+            let bends_away = match nd.flags & (BENDS_FROM_AXIS | BENDS_TO_AXIS) {
                 BENDS_FROM_AXIS => side_of() == 1,
                 BENDS_TO_AXIS => side_of() == -1,
                 _ => false,
@@ -150,9 +157,5 @@ impl ObstructionGrid {
         let (n, by_bending) = self.first_on_path(u, v, proven)?;
         let nd = &self.tree[n];
         Some((nd.first as usize, nd.end as usize, by_bending))
-    }
-
-    pub(super) fn leaf_cone(&self, u: f64, v: f64) -> StoredCone {
-        self.leaf(u, v).cone
     }
 }

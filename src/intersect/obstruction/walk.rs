@@ -6,6 +6,8 @@
 
 use super::constants::NEWTON_ON_PIECE_ITERATIONS;
 use super::mailbox::Mailbox;
+use super::tree::PLANAR_CONE;
+use super::winding::FramedNet;
 use super::ObstructionGrid;
 use crate::geometry::{BoxRay, Ray};
 use crate::intersect::{
@@ -159,8 +161,8 @@ impl ObstructionGrid {
         let mut best: Option<PatchHit> = None;
         let mut tmax = t1;
         let mut tested = Mailbox::new();
-        // The ray's Newton frame, made when first needed.
-        let mut frame = None;
+        // The ray's frame and the patch in it, made when first needed.
+        let mut lazy = LazyFrame::default();
         // The pieces of a voxel that need clipping, clipped together below.
         let mut pending = Pending::default();
         loop {
@@ -179,28 +181,28 @@ impl ObstructionGrid {
                     continue;
                 }
                 let region = sub.region();
-                // Beyond the paper: a piece the ray provably crosses at most
-                // once needs no clipping when Newton, started at its centre,
-                // converges inside it: that root is its only one. (Not on
-                // walks from a known root, whose neighbouring pieces seldom
-                // hold a root: Newton would mostly run back to the known one.)
-                if own.is_none() {
-                    match self.unique_piece_root(patch, ray, &mut frame, region, tolerance) {
-                        PieceRoot::Unique(h) => {
-                            counters.newton_pieces += 1;
-                            // The piece's only root, trimmed away: nothing.
-                            let kept = trim.is_none_or(|t| t.contains(h.u, h.v));
-                            if kept && h.t > t0 && h.t < tmax {
-                                tmax = h.t;
-                                best = Some(h);
-                                if any {
-                                    return best;
-                                }
-                            }
-                            continue;
-                        }
-                        PieceRoot::Unknown => {}
+                let (u0, u1, v0, v1) = region;
+                let holds_own =
+                    own.is_some_and(|(u, v)| (u0..=u1).contains(&u) && (v0..=v1).contains(&v));
+                match self.piece_root(patch, ray, &mut lazy, region, tolerance, own, holds_own) {
+                    PieceRoot::Missed => {
+                        counters.pieces_missed += 1;
+                        continue;
                     }
+                    PieceRoot::Unique(h) => {
+                        counters.newton_pieces += 1;
+                        // The piece's only root, trimmed away: nothing.
+                        let kept = trim.is_none_or(|t| t.contains(h.u, h.v));
+                        if kept && h.t > t0 && h.t < tmax {
+                            tmax = h.t;
+                            best = Some(h);
+                            if any {
+                                return best;
+                            }
+                        }
+                        continue;
+                    }
+                    PieceRoot::Unknown => {}
                 }
                 pending.push(region);
             }
@@ -276,31 +278,49 @@ impl ObstructionGrid {
         best
     }
 
-    /// The root of the piece over `region`, when Newton from its centre
-    /// proves it: the ray crosses the piece at most once (its leaf's crossing
-    /// cone) and Newton converges to a root inside the region.
-    fn unique_piece_root(
+    /// What the piece over `region` holds, when its leaf's crossing cone
+    /// admits the ray (it crosses the piece at most once): nothing, when the
+    /// piece's boundary winds zero times around the ray
+    /// ([`winding`](super::winding)); else, on walks without a known root,
+    /// the root Newton converges to inside the piece from its centre (its
+    /// only one). Walks from a known root try no Newton: their neighbouring
+    /// pieces seldom hold a root, and Newton would mostly run back to the
+    /// known one. `holds_own`: the piece holds the known root (no winding
+    /// test; the ray's line meets it there).
+    #[allow(clippy::too_many_arguments)]
+    fn piece_root(
         &self,
         patch: &RationalBezierPatch,
         ray: &Ray,
-        frame: &mut Option<RayFrame>,
+        lazy: &mut LazyFrame,
         region: (f64, f64, f64, f64),
         tolerance: f64,
+        own: Option<(f64, f64)>,
+        holds_own: bool,
     ) -> PieceRoot {
         let (u0, u1, v0, v1) = region;
         let (uc, vc) = (0.5 * (u0 + u1), 0.5 * (v0 + v1));
-        if !self.leaf_cone(uc, vc).single_crossing(ray.d) {
+        let leaf = self.leaf(uc, vc);
+        if !leaf.cone.single_crossing(ray.d) {
             return PieceRoot::Unknown;
         }
-        // Out of line: inlined, the frame's square root and divisions get
-        // hoisted to the start of every walk, needed or not.
-        let frame = frame.get_or_insert_with(|| ray_frame_cold(ray));
+        // A planar stand-in proves one root, not an injective projection.
+        if leaf.flags & PLANAR_CONE == 0 && !holds_own {
+            if let Some(framed) = lazy.framed(patch, ray) {
+                if framed.boundary_winding(region) == Some(0) {
+                    return PieceRoot::Missed;
+                }
+            }
+        }
+        if own.is_some() {
+            return PieceRoot::Unknown;
+        }
         let opts = NewtonOptions {
             variant: NewtonVariant::Full,
             max_iterations: NEWTON_ON_PIECE_ITERATIONS,
             tolerance,
         };
-        match newton(patch, frame, (uc, vc), &opts) {
+        match newton(patch, lazy.frame(ray), (uc, vc), &opts) {
             NewtonOutcome::Converged(h, _)
                 if (u0..=u1).contains(&h.u) && (v0..=v1).contains(&h.v) =>
             {
@@ -308,6 +328,32 @@ impl ObstructionGrid {
             }
             _ => PieceRoot::Unknown,
         }
+    }
+}
+
+/// A walk's ray frame and its patch's net in it, each made when first
+/// needed (most walks need neither).
+#[derive(Default)]
+struct LazyFrame {
+    frame: Option<RayFrame>,
+    /// The net in the frame; `Some(None)` when the patch's degree is too
+    /// high for the winding test.
+    framed: Option<Option<FramedNet>>,
+}
+
+impl LazyFrame {
+    fn frame(&mut self, ray: &Ray) -> &RayFrame {
+        // Out of line: inlined, the frame's square root and divisions get
+        // hoisted to the start of every walk, needed or not.
+        self.frame.get_or_insert_with(|| ray_frame_cold(ray))
+    }
+
+    fn framed(&mut self, patch: &RationalBezierPatch, ray: &Ray) -> Option<&FramedNet> {
+        if self.framed.is_none() {
+            let framed = FramedNet::new(patch, self.frame(ray));
+            self.framed = Some(framed);
+        }
+        self.framed.as_ref().and_then(Option::as_ref)
     }
 }
 
@@ -368,8 +414,11 @@ impl Pending {
     }
 }
 
-/// What Newton proved about a flat piece's roots on a ray.
+/// What a flat piece holds on a ray, as far as its cone, its boundary's
+/// winding and Newton prove.
 enum PieceRoot {
+    /// No root: the ray's line misses it.
+    Missed,
     /// Its only root (in patch parameters), wherever along the ray.
     Unique(PatchHit),
     /// Nothing: clip it.
@@ -388,6 +437,10 @@ pub struct GridCounters {
     /// Sub-patches whose root Newton proved instead of clipping (a
     /// single-crossing piece, Newton from its centre converging inside it).
     pub newton_pieces: u64,
+    /// Sub-patches whose slab boxes the ray entered but whose boundary,
+    /// projected along the ray, winds zero times around it: the line misses
+    /// them, no clipping needed (beyond the paper).
+    pub pieces_missed: u64,
     /// Walks from a known root whose own sub-patch was skipped: its crossing
     /// cone (the rigorous Eq. 13) proved the ray crosses it only there.
     pub own_skipped: u64,
@@ -412,6 +465,7 @@ impl GridCounters {
         self.slab_tests += o.slab_tests;
         self.sub_clips += o.sub_clips;
         self.newton_pieces += o.newton_pieces;
+        self.pieces_missed += o.pieces_missed;
         self.own_skipped += o.own_skipped;
         self.own_clipped += o.own_clipped;
         self.own_convex += o.own_convex;
