@@ -276,14 +276,30 @@ pub fn render(
     })
 }
 
-/// The pixels of a row traced for a window ending at column `x1`: up to the
-/// end of the run of [`FAN_RAYS`] rays holding its last sample (or of the
-/// row), so that every run a backend splits the scanline into (fans of
-/// [`FAN_RAYS`], Embree's packets of 16) is the same as in the whole row.
-fn traced_pixels(x1: u32, width: u32, spp: u32) -> u32 {
-    let rays = x1 as u64 * spp as u64;
+/// The pixels of a row traced for a window ending at column `x1`, when each
+/// pixel gives a scanline `per_pixel` rays: up to the end of the run of
+/// [`FAN_RAYS`] rays holding its last sample (or of the row), so that every
+/// run a backend splits the scanline into (fans of [`FAN_RAYS`], Embree's
+/// packets of 16) is the same as in the whole row.
+fn traced_pixels(x1: u32, width: u32, per_pixel: u32) -> u32 {
+    let rays = x1 as u64 * per_pixel as u64;
     let end = rays.div_ceil(FAN_RAYS as u64) * FAN_RAYS as u64;
-    end.div_ceil(spp as u64).min(width as u64) as u32
+    end.div_ceil(per_pixel as u64).min(width as u64) as u32
+}
+
+/// How a row's samples are traced: as `bands` scanlines of `per_band`
+/// samples per pixel. A `k × k` pattern is `k` scanlines, one per row of
+/// cells, each running straight along the image: in pixel order its samples
+/// would zigzag between the rows, and Newton's seeds (extrapolated from the
+/// previous rays' roots) with them (2.8 iterations per point against 1.2 on
+/// the teapot at 4 spp). Other counts are one scanline, pixel by pixel.
+fn sample_bands(spp: u32) -> (usize, usize) {
+    let k = (spp as f64).sqrt().round() as usize;
+    if spp > 1 && k * k == spp as usize {
+        (k, k)
+    } else {
+        (1, spp as usize)
+    }
 }
 
 /// Render the pixels of `window` in image row `y`; the row's counters are
@@ -297,31 +313,52 @@ fn render_row(
     window: PixelWindow,
     st: &mut ThreadState,
 ) -> Row {
-    st.start_scanline();
     let spp = opts.spp as usize;
+    let (bands, per_band) = sample_bands(opts.spp);
     // The row from its left edge: each pixel depends on those before it.
-    let traced = traced_pixels(window.x1(), cam.width(), opts.spp);
-    let n = traced as usize * spp;
-    let mut rays: Vec<Ray> = Vec::with_capacity(n);
-    let mut centre = Vec::with_capacity(traced as usize);
-    let mut samples = Vec::with_capacity(spp);
+    let traced = traced_pixels(window.x1(), cam.width(), per_band as u32) as usize;
+    let mut samples = Vec::with_capacity(traced * spp);
+    let mut centre = Vec::with_capacity(traced);
+    let mut pixel = Vec::with_capacity(spp);
     for x in 0..traced {
-        pixel_samples(x, y, opts.spp, opts.jitter, &mut samples);
-        centre.push(centre_sample(&samples));
-        for &(sx, sy) in &samples {
-            rays.push(cam.ray(x as f64 + sx, y as f64 + sy));
+        pixel_samples(x as u32, y, opts.spp, opts.jitter, &mut pixel);
+        centre.push(centre_sample(&pixel));
+        samples.extend_from_slice(&pixel);
+    }
+    // Sample `i` of band `b` in a pixel's list (column by column for k × k).
+    let index = |b: usize, i: usize| if bands == 1 { i } else { i * bands + b };
+    // Each band a scanline of its own: traced, then shaded up to the window's
+    // end (in order: secondary rays are coherent too), from a fresh start so
+    // that no band depends on where another one stopped.
+    let shaded_pixels = window.x1() as usize;
+    let mut cams = vec![None; shaded_pixels * spp];
+    let mut rays: Vec<Ray> = Vec::with_capacity(traced * per_band);
+    let mut hits: Vec<Option<Hit>> = Vec::with_capacity(traced * per_band);
+    for b in 0..bands {
+        st.start_scanline();
+        rays.clear();
+        for x in 0..traced {
+            for i in 0..per_band {
+                let (sx, sy) = samples[x * spp + index(b, i)];
+                rays.push(cam.ray(x as f64 + sx, y as f64 + sy));
+            }
+        }
+        hits.clear();
+        hits.resize(rays.len(), None);
+        st.rays.camera += rays.len() as u64;
+        let t0 = Instant::now();
+        accel.closest_hits(&rays, &mut hits, &mut st.ctx);
+        st.time.camera += t0.elapsed();
+        let shaded = shaded_pixels * per_band;
+        let band = whitted.shade_scanline(&rays[..shaded], &hits[..shaded], st);
+        for (r, c) in band.into_iter().enumerate() {
+            cams[(r / per_band) * spp + index(b, r % per_band)] = Some(c);
         }
     }
-    let mut hits: Vec<Option<Hit>> = vec![None; n];
-    st.rays.camera += n as u64;
-    let t0 = Instant::now();
-    accel.closest_hits(&rays, &mut hits, &mut st.ctx);
-    st.time.camera += t0.elapsed();
-
-    // Shade up to the window's end (in order: secondary rays are coherent
-    // too), keeping the window's pixels.
-    let shaded = window.x1() as usize * spp;
-    let cams = whitted.shade_scanline(&rays[..shaded], &hits[..shaded], st);
+    let cams: Vec<_> = cams
+        .into_iter()
+        .map(|c| c.expect("every band shades every sample of its pixels"))
+        .collect();
     let mut nonfinite = 0;
     let mut pixels = Vec::with_capacity(window.width as usize);
     for (x, c) in centre.iter().enumerate().take(window.x1() as usize) {

@@ -5,7 +5,9 @@
 //! so images are identical for every thread count.
 
 /// Sample positions within one pixel, in `[0, 1)²`, sorted by x (the order in
-/// which they join the scanline batch of primary rays).
+/// which they join the scanline batch of primary rays; a `k × k` grid is
+/// listed column by column, and the renderer traces each row of its cells as
+/// a scanline of its own).
 ///
 /// * one sample: the pixel centre;
 /// * `k²` samples: a `k × k` grid, each sample in its own cell, jittered in
