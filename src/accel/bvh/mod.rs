@@ -11,6 +11,7 @@ use super::fan::RayFan;
 use crate::geometry::{Aabb, AabbPair, BoxRay, Ray};
 use glam::DVec3;
 use rayon::prelude::*;
+use std::mem::MaybeUninit;
 
 /// A child of an interior node: a leaf (`count > 0` primitives from `first`
 /// in [`Bvh::prim_order`]) or another interior node (`count == 0`, `first`
@@ -544,10 +545,11 @@ impl Bvh {
 }
 
 /// The traversal stack: 32 entries in place (deep enough for any balanced
-/// tree of fewer than 2^32 leaves; cheap to set up per ray), spilling to the
-/// heap for degenerate trees.
+/// tree of fewer than 2^32 leaves), spilling to the heap for degenerate
+/// trees. The entries in place start uninitialised: zeroing 512 bytes per
+/// ray was 1% of a render's instructions.
 struct Stack {
-    inline: [(ChildRef, f64); 32],
+    inline: [MaybeUninit<(ChildRef, f64)>; 32],
     len: usize,
     spill: Vec<(ChildRef, f64)>,
 }
@@ -556,7 +558,7 @@ impl Stack {
     #[inline]
     fn new() -> Self {
         Stack {
-            inline: [(ChildRef { first: 0, count: 0 }, 0.0); 32],
+            inline: [const { MaybeUninit::uninit() }; 32],
             len: 0,
             spill: Vec::new(),
         }
@@ -565,7 +567,7 @@ impl Stack {
     #[inline]
     fn push(&mut self, c: ChildRef, entry: f64) {
         if self.len < self.inline.len() {
-            self.inline[self.len] = (c, entry);
+            self.inline[self.len] = MaybeUninit::new((c, entry));
             self.len += 1;
         } else {
             self.spill.push((c, entry));
@@ -581,7 +583,9 @@ impl Stack {
             return None;
         }
         self.len -= 1;
-        Some(self.inline[self.len])
+        // SAFETY: every entry below `len` was written by `push` (entries
+        // are only ever read below `len`, and `len` grows only by a write).
+        Some(unsafe { self.inline[self.len].assume_init() })
     }
 }
 
