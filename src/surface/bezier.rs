@@ -352,15 +352,39 @@ impl RationalBezierPatch {
     /// (and likewise in u), then, for doubly degenerate points, the normal a
     /// short step towards the patch centre.
     pub fn normal(&self, u: f64, v: f64) -> DVec3 {
-        // Regular points (nearly all) need only first derivatives, and no
-        // bounds: the patch's squared size is at most 12·magnitude², so a
-        // cross product past that test passes the exact one below.
-        let (_, du, dv) = self.first_derivatives(u, v);
+        self.point_and_normal(u, v).3
+    }
+
+    /// The surface point, its first derivatives and the unit normal
+    /// ([`RationalBezierPatch::normal`]) from one evaluation where the
+    /// surface is regular (nearly everywhere): what a hit's shading needs.
+    ///
+    /// ```
+    /// use glam::DVec3;
+    /// use patchtrace::surface::RationalBezierPatch;
+    /// let p = RationalBezierPatch::from_points(1, 1, &[DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::new(1.0, 1.0, 0.0)]).unwrap();
+    /// let (x, du, dv, n) = p.point_and_normal(0.5, 0.25);
+    /// assert!((x - DVec3::new(0.5, 0.25, 0.0)).length() < 1e-15);
+    /// assert_eq!((du, dv, n), (DVec3::X, DVec3::Y, DVec3::Z));
+    /// ```
+    pub fn point_and_normal(&self, u: f64, v: f64) -> (DVec3, DVec3, DVec3, DVec3) {
+        // Regular points need only first derivatives, and no bounds: the
+        // patch's squared size is at most 12·magnitude², so a cross product
+        // past that test passes the exact one below.
+        let (p, du, dv) = self.first_derivatives(u, v);
         let n = du.cross(dv);
         let big2 = 12.0 * self.magnitude * self.magnitude;
         if n.length_squared() > 1e-20 * big2 * big2 {
-            return n.normalize();
+            return (p, du, dv, n.normalize());
         }
+        (p, du, dv, self.degenerate_normal(u, v))
+    }
+
+    /// [`RationalBezierPatch::normal`] where `∂P/∂u × ∂P/∂v` is too small to
+    /// trust (rare, out of line).
+    #[cold]
+    #[inline(never)]
+    fn degenerate_normal(&self, u: f64, v: f64) -> DVec3 {
         let d = self.derivatives(u, v);
         let n = d.du.cross(d.dv);
         let scale2 = self.size_squared();

@@ -455,13 +455,12 @@ impl ObjectAccel {
         match hit.prim {
             Prim::Patch(pi) | Prim::Placed { prim: pi, .. } => {
                 let sp = &self.patches[pi as usize];
-                let p = sp.patch.eval(hit.u, hit.v);
-                let n = sp.patch.normal(hit.u, hit.v);
+                // One evaluation for the point, its tangents and normal.
+                let (p, du, dv, n) = sp.patch.point_and_normal(hit.u, hit.v);
                 let uv = sp.to_surface_uv(hit.u, hit.v);
                 // Texture coordinates only where a textured material needs them.
                 let (st, dpds, dpdt) = match self.uv_to_st.get(sp.surface) {
                     Some(map) => {
-                        let (_, du, dv) = sp.patch.first_derivatives(hit.u, hit.v);
                         let du = du / (sp.u_range.1 - sp.u_range.0);
                         let dv = dv / (sp.v_range.1 - sp.v_range.0);
                         surface_frame(map, uv, du, dv)
