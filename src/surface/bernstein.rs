@@ -203,25 +203,45 @@ fn restrict_fixed<const ORDER: usize>(
     for (k, x) in w.iter_mut().enumerate() {
         *x = line[k * stride];
     }
+    restrict_points(&mut w, a, b);
+    for (k, x) in w.iter().enumerate() {
+        line[k * stride] = *x;
+    }
+}
+
+/// Restrict the curve with control points `w` (of any point type) to
+/// `[a, b]` of its parameter, in place: the left piece at `b`, then the
+/// right piece of that at `a / b` (two de Casteljau passes, unrolled for the
+/// order `K`).
+///
+/// ```
+/// use glam::DVec2;
+/// use patchtrace::surface::restrict_points;
+/// let mut p = [DVec2::ZERO, DVec2::new(4.0, 8.0)];
+/// restrict_points(&mut p, 0.25, 0.5);
+/// assert_eq!(p, [DVec2::new(1.0, 2.0), DVec2::new(2.0, 4.0)]);
+/// ```
+#[inline(always)]
+pub fn restrict_points<T, const K: usize>(w: &mut [T; K], a: f64, b: f64)
+where
+    T: Copy + std::ops::Add<Output = T> + std::ops::Mul<f64, Output = T>,
+{
     if b < 1.0 {
         let s = 1.0 - b;
-        for r in 1..ORDER {
-            for k in (r..ORDER).rev() {
-                w[k] = s * w[k - 1] + b * w[k];
+        for r in 1..K {
+            for k in (r..K).rev() {
+                w[k] = w[k - 1] * s + w[k] * b;
             }
         }
     }
     if a > 0.0 {
         let t = if b > 0.0 { a / b } else { 0.0 };
         let s = 1.0 - t;
-        for r in 1..ORDER {
-            for k in 0..ORDER - r {
-                w[k] = s * w[k] + t * w[k + 1];
+        for r in 1..K {
+            for k in 0..K - r {
+                w[k] = w[k] * s + w[k + 1] * t;
             }
         }
-    }
-    for (k, x) in w.iter().enumerate() {
-        line[k * stride] = *x;
     }
 }
 

@@ -9,7 +9,9 @@ mod bernstein;
 mod bezier;
 mod nurbs;
 
-pub use bernstein::{restrict_strided, split_strided, BernsteinBasis, MAX_DEGREE, MAX_ORDER};
+pub use bernstein::{
+    restrict_points, restrict_strided, split_strided, BernsteinBasis, MAX_DEGREE, MAX_ORDER,
+};
 pub use bezier::{RationalBezierPatch, SurfaceDerivatives};
 pub use nurbs::{BezierPiece, NurbsSurface};
 

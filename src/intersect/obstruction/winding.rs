@@ -27,7 +27,7 @@
 //! order (see [`chord_crossing`]).
 
 use crate::intersect::RayFrame;
-use crate::surface::RationalBezierPatch;
+use crate::surface::{restrict_points, RationalBezierPatch};
 use glam::DVec2;
 
 /// The largest order (degree + 1) in either direction the test handles:
@@ -127,7 +127,7 @@ impl FramedNet {
                 *p += *bj * self.pts[j * N + i];
             }
         }
-        restrict(&mut c, u0, u1);
+        restrict_points(&mut c, u0, u1);
         c
     }
 
@@ -141,7 +141,7 @@ impl FramedNet {
                 *p += *bi * self.pts[j * N + i];
             }
         }
-        restrict(&mut c, v0, v1);
+        restrict_points(&mut c, v0, v1);
         c
     }
 }
@@ -179,28 +179,6 @@ fn crossings<const K: usize>(c: &[DVec2; K], pad: f64, halvings: u32) -> Option<
     }
     let (l, r) = halves(c);
     Some(crossings(&l, pad, halvings + 1)? + crossings(&r, pad, halvings + 1)?)
-}
-
-/// Restrict a curve to `[a, b]` of its parameter (two de Casteljau passes).
-#[inline(always)]
-fn restrict<const K: usize>(w: &mut [DVec2; K], a: f64, b: f64) {
-    if b < 1.0 {
-        let s = 1.0 - b;
-        for r in 1..K {
-            for k in (r..K).rev() {
-                w[k] = s * w[k - 1] + b * w[k];
-            }
-        }
-    }
-    if a > 0.0 {
-        let t = if b > 0.0 { a / b } else { 0.0 };
-        let s = 1.0 - t;
-        for r in 1..K {
-            for k in 0..K - r {
-                w[k] = s * w[k] + t * w[k + 1];
-            }
-        }
-    }
 }
 
 /// The two halves of a curve at parameter ½; they share the middle point
