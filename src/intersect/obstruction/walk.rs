@@ -1,8 +1,9 @@
 //! The grid walk (§3.2): a ray segment steps through the voxels nearest
 //! first, and each piece whose slab box it enters is clipped, unless the
-//! segment provably crosses it only at a known root (the rigorous Eq. 13) or
-//! Newton proves the piece's only root. Used to verify a Newton hit (§3, §4)
-//! and for a secondary ray leaving its own patch (§5).
+//! segment provably crosses it only at a known root (the rigorous Eq. 13),
+//! the piece's boundary proves the ray's line misses it (its winding, beyond
+//! the paper) or Newton proves the piece's only root. Used to verify a Newton
+//! hit (§3, §4) and for a secondary ray leaving its own patch (§5).
 
 use super::constants::NEWTON_ON_PIECE_ITERATIONS;
 use super::mailbox::Mailbox;
