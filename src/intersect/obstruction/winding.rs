@@ -35,8 +35,13 @@ use glam::DVec2;
 const MAX_WINDING_ORDER: usize = 4;
 
 /// How often one boundary curve is halved before the test gives up (the ray
-/// passes within about 1/2^depth of the curve's length of it).
-const MAX_HALVINGS: u32 = 4;
+/// passes within about 1/2^depth of the curve's length of it). Only the
+/// parts near the ray split again, so a test costs about two parts a level,
+/// and at most 2^8 parts for a curve lying along the ray. Measured against 4
+/// (callgrind, 256², 4 spp, depth 3): teapot 2,324M → 2,292M instructions,
+/// rings 2,445M → 2,430M, gallery 2,801M → 2,778M, images identical; 11
+/// halvings gain 0.1% more.
+const MAX_HALVINGS: u32 = 8;
 
 /// A patch's control points in a ray's frame: `(X, Y)`, the homogeneous
 /// signed distances to the ray's two planes.
