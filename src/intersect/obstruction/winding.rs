@@ -105,48 +105,42 @@ impl FramedNet {
         let pad = self.pad;
         // Bottom and right forwards, top and left backwards: around the
         // parameter box (a reversed chord crosses with the opposite sign).
-        let bottom = self.u_curve::<N, M>(v0, u0, u1);
+        // Curves along u at a v (strides 1 and N), and along v at a u.
+        let bottom = self.iso_curve::<N, M, 1, N>(v0, (u0, u1));
         let mut w = crossings(&bottom, pad, 0)?;
-        let top = self.u_curve::<N, M>(v1, u0, u1);
+        let top = self.iso_curve::<N, M, 1, N>(v1, (u0, u1));
         w -= crossings(&top, pad, 0)?;
         // The corners bit for bit the same on both curves through them: the
         // polygon must close exactly.
-        let mut right = self.v_curve::<N, M>(u1, v0, v1);
+        let mut right = self.iso_curve::<M, N, N, 1>(u1, (v0, v1));
         right[0] = bottom[N - 1];
         right[M - 1] = top[N - 1];
         w += crossings(&right, pad, 0)?;
-        let mut left = self.v_curve::<N, M>(u0, v0, v1);
+        let mut left = self.iso_curve::<M, N, N, 1>(u0, (v0, v1));
         left[0] = bottom[0];
         left[M - 1] = top[0];
         w -= crossings(&left, pad, 0)?;
         Some(w)
     }
 
-    /// The curve of the net along `u` at `v`, over `[u0, u1]`.
+    /// The iso-parameter curve of the net with `L` points contracted at
+    /// `at`, restricted to `[a, b]`: point `k` of the curve is
+    /// `Σ_l B_l(at) · pts[k·ALONG + l·ACROSS]` (along `u` at a `v`: strides
+    /// 1 and `n + 1`; along `v` at a `u`: the other way round).
     #[inline(always)]
-    fn u_curve<const N: usize, const M: usize>(&self, v: f64, u0: f64, u1: f64) -> [DVec2; N] {
-        let b = basis::<M>(v);
-        let mut c = [DVec2::ZERO; N];
-        for (j, bj) in b.iter().enumerate() {
-            for (i, p) in c.iter_mut().enumerate() {
-                *p += *bj * self.pts[j * N + i];
+    fn iso_curve<const K: usize, const L: usize, const ALONG: usize, const ACROSS: usize>(
+        &self,
+        at: f64,
+        (a, b): (f64, f64),
+    ) -> [DVec2; K] {
+        let w = basis::<L>(at);
+        let mut c = [DVec2::ZERO; K];
+        for (l, wl) in w.iter().enumerate() {
+            for (k, p) in c.iter_mut().enumerate() {
+                *p += *wl * self.pts[k * ALONG + l * ACROSS];
             }
         }
-        restrict_points(&mut c, u0, u1);
-        c
-    }
-
-    /// The curve of the net along `v` at `u`, over `[v0, v1]`.
-    #[inline(always)]
-    fn v_curve<const N: usize, const M: usize>(&self, u: f64, v0: f64, v1: f64) -> [DVec2; M] {
-        let b = basis::<N>(u);
-        let mut c = [DVec2::ZERO; M];
-        for (j, p) in c.iter_mut().enumerate() {
-            for (i, bi) in b.iter().enumerate() {
-                *p += *bi * self.pts[j * N + i];
-            }
-        }
-        restrict_points(&mut c, v0, v1);
+        restrict_points(&mut c, a, b);
         c
     }
 }
