@@ -187,7 +187,8 @@ struct Builder<'a> {
     /// Roots closer than this (world units along the ray) are one root
     /// (see [`SAME_ROOT`]).
     same_root: f64,
-    /// Whether the patch is polynomial (its nodes may be proven convex).
+    /// Whether the patch is polynomial (its convexity proof needs no
+    /// weights).
     polynomial: bool,
     s: &'a mut BuildScratch,
 }
@@ -215,12 +216,8 @@ impl Builder<'_> {
         let aabb = refined_aabb(&self.s.points, (n, m));
         let mut cone = CrossingCone::of_net(&net, &mut self.s.cone);
         // Convexity needs the cone of the true normals (below, a planar
-        // piece's cone may stand in for it) and a polynomial net.
-        let mut flags = if self.polynomial {
-            bending(&net, &cone)
-        } else {
-            0
-        };
+        // piece's cone may stand in for it).
+        let mut flags = bending(&net, &cone, self.polynomial);
         // Beyond the generator bound: a piece whose surface lies in a slab
         // so thin that a ray at sine s to it spends less than `same_root`
         // inside meets it at one root, up to roots that count as the same.

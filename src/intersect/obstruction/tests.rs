@@ -358,6 +358,7 @@ fn caps_and_bowls_bend_saddles_and_cylinders_do_not() {
         bending(
             &net,
             &CrossingCone::of_net(&net, &mut ConeScratch::default()),
+            p.is_polynomial(),
         )
     };
     assert_eq!(bends(&quadric_patch(-1.0, -1.0)), BENDS_FROM_AXIS);
@@ -372,7 +373,7 @@ fn caps_and_bowls_bend_saddles_and_cylinders_do_not() {
         .filter(|p| ObstructionGrid::build(p).tree.iter().any(bent))
         .count();
     assert!(proven >= 8, "{proven} teapot patches with a convex node");
-    // Rational nets are left alone by the build.
+    // A rational net shaped like a cylinder bends one way only: no proof.
     let mut pts: Vec<[f64; 4]> = (0..9)
         .map(|k| {
             [
@@ -385,10 +386,65 @@ fn caps_and_bowls_bend_saddles_and_cylinders_do_not() {
         .collect();
     pts[4][3] = 2.0;
     let rational = RationalBezierPatch::from_euclidean(2, 2, &pts).unwrap();
+    assert!(!rational.is_polynomial());
+    assert_eq!(bends(&rational), 0);
     assert!(ObstructionGrid::build(&rational)
         .tree
         .iter()
         .all(|n| !bent(n)));
+}
+
+/// The bending proof on rational nets, against the surface itself: on
+/// pieces of the rings' tori (outer halves convex, inner halves saddles),
+/// every piece proven to bend away from a side lies, at sampled pairs of
+/// points `x`, `y`, on that side of the tangent plane at `x` (`n·(P(y) −
+/// P(x))` evaluated directly, `n = P_u × P_v` at `x`); and the proof is not
+/// vacuous: it holds for many pieces and fails for the saddles.
+#[test]
+fn rational_bending_holds_at_sampled_points() {
+    use super::build::Net;
+    use super::cone::{ConeScratch, CrossingCone};
+    use super::convex::{bending, BENDS_FROM_AXIS, BENDS_TO_AXIS};
+    let mut rng = Lcg(23);
+    let (mut proven, mut tried, mut checked) = (0, 0, 0);
+    for p in patches("rings.gltf").iter().step_by(5) {
+        assert!(!p.is_polynomial());
+        let size = p.bounds().diagonal();
+        for k in 0..64 {
+            let (i, j) = ((k % 8) as f64 / 8.0, (k / 8) as f64 / 8.0);
+            let piece = p.sub_patch(i, i + 0.125, j, j + 0.125);
+            let net = Net::of(&piece);
+            let cone = CrossingCone::of_net(&net, &mut ConeScratch::default());
+            let flags = bending(&net, &cone, false);
+            tried += 1;
+            let sign = match flags {
+                BENDS_FROM_AXIS => -1.0,
+                BENDS_TO_AXIS => 1.0,
+                0 => continue,
+                f => panic!("both ways at once: {f}"),
+            };
+            proven += 1;
+            for _ in 0..40 {
+                let (xu, xv) = (rng.next(), rng.next());
+                let (x, pu, pv) = piece.first_derivatives(xu, xv);
+                let n = pu.cross(pv).normalize();
+                // P_u × P_v is in the cone: it points to the axis' side.
+                assert!(n.dot(cone.axis) > 0.0);
+                let y = piece.eval(rng.next(), rng.next());
+                let h = n.dot(y - x);
+                assert!(
+                    sign * h >= -1e-12 * size,
+                    "piece {i} {j}: height {h} on the wrong side (flags {flags})"
+                );
+                checked += 1;
+            }
+        }
+    }
+    assert!(
+        proven * 4 >= tried && proven * 10 <= tried * 9,
+        "{proven} of {tried} pieces proven"
+    );
+    assert!(checked > 0);
 }
 
 /// The boundary winding proves misses only. On the pieces of the teapot's
