@@ -89,6 +89,11 @@ impl CoarseSlabs {
                 a[l] = max_num(a[l], x);
                 b[l] = min_num(b[l], y);
             }
+            // The thin axis (each node's normal) comes first and decides
+            // most misses: the other two cannot reopen an empty interval.
+            if k == 0 && (0..self.count).all(|l| !(a[l] <= b[l])) {
+                return None;
+            }
         }
         let (mut ca, mut cb) = (f64::INFINITY, f64::NEG_INFINITY);
         for l in 0..self.count {

@@ -176,11 +176,17 @@ impl StoredSlab {
         t1: f64,
     ) -> Option<(f64, f64)> {
         let axis = |k: usize| slab_axis(self.n[k], self.lo[k], self.hi[k], o_rel, d);
+        // The thin axis (the normal) first: most misses pass above or below
+        // the piece, and the other axes cannot reopen an empty interval.
         let (a0, b0) = axis(0);
+        let (a, b) = (max_num(t0, a0), min_num(t1, b0));
+        if !(a <= b) {
+            return None;
+        }
         let (a1, b1) = axis(1);
         let (a2, b2) = axis(2);
-        let a = max_num(max_num(max_num(t0, a0), a1), a2);
-        let b = min_num(min_num(min_num(t1, b0), b1), b2);
+        let a = max_num(max_num(a, a1), a2);
+        let b = min_num(min_num(b, b1), b2);
         (a <= b).then_some((a, b))
     }
 }

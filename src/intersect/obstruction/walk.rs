@@ -17,6 +17,7 @@ use crate::intersect::{
 };
 use crate::surface::RationalBezierPatch;
 use crate::trim::TrimTest;
+use glam::DVec3;
 
 /// A segment of a ray to search on one patch's grid.
 #[derive(Clone, Copy, Debug)]
@@ -93,16 +94,9 @@ impl ObstructionGrid {
             t1,
             own,
             own_ends,
-            tolerance,
-            trim,
-            query,
+            ..
         } = *seg;
-        let any = query == Query::Any;
-        let WalkScratch {
-            clip: scratch,
-            clip_stats: stats,
-            counters,
-        } = work;
+        let counters = &mut work.counters;
         // What the known root rules out (the rigorous Eq. 13, or the region
         // around it bending away from the ray's side).
         let skip = own.and_then(|(u, v)| self.skip_range(patch, u, v, ray.d, own_ends));
@@ -137,6 +131,41 @@ impl ObstructionGrid {
         // The coarse slabs the segment enters, leaving out those whose pieces
         // are all skipped, cut it to where a root can be (beyond the paper).
         let (ta, tb) = self.coarse.span(o_rel, ray.d, ta, tb, skip_lo, skip_hi)?;
+        self.walk_voxels(seg, (ta, tb), (skip_lo, skip_hi), o_rel, work)
+    }
+
+    /// The voxel walk of [`ObstructionGrid::closest_on_segment_in`] over
+    /// `(ta, tb)`, where the coarse slabs left the segment, the pieces
+    /// `skip` left out. Out of line: most walks end before it (their ray
+    /// misses the patch's slabs, or the known root rules out the patch), and
+    /// its buffers need a large stack frame.
+    #[inline(never)]
+    fn walk_voxels(
+        &self,
+        seg: &Segment,
+        (ta, tb): (f64, f64),
+        (skip_lo, skip_hi): (usize, usize),
+        o_rel: DVec3,
+        work: &mut WalkScratch,
+    ) -> Option<PatchHit> {
+        let Segment {
+            patch,
+            ray,
+            br,
+            t0,
+            t1,
+            own,
+            own_ends: _,
+            tolerance,
+            trim,
+            query,
+        } = *seg;
+        let any = query == Query::Any;
+        let WalkScratch {
+            clip: scratch,
+            clip_stats: stats,
+            counters,
+        } = work;
         let inv_d = br.inv_d();
         // Voxel walk (Amanatides–Woo) from the entry point.
         let p = ray.at(ta) - self.bounds.min;
