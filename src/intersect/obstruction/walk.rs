@@ -86,20 +86,11 @@ impl ObstructionGrid {
         known: Option<(f64, f64)>,
         work: &mut WalkScratch,
     ) -> Option<PatchHit> {
-        let Segment {
-            patch,
-            ray,
-            br,
-            t0,
-            t1,
-            own,
-            own_ends,
-            ..
-        } = *seg;
+        let (ray, t0, t1, own) = (seg.ray, seg.t0, seg.t1, seg.own);
         let counters = &mut work.counters;
         // What the known root rules out (the rigorous Eq. 13, or the region
         // around it bending away from the ray's side).
-        let skip = own.and_then(|(u, v)| self.skip_range(patch, u, v, ray.d, own_ends));
+        let skip = own.and_then(|(u, v)| self.skip_range(seg.patch, u, v, ray.d, seg.own_ends));
         if own.is_some() {
             match skip {
                 Some((_, _, by_bending)) => {
@@ -124,7 +115,7 @@ impl ObstructionGrid {
                 }
                 (a, z)
             }
-            None => br.interval(&self.bounds, t0, t1)?,
+            None => seg.br.interval(&self.bounds, t0, t1)?,
         };
         let o_rel = ray.o - self.bounds.min;
         let (ta, tb) = self.root_slab.ray_interval(o_rel, ray.d, ta, tb)?;
