@@ -447,6 +447,53 @@ fn rational_bending_holds_at_sampled_points() {
     assert!(checked > 0);
 }
 
+/// The bending proof on rational nets with a twist and weights that do not
+/// separate: random biquadratic caps and saddles `z = −0.3(x² + y²) + t·xy`
+/// over a sheared grid (so `n·P_uv` is not zero; saddles for `|t| > 0.6`)
+/// with random positive weights. The oracle is the surface: every
+/// net proven to bend lies, at sampled pairs, on the proven side of the
+/// tangent plane at the first point; a tenth or more are proven (36 of
+/// 200 when written; dropping the twist bound from the proof fails it).
+#[test]
+fn twisted_rational_caps_bend_where_proven() {
+    use super::build::Net;
+    use super::cone::{ConeScratch, CrossingCone};
+    use super::convex::{bending, BENDS_FROM_AXIS, BENDS_TO_AXIS};
+    let mut rng = Lcg(41);
+    let (mut proven, mut tried) = (0, 0);
+    for _ in 0..200 {
+        let (shear, twist) = (rng.next() - 0.5, 1.6 * rng.next() - 0.8);
+        let pts: Vec<[f64; 4]> = (0..9)
+            .map(|k| {
+                let (i, j) = ((k % 3) as f64 / 2.0 - 0.5, (k / 3) as f64 / 2.0 - 0.5);
+                let x = i + shear * j;
+                let z = -0.3 * (x * x + j * j) + twist * x * j + 0.01 * (rng.next() - 0.5);
+                [x, j, z, 0.99 + 0.02 * rng.next()]
+            })
+            .collect();
+        let patch = RationalBezierPatch::from_euclidean(2, 2, &pts).unwrap();
+        let net = Net::of(&patch);
+        let cone = CrossingCone::of_net(&net, &mut ConeScratch::default());
+        tried += 1;
+        let sign = match bending(&net, &cone, false) {
+            BENDS_FROM_AXIS => -1.0,
+            BENDS_TO_AXIS => 1.0,
+            _ => continue,
+        };
+        proven += 1;
+        for _ in 0..100 {
+            let (x, pu, pv) = patch.first_derivatives(rng.next(), rng.next());
+            let n = pu.cross(pv).normalize();
+            let h = n.dot(patch.eval(rng.next(), rng.next()) - x);
+            assert!(
+                sign * h >= -1e-12,
+                "height {h} on the wrong side (twist {twist})"
+            );
+        }
+    }
+    assert!(proven * 10 >= tried, "{proven} of {tried} caps proven");
+}
+
 /// The boundary winding proves misses only. On the pieces of the teapot's
 /// patches and of the rings' tori (rational), with directions each piece's
 /// cone admits: a ray through a point of the piece never gets winding 0, and
