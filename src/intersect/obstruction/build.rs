@@ -20,7 +20,7 @@ use super::slab::StoredSlab;
 use super::tree::{TreeNode, LEAF, PLANAR_CONE, SPLIT_U, SPLIT_V};
 use super::{ObstructionGrid, SlabBox, StoredSub};
 use crate::geometry::Aabb;
-use crate::surface::{restrict_strided, RationalBezierPatch, MAX_ORDER};
+use crate::surface::{restrict_strided, RationalBezierPatch};
 use crate::trim::{RectClass, TrimTest};
 use glam::{DVec3, DVec4};
 use std::cell::RefCell;
@@ -373,10 +373,19 @@ fn refine_net(src: &[DVec4], n: usize, m: usize, out: &mut [DVec4]) {
     let k = (n + 1) * (m + 1);
     let w = n + 1;
     let r = REFINE as f64;
-    let mut strip = [DVec4::ZERO; MAX_ORDER * MAX_ORDER];
+    // A bicubic net's strip on the stack, a larger one on the heap: not a
+    // zeroed array for the largest net (16 × 16 points, 8 KiB) per call,
+    // whose memset was 2.5% of a 32K-patch field's first image.
+    let mut small = [DVec4::ZERO; 16];
+    let mut large = Vec::new();
+    let strip: &mut [DVec4] = if k <= small.len() {
+        &mut small[..k]
+    } else {
+        large.resize(k, DVec4::ZERO);
+        &mut large
+    };
     for a in 0..REFINE {
         let (u0, u1) = (a as f64 / r, (a + 1) as f64 / r);
-        let strip = &mut strip[..k];
         strip.copy_from_slice(&src[..k]);
         for j in 0..=m {
             restrict_strided(strip, j * w, 1, n, u0, u1);
