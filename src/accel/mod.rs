@@ -131,6 +131,9 @@ pub struct TraceStats {
     pub shadow_lead_tests: u64,
     /// Of those, rays Newton proved blocked there (no walk at all).
     pub shadow_lead_kept: u64,
+    /// Tests of patches without a grid that the patch's slab box decided
+    /// (the ray misses it: no clipping).
+    pub slab_culled: u64,
     /// Rays traced as part of a fan (a scanline from one origin): the BVH
     /// was walked once for the fan, and each ray tested only the leaves it
     /// reached.
@@ -155,6 +158,7 @@ impl TraceStats {
         self.lead_kept += o.lead_kept;
         self.shadow_lead_tests += o.shadow_lead_tests;
         self.shadow_lead_kept += o.shadow_lead_kept;
+        self.slab_culled += o.slab_culled;
         self.fan_rays += o.fan_rays;
         self.fan_leaves += o.fan_leaves;
     }

@@ -274,6 +274,7 @@ impl RenderStats {
                 "triangle_tests": t.triangle_tests,
                 "fan_rays": t.fan_rays,
                 "fan_leaves": t.fan_leaves,
+                "slab_culled": t.slab_culled,
                 "shadow_lead_tests": t.shadow_lead_tests,
                 "shadow_lead_kept": t.shadow_lead_kept,
                 "self_tests": t.self_calls,

@@ -13,7 +13,7 @@ pub struct MemoryReport {
     /// The placements of instanced objects (their affine maps both ways).
     pub instances: usize,
     /// The hybrid's obstruction grids built so far, their slots, and the
-    /// per-patch gaps and edge matches.
+    /// per-patch gaps, edge matches and slab boxes.
     pub grids: usize,
     /// Bézier pieces stored (an instanced object's once).
     pub patch_count: usize,

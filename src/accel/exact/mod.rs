@@ -295,6 +295,7 @@ impl ExactAccel {
                 .sum::<usize>();
             m.bvh += o.prims.len() * size_of::<Prim>() + o.bvh.memory_bytes();
             m.patch_count += o.patches.len();
+            m.grids += o.slabs.len() * size_of::<crate::intersect::obstruction::PatchSlab>();
             if let Some(h) = &o.hybrid {
                 m.grids += h.memory_bytes();
                 for (_, g) in h.built_grids() {

@@ -7,7 +7,7 @@ use crate::accel::bvh::FanLeaf;
 use crate::accel::texcoord::{surface_frame, triangle_texture_frame};
 use crate::accel::{Bvh, Hit, Prim, SurfaceInteraction, TraceContext};
 use crate::geometry::{Aabb, BoxRay, CameraView, Ray};
-use crate::intersect::obstruction::refined_bounds;
+use crate::intersect::obstruction::{refined_bounds, refined_bounds_and_slab, PatchSlab};
 use crate::intersect::{
     clip_patch_leaving, clip_patch_trimmed, newton, triangle::intersect_triangle, Hybrid,
     NewtonOptions, NewtonOutcome, PatchHit, Query, RayFrame,
@@ -40,6 +40,10 @@ pub(super) struct ObjectAccel {
     /// The hybrid's grids and neighbours (§3–§5), when the hybrid or §5
     /// self-skip needs them.
     pub hybrid: Option<Hybrid>,
+    /// Each patch's slab box, for the hybrid (empty otherwise): a ray that
+    /// enters the box of a patch without a grid but misses its slab box
+    /// needs no clipping.
+    pub slabs: Vec<PatchSlab>,
 }
 
 /// A ray being traced through one object: the ray in the object's space,
@@ -84,17 +88,28 @@ impl ObjectAccel {
         let mut prims = Vec::new();
         let mut boxes = Vec::new();
         // Patch boxes from refined nets: far tighter around the surface than
-        // the net's own box, so fewer rays reach a patch test.
-        let patch_boxes: Vec<Aabb> = patches
+        // the net's own box, so fewer rays reach a patch test; for the
+        // hybrid, slab boxes from the same refinement.
+        let hybrid_slabs = opts.method == Method::Hybrid;
+        let boxes_and_slabs: Vec<(Aabb, Option<PatchSlab>)> = patches
             .par_iter()
             .map(|p| {
-                if opts.tight_bounds {
-                    refined_bounds(&p.patch)
+                let (tight, slab) = if hybrid_slabs {
+                    let (b, s) = refined_bounds_and_slab(&p.patch);
+                    (Some(b), Some(s))
                 } else {
-                    p.patch.bounds()
-                }
+                    (opts.tight_bounds.then(|| refined_bounds(&p.patch)), None)
+                };
+                let b = match tight {
+                    Some(b) if opts.tight_bounds => b,
+                    _ => p.patch.bounds(),
+                };
+                (b, slab)
             })
             .collect();
+        let (patch_boxes, slabs): (Vec<Aabb>, Vec<Option<PatchSlab>>) =
+            boxes_and_slabs.into_iter().unzip();
+        let slabs: Vec<PatchSlab> = slabs.into_iter().flatten().collect();
         for (i, b) in patch_boxes.into_iter().enumerate() {
             prims.push(Prim::Patch(i as u32));
             boxes.push(b);
@@ -127,6 +142,7 @@ impl ObjectAccel {
         });
         ObjectAccel {
             hybrid,
+            slabs,
             surface_material: surfaces.iter().map(|s| s.material).collect(),
             uv_to_st: Vec::new(),
             patches,
@@ -347,6 +363,15 @@ impl ObjectAccel {
         }
     }
 
+    /// Whether `ray` provably misses the slab box of patch `p` within
+    /// `(ray.tmin, tmax)` (false without slab boxes).
+    #[inline]
+    fn slab_misses(&self, p: u32, ray: &Ray, tmax: f64) -> bool {
+        self.slabs
+            .get(p as usize)
+            .is_some_and(|s| s.misses(&self.patches[p as usize].patch, ray, ray.tmin, tmax))
+    }
+
     /// Index in `prims` of patch `p` (patches come first, in order).
     #[inline]
     fn prim_of_patch(&self, p: u32) -> usize {
@@ -385,6 +410,12 @@ impl ObjectAccel {
                     {
                         let mut work = ctx.walk_scratch();
                         hybrid.any_on_patch(&self.patches, p, ray, &traced.br, tmax, &mut work)
+                    }
+                    // No grid: its slab box first (most rays that reach a
+                    // patch this way pass beside it), then clipping.
+                    _ if self.slab_misses(p, ray, tmax) => {
+                        ctx.stats.slab_culled += 1;
+                        None
                     }
                     _ => self.clip_patch(p, ray, tmax, traced.query, None, ctx),
                 }

@@ -9,8 +9,8 @@ fn teapot() -> Scene {
 }
 
 /// The memory count follows what is held: a mesh's normals only when it
-/// has them, and the hybrid's grids, cones, gaps and neighbour lists on top of
-/// pure clipping's geometry and BVH.
+/// has them, and the hybrid's grids, cones, gaps, slab boxes and neighbour
+/// lists on top of pure clipping's geometry and BVH.
 #[test]
 fn memory_counts_what_is_held() {
     let mut scene = teapot();
@@ -44,7 +44,9 @@ fn memory_counts_what_is_held() {
     >();
     let cone =
         std::mem::size_of::<std::sync::OnceLock<crate::intersect::obstruction::CrossingCone>>();
-    let per_patch = slot + cone + 8 + std::mem::size_of::<crate::scene::topology::Neighbours>();
+    let slab = std::mem::size_of::<crate::intersect::obstruction::PatchSlab>();
+    let per_patch =
+        slot + cone + 8 + slab + std::mem::size_of::<crate::scene::topology::Neighbours>();
     // And one bit per patch for the plan of which grids rays may use.
     let plan = patches.div_ceil(64) * 8;
     assert_eq!(

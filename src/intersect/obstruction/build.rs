@@ -16,7 +16,7 @@ use super::constants::{
     COARSE_DEPTH, DYADIC, FLATNESS, MAX_CONE_SINE, MAX_SPLIT_DEPTH, REFINE, SAME_ROOT,
 };
 use super::convex::bending;
-use super::slab::StoredSlab;
+use super::slab::{PatchSlab, StoredSlab};
 use super::tree::{TreeNode, LEAF, PLANAR_CONE, SPLIT_U, SPLIT_V};
 use super::{ObstructionGrid, SlabBox, StoredSub};
 use crate::geometry::Aabb;
@@ -417,6 +417,15 @@ pub(crate) fn refined_bounds(p: &RationalBezierPatch) -> Aabb {
     let mut refined = Vec::new();
     refined_points(p, &mut refined);
     refined_aabb(&refined, p.degree())
+}
+
+/// [`refined_bounds`] and the patch's slab box ([`SlabBox::of_patch`]),
+/// from one refinement.
+pub(crate) fn refined_bounds_and_slab(p: &RationalBezierPatch) -> (Aabb, PatchSlab) {
+    let mut refined = Vec::new();
+    refined_points(p, &mut refined);
+    let slab = SlabBox::of_net(&Net::of(p), &refined);
+    (refined_aabb(&refined, p.degree()), PatchSlab::new(p, &slab))
 }
 
 /// The box of a piece's surface from its refined nets' points, widened by

@@ -51,9 +51,9 @@ mod tree;
 mod walk;
 mod winding;
 
-pub(crate) use build::refined_bounds;
+pub(crate) use build::{refined_bounds, refined_bounds_and_slab};
 pub use cone::CrossingCone;
-pub use slab::SlabBox;
+pub use slab::{PatchSlab, SlabBox};
 pub use walk::{GridCounters, Segment, WalkScratch};
 
 use crate::geometry::Aabb;

@@ -112,6 +112,38 @@ impl SlabBox {
     }
 }
 
+/// The slab box of a whole patch (beyond the paper: for patches without a
+/// grid, whose rays would otherwise go from the patch's box straight to
+/// clipping), stored as a grid stores its root's: `f32` normals and ends
+/// rounded outwards, relative to the patch's first control point.
+#[derive(Clone, Copy, Debug)]
+pub struct PatchSlab(StoredSlab);
+
+impl PatchSlab {
+    /// The stored form of `slab`, the slab box of `p`
+    /// ([`SlabBox::of_patch`]).
+    pub fn new(p: &RationalBezierPatch, slab: &SlabBox) -> Self {
+        PatchSlab(StoredSlab::new(slab, first_point(p)))
+    }
+
+    /// Whether `ray` provably misses the box within `(t0, t1)` (false when
+    /// it may enter it).
+    #[inline]
+    pub fn misses(&self, p: &RationalBezierPatch, ray: &Ray, t0: f64, t1: f64) -> bool {
+        self.0
+            .ray_interval(ray.o - first_point(p), ray.d, t0, t1)
+            .is_none()
+    }
+}
+
+/// The Euclidean first control point of `p`: near the patch, so the box's
+/// ends keep the patch's own precision.
+#[inline]
+fn first_point(p: &RationalBezierPatch) -> DVec3 {
+    let h = p.homogeneous_points()[0];
+    h.truncate() / h.w
+}
+
 /// The largest `f32` not above `x`.
 pub(super) fn f32_down(x: f64) -> f32 {
     let y = x as f32;

@@ -569,3 +569,53 @@ fn boundary_winding_proves_only_true_misses() {
         "{missed} of {beside} rays beside pieces proven to miss"
     );
 }
+
+/// A patch's stored slab box never culls a ray that meets the patch: rays
+/// through sampled surface points (from both sides, grazing ones too) are
+/// kept, also for copies of the patch far from the origin; rays through
+/// the patch's box that the slab culls are misses by clipping, and they are
+/// many.
+#[test]
+fn patch_slabs_cull_only_misses() {
+    use crate::intersect::{clip_patch, ClipStats};
+    let mut rng = Lcg(41);
+    let (mut culled, mut through_box) = (0, 0);
+    let mut scratch = ClipScratch::default();
+    let mut stats = ClipStats::default();
+    for name in ["teapot.gltf", "rings.gltf"] {
+        for p in patches(name).iter().step_by(3) {
+            for shift in [DVec3::ZERO, DVec3::new(3.0e6, -1.0e6, 2.0e5)] {
+                let q = p
+                    .transformed(&glam::DMat4::from_translation(shift))
+                    .expect("a translated patch");
+                let slab = SlabBox::of_patch(&q);
+                let stored = PatchSlab::new(&q, &slab);
+                let b = q.bounds();
+                let size = b.diagonal();
+                for _ in 0..30 {
+                    let d = DVec3::new(rng.next() - 0.5, rng.next() - 0.5, rng.next() - 0.5);
+                    let x = q.eval(rng.next(), rng.next());
+                    let ray = Ray::new(x - 3.0 * size * d / d.length(), d);
+                    assert!(
+                        !stored.misses(&q, &ray, ray.tmin, ray.tmax),
+                        "{name}: culled a ray through the surface point {x}"
+                    );
+                    // A ray through a point of the patch's box.
+                    let y =
+                        b.min + (b.max - b.min) * DVec3::new(rng.next(), rng.next(), rng.next());
+                    let ray = Ray::new(y - 3.0 * size * d / d.length(), d);
+                    through_box += 1;
+                    if stored.misses(&q, &ray, ray.tmin, ray.tmax) {
+                        culled += 1;
+                        let hit = clip_patch(&q, &ray, 1e-9, Query::Any, &mut scratch, &mut stats);
+                        assert!(
+                            hit.is_none(),
+                            "{name}: culled, but clipping hits at {hit:?}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+    assert!(culled * 4 > through_box, "culled {culled} of {through_box}");
+}
