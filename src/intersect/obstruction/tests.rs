@@ -571,7 +571,7 @@ fn boundary_winding_proves_only_true_misses() {
 }
 
 /// A patch's stored slab box never culls a ray that meets the patch: rays
-/// through sampled surface points (from both sides, grazing ones too) are
+/// through sampled surface points (from either side, in any direction) are
 /// kept, also for copies of the patch far from the origin; rays through
 /// the patch's box that the slab culls are misses by clipping, and they are
 /// many.
