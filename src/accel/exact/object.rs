@@ -94,17 +94,19 @@ impl ObjectAccel {
         let boxes_and_slabs: Vec<(Aabb, Option<PatchSlab>)> = patches
             .par_iter()
             .map(|p| {
-                let (tight, slab) = if hybrid_slabs {
-                    let (b, s) = refined_bounds_and_slab(&p.patch);
-                    (Some(b), Some(s))
+                if hybrid_slabs {
+                    let (tight, slab) = refined_bounds_and_slab(&p.patch);
+                    let b = if opts.tight_bounds {
+                        tight
+                    } else {
+                        p.patch.bounds()
+                    };
+                    (b, Some(slab))
+                } else if opts.tight_bounds {
+                    (refined_bounds(&p.patch), None)
                 } else {
-                    (opts.tight_bounds.then(|| refined_bounds(&p.patch)), None)
-                };
-                let b = match tight {
-                    Some(b) if opts.tight_bounds => b,
-                    _ => p.patch.bounds(),
-                };
-                (b, slab)
+                    (p.patch.bounds(), None)
+                }
             })
             .collect();
         let (patch_boxes, slabs): (Vec<Aabb>, Vec<Option<PatchSlab>>) =
