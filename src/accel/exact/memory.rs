@@ -5,7 +5,8 @@
 pub struct MemoryReport {
     /// The Bézier pieces (control points and bookkeeping).
     pub patches: usize,
-    /// Plain triangle meshes.
+    /// Plain triangle meshes (with each triangle's edges, as the tests read
+    /// them).
     pub meshes: usize,
     /// The BVHs (of the scene's own geometry, of each instanced object, and
     /// over the placements) and their primitive lists.

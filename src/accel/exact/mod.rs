@@ -292,7 +292,8 @@ impl ExactAccel {
                             .map_or(0, |n| n.len() * size_of::<DVec3>())
                         + m.triangles.len() * size_of::<[u32; 3]>()
                 })
-                .sum::<usize>();
+                .sum::<usize>()
+                + o.triangles.len() * size_of::<crate::intersect::triangle::TriangleEdges>();
             m.bvh += o.prims.len() * size_of::<Prim>() + o.bvh.memory_bytes();
             m.patch_count += o.patches.len();
             m.grids += o.slabs.len() * size_of::<crate::intersect::obstruction::PatchSlab>();

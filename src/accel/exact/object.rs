@@ -9,8 +9,9 @@ use crate::accel::{Bvh, Hit, Prim, SurfaceInteraction, TraceContext};
 use crate::geometry::{Aabb, BoxRay, CameraView, Ray};
 use crate::intersect::obstruction::{refined_bounds, refined_bounds_and_slab, PatchSlab};
 use crate::intersect::{
-    clip_patch_leaving, clip_patch_trimmed, newton, triangle::intersect_triangle, Hybrid,
-    NewtonOptions, NewtonOutcome, PatchHit, Query, RayFrame,
+    clip_patch_leaving, clip_patch_trimmed, newton,
+    triangle::{intersect_triangle_edges, TriangleEdges},
+    Hybrid, NewtonOptions, NewtonOutcome, PatchHit, Query, RayFrame,
 };
 use crate::scene::{ScenePatch, SurfaceInfo, TriangleMesh};
 use glam::{DAffine2, DVec2, DVec3};
@@ -44,6 +45,10 @@ pub(super) struct ObjectAccel {
     /// enters the box of a patch without a grid but misses its slab box
     /// needs no clipping.
     pub slabs: Vec<PatchSlab>,
+    /// Each triangle primitive's first vertex and edges, in `prims` order
+    /// after the patches (72 bytes a triangle, read by every test instead
+    /// of three indexed vertices).
+    pub triangles: Vec<TriangleEdges>,
 }
 
 /// A ray being traced through one object: the ray in the object's space,
@@ -116,6 +121,7 @@ impl ObjectAccel {
             prims.push(Prim::Patch(i as u32));
             boxes.push(b);
         }
+        let mut triangles = Vec::new();
         for (mi, m) in meshes.iter().enumerate() {
             for (ti, t) in m.triangles.iter().enumerate() {
                 let Some(b) = triangle_bounds(m, t) else {
@@ -126,6 +132,8 @@ impl ObjectAccel {
                     tri: ti as u32,
                 });
                 boxes.push(b);
+                let p = t.map(|k| m.positions[k as usize]);
+                triangles.push(TriangleEdges::new(p[0], p[1], p[2]));
             }
         }
         let bvh = Bvh::build(&boxes, 2, PATCH_COST);
@@ -145,6 +153,7 @@ impl ObjectAccel {
         ObjectAccel {
             hybrid,
             slabs,
+            triangles,
             surface_material: surfaces.iter().map(|s| s.material).collect(),
             uv_to_st: Vec::new(),
             patches,
@@ -425,8 +434,8 @@ impl ObjectAccel {
             }
             Prim::Triangle { mesh, tri } => {
                 ctx.stats.triangle_tests += 1;
-                let (a, b, c) = self.tri(mesh, tri);
-                intersect_triangle(ray, a, b, c, tmax).map(|(t, u, v)| Hit {
+                let edges = &self.triangles[i - self.patches.len()];
+                intersect_triangle_edges(ray, edges, tmax).map(|(t, u, v)| Hit {
                     t,
                     prim: Prim::Triangle { mesh, tri },
                     u,
