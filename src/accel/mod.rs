@@ -134,6 +134,10 @@ pub struct TraceStats {
     /// Tests of patches without a grid that the patch's slab box decided
     /// (the ray misses it: no clipping).
     pub slab_culled: u64,
+    /// Shadow-ray tests of patches without a grid that Newton from the
+    /// patch's centre settled (a root on the segment proves the ray
+    /// blocked), so they were not clipped.
+    pub newton_blocked: u64,
     /// Rays traced as part of a fan (a scanline from one origin): the BVH
     /// was walked once for the fan, and each ray tested only the leaves it
     /// reached.
@@ -159,6 +163,7 @@ impl TraceStats {
         self.shadow_lead_tests += o.shadow_lead_tests;
         self.shadow_lead_kept += o.shadow_lead_kept;
         self.slab_culled += o.slab_culled;
+        self.newton_blocked += o.newton_blocked;
         self.fan_rays += o.fan_rays;
         self.fan_leaves += o.fan_leaves;
     }

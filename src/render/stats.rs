@@ -275,6 +275,7 @@ impl RenderStats {
                 "fan_rays": t.fan_rays,
                 "fan_leaves": t.fan_leaves,
                 "slab_culled": t.slab_culled,
+                "newton_blocked": t.newton_blocked,
                 "shadow_lead_tests": t.shadow_lead_tests,
                 "shadow_lead_kept": t.shadow_lead_kept,
                 "self_tests": t.self_calls,

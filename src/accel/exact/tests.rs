@@ -144,3 +144,42 @@ fn the_whole_patch_cone_skips_only_self_tests_clipping_agrees_with() {
     );
     assert_eq!(differ, 0, "{differ} of {tests} differ");
 }
+
+/// Shadow rays through patches without a grid: Newton from the patch's
+/// centre settles many blocked ones, and every answer is pure clipping's.
+#[test]
+fn gridless_shadow_rays_match_clipping() {
+    let scene = teapot();
+    let hybrid = ExactAccel::new(&scene, ExactOptions::default());
+    hybrid.world.plan_grids(|_| false);
+    let plain = ExactAccel::new(
+        &scene,
+        ExactOptions {
+            method: Method::Clip,
+            self_skip: false,
+            ..ExactOptions::default()
+        },
+    );
+    let mut rng = crate::test_rng::Lcg(5);
+    let (mut a_ctx, mut b_ctx) = (TraceContext::default(), TraceContext::default());
+    let (mut blocked, mut differ) = (0usize, 0usize);
+    let n = scene.patches.len();
+    for _ in 0..3000 {
+        // From a point off the teapot towards a point of one of its
+        // patches, stopping short of it or running past it.
+        let sp = &scene.patches[(rng.next() * n as f64) as usize % n];
+        let target = sp.patch.eval(rng.next(), rng.next());
+        let from = DVec3::new(rng.next() - 0.5, rng.next(), rng.next() - 0.5) * 8.0;
+        let reach = if rng.next() < 0.5 { 0.9 } else { 1.5 };
+        let ray = Ray::with_range(from, target - from, 0.0, reach);
+        let a = hybrid.occluded(&ray, &mut a_ctx);
+        let b = plain.occluded(&ray, &mut b_ctx);
+        blocked += b as usize;
+        differ += (a != b) as usize;
+    }
+    assert_eq!(differ, 0, "{differ} answers differ from clipping's");
+    assert!(blocked > 500, "only {blocked} rays blocked");
+    let settled = a_ctx.stats.newton_blocked;
+    assert!(settled > 200, "Newton settled only {settled} blocked rays");
+    assert!(a_ctx.stats.clip.calls + settled <= b_ctx.stats.clip.calls);
+}
