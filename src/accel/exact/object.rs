@@ -432,7 +432,7 @@ impl ObjectAccel {
                     // from the patch's centre often finds one where the ray
                     // is blocked, for a fraction of a clip (on a field of
                     // 1,000 teapots at 512², 2.2% of the instructions).
-                    Some(_) if traced.query == Query::Any => {
+                    Some(_) if self.opts.method == Method::Hybrid && traced.query == Query::Any => {
                         match self.newton_any(p, &Ray { tmax, ..*ray }, (0.5, 0.5)) {
                             Some(h) => {
                                 ctx.stats.newton_blocked += 1;
