@@ -8,6 +8,22 @@ fn teapot() -> Scene {
     load_scene(&p, &LoadOptions::default()).unwrap()
 }
 
+/// The hybrid for `scene` with no grid allowed (every patch clipped or
+/// settled whole), and pure clipping without the §5 skip: the reference.
+fn gridless_and_plain(scene: &Scene) -> (ExactAccel, ExactAccel) {
+    let hybrid = ExactAccel::new(scene, ExactOptions::default());
+    hybrid.world.plan_grids(|_| false);
+    let plain = ExactAccel::new(
+        scene,
+        ExactOptions {
+            method: Method::Clip,
+            self_skip: false,
+            ..ExactOptions::default()
+        },
+    );
+    (hybrid, plain)
+}
+
 /// The memory count follows what is held: a mesh's normals only when it
 /// has them, and the hybrid's grids, cones, gaps, slab boxes and neighbour
 /// lists on top of pure clipping's geometry and BVH.
@@ -93,17 +109,8 @@ fn the_whole_patch_cone_skips_only_self_tests_clipping_agrees_with() {
         .collect();
     let trough = RationalBezierPatch::from_points(3, 1, &u_pts).unwrap();
     let scene = Scene::from_patches(vec![flat, trough]);
-    let with_skip = ExactAccel::new(&scene, ExactOptions::default());
     // No grids at all: the cone is the only self-skip left.
-    with_skip.world.plan_grids(|_| false);
-    let plain = ExactAccel::new(
-        &scene,
-        ExactOptions {
-            method: Method::Clip,
-            self_skip: false,
-            ..ExactOptions::default()
-        },
-    );
+    let (with_skip, plain) = gridless_and_plain(&scene);
     let mut rng = crate::test_rng::Lcg(11);
     let mut ctx = TraceContext::default();
     let (mut tests, mut skipped, mut differ, mut self_hits) = (0usize, 0u64, 0usize, 0usize);
@@ -150,16 +157,7 @@ fn the_whole_patch_cone_skips_only_self_tests_clipping_agrees_with() {
 #[test]
 fn gridless_shadow_rays_match_clipping() {
     let scene = teapot();
-    let hybrid = ExactAccel::new(&scene, ExactOptions::default());
-    hybrid.world.plan_grids(|_| false);
-    let plain = ExactAccel::new(
-        &scene,
-        ExactOptions {
-            method: Method::Clip,
-            self_skip: false,
-            ..ExactOptions::default()
-        },
-    );
+    let (hybrid, plain) = gridless_and_plain(&scene);
     let mut rng = crate::test_rng::Lcg(5);
     let (mut a_ctx, mut b_ctx) = (TraceContext::default(), TraceContext::default());
     let (mut blocked, mut differ) = (0usize, 0usize);
