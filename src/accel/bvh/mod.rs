@@ -296,7 +296,10 @@ pub struct Bvh {
 const BINS: usize = 16;
 
 /// Nodes of at most this many primitives get the exact SAH sweep (sorting
-/// costs n log n per axis); larger ones are binned.
+/// costs n log n per axis); larger ones are binned. 512 (2026-12-18, first
+/// image at 1024², farm-bench, 3 pairs): a million instanced teapots 0.965×
+/// the time (the top-level build 1.79 → 1.56 s, peak +17 MiB), a million
+/// distinct patches 1.02×; the paper's scenes never reach either.
 const SWEEP_MAX: usize = 4096;
 
 impl Bvh {
