@@ -429,9 +429,10 @@ impl ObjectAccel {
                         None
                     }
                     // A shadow ray needs any root, not the closest: Newton
-                    // from the patch's centre often finds one where the ray
-                    // is blocked, for a fraction of a clip (on a field of
-                    // 1,000 teapots at 512², 2.2% of the instructions).
+                    // from the patch's centre finds one for some blocked
+                    // rays at a fraction of a clip's cost (on a field of
+                    // 1,000 teapots at 512², 14,848 of 422,991 clips, 2.2%
+                    // of the instructions).
                     Some(_) if self.opts.method == Method::Hybrid && traced.query == Query::Any => {
                         match self.newton_any(p, &Ray { tmax, ..*ray }, (0.5, 0.5)) {
                             Some(h) => {
