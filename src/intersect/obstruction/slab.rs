@@ -115,7 +115,8 @@ impl SlabBox {
 /// The slab box of a whole patch (beyond the paper: for patches without a
 /// grid, whose rays would otherwise go from the patch's box straight to
 /// clipping), stored as a grid stores its root's: `f32` normals and ends
-/// rounded outwards, relative to the patch's first control point.
+/// rounded outwards, relative to the patch's first control point (near the
+/// patch, so the ends keep the patch's own precision).
 #[derive(Clone, Copy, Debug)]
 pub struct PatchSlab(StoredSlab);
 
@@ -123,7 +124,7 @@ impl PatchSlab {
     /// The stored form of `slab`, the slab box of `p`
     /// ([`SlabBox::of_patch`]).
     pub fn new(p: &RationalBezierPatch, slab: &SlabBox) -> Self {
-        PatchSlab(StoredSlab::new(slab, first_point(p)))
+        PatchSlab(StoredSlab::new(slab, p.euclidean_point(0, 0)))
     }
 
     /// Whether `ray` provably misses the box within `(t0, t1)` (false when
@@ -131,17 +132,9 @@ impl PatchSlab {
     #[inline]
     pub fn misses(&self, p: &RationalBezierPatch, ray: &Ray, t0: f64, t1: f64) -> bool {
         self.0
-            .ray_interval(ray.o - first_point(p), ray.d, t0, t1)
+            .ray_interval(ray.o - p.euclidean_point(0, 0), ray.d, t0, t1)
             .is_none()
     }
-}
-
-/// The Euclidean first control point of `p`: near the patch, so the box's
-/// ends keep the patch's own precision.
-#[inline]
-fn first_point(p: &RationalBezierPatch) -> DVec3 {
-    let h = p.homogeneous_points()[0];
-    h.truncate() / h.w
 }
 
 /// The largest `f32` not above `x`.
