@@ -190,7 +190,7 @@ pub fn restrict_strided(pts: &mut [DVec4], start: usize, stride: usize, n: usize
 /// of `restrict_any` on a fixed-size array on purpose: one body on slices for
 /// both measured 3.5% more instructions per teapot frame.)
 #[inline(always)]
-fn restrict_fixed<const ORDER: usize>(
+pub(crate) fn restrict_fixed<const ORDER: usize>(
     pts: &mut [DVec4],
     start: usize,
     stride: usize,

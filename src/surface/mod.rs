@@ -9,6 +9,7 @@ mod bernstein;
 mod bezier;
 mod nurbs;
 
+pub(crate) use bernstein::restrict_fixed;
 pub use bernstein::{
     restrict_points, restrict_strided, split_strided, BernsteinBasis, MAX_DEGREE, MAX_ORDER,
 };

@@ -5,7 +5,7 @@
 
 use super::{ClipScratch, Item};
 use crate::geometry::{max_num, min_num};
-use crate::surface::{restrict_strided, split_strided, MAX_ORDER};
+use crate::surface::{restrict_fixed, restrict_strided, split_strided, MAX_ORDER};
 use glam::{DVec2, DVec4};
 
 #[derive(Clone, Copy, PartialEq, Eq)]
@@ -109,6 +109,19 @@ pub(super) fn clip_interval(
     dir: Dir,
     eta: f64,
 ) -> Option<(f64, f64)> {
+    // Bicubic nets (nearly every patch of a scene) get the body with their
+    // degrees as constants: its loops unroll and the bounds checks go. The
+    // same operations in the same order, so the same interval bit for bit.
+    if n == 3 && m == 3 {
+        clip_interval_of(net, 3, 3, dir, eta)
+    } else {
+        clip_interval_of(net, n, m, dir, eta)
+    }
+}
+
+/// [`clip_interval`]'s body, inlined so that constant degrees unroll it.
+#[inline(always)]
+fn clip_interval_of(net: &[DVec4], n: usize, m: usize, dir: Dir, eta: f64) -> Option<(f64, f64)> {
     let at = |i: usize, j: usize| net[j * (n + 1) + i];
     // Edges across the clipping direction give the line Ls (through the
     // origin, i.e. the ray); its normal measures progress along `dir`.
@@ -167,6 +180,7 @@ pub(super) fn clip_interval(
 /// Where the convex hull of the points `(i/k, lo_i)` and `(i/k, hi_i)` meets
 /// the axis: the hull's crossing points all lie on segments between points of
 /// opposite sign, so the extremes over such segments bound it exactly.
+#[inline(always)]
 fn hull_zero_interval(lo: &[f64], hi: &[f64]) -> Option<(f64, f64)> {
     // The hull is bounded below by the lower hull of the `lo` points (a
     // convex function L) and above by the upper hull of the `hi` points (a
@@ -252,6 +266,14 @@ pub(super) fn restrict(net: &mut [DVec4], n: usize, m: usize, dir: Dir, a: f64, 
         Dir::U => (n, m, 1, n + 1),
         Dir::V => (m, n, n + 1, 1),
     };
+    // Bicubic nets (nearly every patch) call the cubic restriction directly,
+    // inlined, rather than through the per-line choice of degree.
+    if n == 3 && m == 3 {
+        for l in 0..4 {
+            restrict_fixed::<4>(net, l * step, stride, a, b);
+        }
+        return;
+    }
     for l in 0..=lines {
         restrict_strided(net, l * step, stride, cnt, a, b);
     }

@@ -9,7 +9,7 @@ use crate::surface::BernsteinBasis;
 use glam::{DVec2, DVec4};
 
 /// Evaluate the ray-frame net: homogeneous value and first derivatives.
-#[inline]
+#[inline(always)]
 fn eval_frame(root: &[DVec4], n: usize, m: usize, u: f64, v: f64) -> (DVec4, DVec4, DVec4) {
     let (bu, du) = BernsteinBasis::values_and_derivatives(n, u);
     let (bv, dv) = BernsteinBasis::values_and_derivatives(m, v);
@@ -102,6 +102,18 @@ pub(super) fn single_root(
 /// bilinearity, the determinants of the four extreme pairs decide all the
 /// others: a vector of a cone is a non-negative combination of its extremes.
 pub(super) fn injective(net: &[DVec4], n: usize, m: usize) -> bool {
+    // Bicubic nets get the body with constant degrees (its index arithmetic
+    // becomes shifts instead of divisions); the same test bit for bit.
+    if n == 3 && m == 3 {
+        injective_of(net, 3, 3)
+    } else {
+        injective_of(net, n, m)
+    }
+}
+
+/// [`injective`]'s body, inlined so that constant degrees unroll it.
+#[inline(always)]
+fn injective_of(net: &[DVec4], n: usize, m: usize) -> bool {
     let at = |i: usize, j: usize| {
         let q = net[j * (n + 1) + i];
         DVec2::new(q.x, q.y)
@@ -136,6 +148,7 @@ pub(super) fn injective(net: &[DVec4], n: usize, m: usize) -> bool {
 /// The cone grows one vector at a time: a vector outside it becomes its new
 /// clockwise or counter-clockwise edge, whichever keeps the cone under 180°;
 /// when neither does, the vectors span a half-plane or more.
+#[inline(always)]
 fn cone(k: usize, at: impl Fn(usize) -> DVec2) -> Option<(DVec2, DVec2)> {
     let first = at(0);
     if first == DVec2::ZERO || !first.is_finite() {
@@ -199,6 +212,24 @@ pub(super) fn clamp_hit(root: &[DVec4], n: usize, m: usize, h: PatchHit) -> Patc
 /// ill-conditioned, or it does not converge in 12 steps. The point is not
 /// clamped: see [`clamp_hit`].
 pub(super) fn polish_newton(
+    root: &[DVec4],
+    n: usize,
+    m: usize,
+    start: (f64, f64),
+    region: (f64, f64, f64, f64),
+    res_floor: f64,
+) -> Option<PatchHit> {
+    // Constant degrees for bicubic nets, as in `injective`.
+    if n == 3 && m == 3 {
+        polish_newton_of(root, 3, 3, start, region, res_floor)
+    } else {
+        polish_newton_of(root, n, m, start, region, res_floor)
+    }
+}
+
+/// [`polish_newton`]'s body, inlined so that constant degrees unroll it.
+#[inline(always)]
+fn polish_newton_of(
     root: &[DVec4],
     n: usize,
     m: usize,
