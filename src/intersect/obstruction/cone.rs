@@ -38,7 +38,16 @@ pub struct CrossingCone {
 impl CrossingCone {
     /// The cone of a net's derivative cross products.
     pub fn of_patch(p: &RationalBezierPatch) -> Self {
-        Self::of_net(&Net::of(p), &mut ConeScratch::default())
+        // One set of buffers per thread: a patch's cone is made the first
+        // time a ray needs it, and in a scene of many small patches fresh
+        // buffers for each took a third of the time.
+        thread_local! {
+            static SCRATCH: std::cell::RefCell<ConeScratch> = Default::default();
+        }
+        SCRATCH.with(|s| match s.try_borrow_mut() {
+            Ok(mut s) => Self::of_net(&Net::of(p), &mut s),
+            Err(_) => Self::of_net(&Net::of(p), &mut ConeScratch::default()),
+        })
     }
 
     /// [`CrossingCone::of_patch`] for the control net `net`, with working
