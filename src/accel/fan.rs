@@ -1,7 +1,8 @@
 //! A fan of rays: rays from one origin in (nearly) one plane, such as a
 //! scanline of primary rays from a pinhole camera. The BVH is walked once
 //! for the whole fan (a box no ray of it can enter is culled for all), and
-//! each ray then tests only the leaves the fan reached.
+//! each ray then tests only the leaves the fan reached, and of those only
+//! the ones its plane of the fan's pencil meets (see [`Pencil`]).
 
 use crate::geometry::{Aabb, AabbPair, Ray};
 use glam::DVec3;
@@ -23,6 +24,67 @@ pub(crate) struct RayFan {
     /// `|n|` and `|side|` per component (for box extents).
     n_abs: DVec3,
     side_abs: [DVec3; 2],
+    /// Which plane through the fan's axis each ray lies in.
+    pencil: Pencil,
+}
+
+/// The planes through a fan's origin that contain its normal `n`: a pencil,
+/// each plane named by the coordinate `s(x) = (p·x)/(m·x)` of its points
+/// (`m` the unit middle direction, `p = n × m`). A ray from the origin lies
+/// in one plane, so its points all have its direction's coordinate; a box
+/// in front of the origin spans the coordinates of its corners (`s` is a
+/// ratio of linear functions, monotone along every segment). A ray whose
+/// coordinate lies outside a box's range cannot enter the box: two
+/// comparisons instead of a box test, for the rays of a fan that pass
+/// beside one of its leaves.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Pencil {
+    o: DVec3,
+    m: DVec3,
+    p: DVec3,
+}
+
+impl Pencil {
+    /// The coordinate of the plane holding direction `d` (NaN or infinite
+    /// when `d` is at a right angle to the middle or beyond: such a ray is
+    /// never culled, see [`Pencil::may_hold`]).
+    #[inline]
+    pub(crate) fn coordinate(&self, d: DVec3) -> f64 {
+        self.p.dot(d) / self.m.dot(d)
+    }
+
+    /// A range holding the coordinates of the points of `b`, padded far
+    /// beyond the rounding of these sums; the whole line when some point of
+    /// the box may lie within about 89.9° of a right angle to the middle
+    /// direction, or behind.
+    pub(crate) fn range(&self, b: &Aabb) -> (f64, f64) {
+        // Interval bounds of the numerator `p·x` and the denominator `m·x`
+        // over the box (centre `c`, half-extents `e`), then of their ratio:
+        // looser than the corners' own ratios, and a fifth of the work.
+        let c = 0.5 * (b.min + b.max) - self.o;
+        let e = 0.5 * (b.max - b.min);
+        let (pc, pe) = (self.p.dot(c), self.p.abs().dot(e));
+        let (mc, me) = (self.m.dot(c), self.m.abs().dot(e));
+        let (n_lo, n_hi, d_lo, d_hi) = (pc - pe, pc + pe, mc - me, mc + me);
+        // (Also refuses NaN.)
+        if !(d_lo > 1e-3 * (c.abs() + e).element_sum()) {
+            return (f64::NEG_INFINITY, f64::INFINITY);
+        }
+        let lo = n_lo / if n_lo >= 0.0 { d_hi } else { d_lo };
+        let hi = n_hi / if n_hi >= 0.0 { d_lo } else { d_hi };
+        // Each bound is off by a few ulps of `(|p|·|x| + |s|·|m|·|x|)/(m·x)`
+        // at a point `x` of the box, below 1e-12·(1 + |s|) with the box's
+        // slope bounded as above.
+        let pad = 1e-9 * (1.0 + lo.abs().max(hi.abs()));
+        (lo - pad, hi + pad)
+    }
+
+    /// Whether a ray of coordinate `s` may enter a box of coordinate range
+    /// `(lo, hi)` (true for a NaN coordinate).
+    #[inline]
+    pub(crate) fn may_hold((lo, hi): (f64, f64), s: f64) -> bool {
+        !(s < lo || s > hi)
+    }
 }
 
 /// The widest a fan may be out of its plane (radians, about): beyond that
@@ -62,6 +124,7 @@ impl RayFan {
         if !(sin_off <= MAX_SIN_OFF && sin_side <= MAX_SIN_OFF) {
             return None;
         }
+        let m = (d0 + d1).normalize();
         Some(RayFan {
             o,
             n,
@@ -71,7 +134,18 @@ impl RayFan {
             mid: d0 + d1,
             n_abs: n.abs(),
             side_abs: side.map(|m| m.abs()),
+            pencil: Pencil {
+                o,
+                m,
+                p: n.cross(m),
+            },
         })
+    }
+
+    /// The pencil of planes through the fan's origin and normal.
+    #[inline]
+    pub(crate) fn pencil(&self) -> &Pencil {
+        &self.pencil
     }
 
     /// Whether some ray of the fan may enter `b` (false only when none can).
@@ -142,14 +216,15 @@ mod tests {
     }
 
     /// A box any ray of the fan enters is never culled; boxes far off the
-    /// fan's plane or beside its wedge are.
+    /// fan's plane or beside its wedge are. No ray that enters a box lies
+    /// outside the box's range of pencil planes; many rays that miss do.
     #[test]
     fn fans_cull_only_boxes_no_ray_enters() {
         let mut rng = Lcg(17);
         let o = DVec3::new(0.3, 1.2, 4.0);
         let rays = scanline(o, 16, 0.25);
         let fan = RayFan::new(&rays).expect("a scanline is a fan");
-        let (mut culled, mut entered) = (0, 0);
+        let (mut culled, mut entered, mut beside) = (0, 0, 0);
         for _ in 0..20_000 {
             let c = DVec3::new(
                 rng.next() * 6.0 - 3.0,
@@ -168,6 +243,17 @@ mod tests {
             } else if !fan.may_enter(&b) {
                 culled += 1;
             }
+            // A ray that enters the box lies in a plane of the pencil that
+            // meets it.
+            let range = fan.pencil().range(&b);
+            for r in &rays {
+                if b.ray_interval(r, DVec3::ONE / r.d).is_some() {
+                    let s = fan.pencil().coordinate(r.d);
+                    assert!(Pencil::may_hold(range, s), "{s} outside {range:?}");
+                } else if !Pencil::may_hold(range, fan.pencil().coordinate(r.d)) {
+                    beside += 1;
+                }
+            }
             // The pair test (the BVH walk's) says the same of each box.
             let other = Aabb::from_points([c + h, c + 2.0 * h + DVec3::splat(0.5)]);
             let pair = fan.may_enter_pair(&AabbPair::new(&b, &other));
@@ -175,6 +261,10 @@ mod tests {
         }
         assert!(entered > 200, "{entered}");
         assert!(culled > 10_000, "culled only {culled}");
+        assert!(
+            beside > 20_000,
+            "the pencil ruled out only {beside} ray/box pairs"
+        );
     }
 
     /// Rays that are not a fan get none.

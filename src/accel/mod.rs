@@ -145,6 +145,10 @@ pub struct TraceStats {
     /// Leaves the fans reached, summed over their rays (each ray tests the
     /// boxes of its fan's leaves).
     pub fan_leaves: u64,
+    /// Of those, the leaves whose boxes a ray tested: the others lie
+    /// beside the ray's plane among the planes through the fan's origin
+    /// that contain its normal (two comparisons instead of a box test).
+    pub fan_box_tests: u64,
 }
 
 impl TraceStats {
@@ -166,6 +170,7 @@ impl TraceStats {
         self.newton_blocked += o.newton_blocked;
         self.fan_rays += o.fan_rays;
         self.fan_leaves += o.fan_leaves;
+        self.fan_box_tests += o.fan_box_tests;
     }
 }
 
@@ -185,6 +190,8 @@ pub struct TraceContext {
     pub(crate) cur_lead: Option<u32>,
     /// The BVH leaves the current fan of rays may enter.
     pub(crate) fan_leaves: Vec<bvh::FanLeaf>,
+    /// The current fan's pencil of planes (the leaves' ranges are in it).
+    pub(crate) fan_pencil: Option<fan::Pencil>,
     /// The scene's own patch that blocked the previous shadow ray of the
     /// scanline, and the root there: where the next one tries Newton first.
     pub(crate) shadow_lead: Option<(u32, f64, f64)>,

@@ -522,10 +522,11 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
         100.0 * sh.lead_kept as f64 / sh.rays.max(1) as f64
     );
     println!(
-        "  fans: {:.1}% of rays walked the BVH as fans of {} (one walk for all), testing {:.2} leaf boxes each",
+        "  fans: {:.1}% of rays walked the BVH as fans of {} (one walk for all), reaching {:.2} leaves each, {:.2} box-tested",
         100.0 * sh.fan_rays as f64 / sh.rays.max(1) as f64,
         patchtrace::accel::FAN_RAYS,
-        sh.fan_leaves as f64 / sh.fan_rays.max(1) as f64
+        sh.fan_leaves as f64 / sh.fan_rays.max(1) as f64,
+        sh.fan_box_tests as f64 / sh.fan_rays.max(1) as f64
     );
     println!();
     println!(
@@ -617,7 +618,7 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
                 "conv_per_call": conv, "closest": h.closest, "not_closest": h.not_closest,
                 "avg_iterations": iters, "clip_hits": h.clip_hits,
                 "lead_tests": sh.lead_tests, "lead_kept": sh.lead_kept,
-                "fan_rays": sh.fan_rays, "fan_leaves": sh.fan_leaves,
+                "fan_rays": sh.fan_rays, "fan_leaves": sh.fan_leaves, "fan_box_tests": sh.fan_box_tests,
             },
             "table2": {
                 "hybrid": {"newton_points": h.newton_converged, "clip_points": sh.clip.hits, "seconds": mh, "setup_seconds": hybrid_setup, "hits": hh},

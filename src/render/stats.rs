@@ -274,6 +274,7 @@ impl RenderStats {
                 "triangle_tests": t.triangle_tests,
                 "fan_rays": t.fan_rays,
                 "fan_leaves": t.fan_leaves,
+                "fan_box_tests": t.fan_box_tests,
                 "slab_culled": t.slab_culled,
                 "newton_blocked": t.newton_blocked,
                 "shadow_lead_tests": t.shadow_lead_tests,

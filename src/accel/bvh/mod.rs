@@ -34,17 +34,22 @@ struct PairNode {
 pub(crate) struct FanLeaf {
     /// The leaf's box.
     pub bounds: Aabb,
+    /// The coordinates of the fan's pencil of planes the box spans (see
+    /// [`Pencil`](super::fan::Pencil)): a ray of the fan outside it passes
+    /// beside the box.
+    pub pencil: (f64, f64),
     first: u32,
     count: u32,
 }
 
 impl FanLeaf {
-    /// The leaf child `c` with box `bounds`.
+    /// The leaf child `c` with box `bounds`, reached by `fan`.
     #[inline]
-    fn new(c: ChildRef, bounds: Aabb) -> Self {
+    fn new(c: ChildRef, bounds: Aabb, fan: &RayFan) -> Self {
         debug_assert!(c.count > 0, "not a leaf: {c:?}");
         FanLeaf {
             bounds,
+            pencil: fan.pencil().range(&bounds),
             first: c.first,
             count: c.count,
         }
@@ -427,7 +432,7 @@ impl Bvh {
             return;
         }
         if root.count > 0 {
-            out.push(FanLeaf::new(root, root_box));
+            out.push(FanLeaf::new(root, root_box, fan));
             return;
         }
         // Interior nodes still to visit (a fan is walked once per few rays:
@@ -444,7 +449,7 @@ impl Bvh {
             for j in [near, 1 - near] {
                 let c = nd.child[j];
                 if keep[j] && c.count > 0 {
-                    out.push(FanLeaf::new(c, nd.boxes.get(j)));
+                    out.push(FanLeaf::new(c, nd.boxes.get(j), fan));
                 }
             }
             // The farther child goes on the stack first, so the nearer one
@@ -455,7 +460,7 @@ impl Bvh {
                     if len == todo.len() {
                         // Deeper than any sane tree: every leaf below (still
                         // a superset).
-                        self.all_leaves((c, nd.boxes.get(j)), out);
+                        self.all_leaves((c, nd.boxes.get(j)), fan, out);
                         continue;
                     }
                     todo[len] = c.first;
@@ -467,11 +472,11 @@ impl Bvh {
 
     /// Every leaf under `(c, b)`, appended to `out` (a heap stack: this is
     /// for trees too deep for the fan walk's own).
-    fn all_leaves(&self, top: (ChildRef, Aabb), out: &mut Vec<FanLeaf>) {
+    fn all_leaves(&self, top: (ChildRef, Aabb), fan: &RayFan, out: &mut Vec<FanLeaf>) {
         let mut todo = vec![top];
         while let Some((c, b)) = todo.pop() {
             if c.count > 0 {
-                out.push(FanLeaf::new(c, b));
+                out.push(FanLeaf::new(c, b, fan));
                 continue;
             }
             let nd = &self.nodes[c.first as usize];

@@ -459,13 +459,12 @@ impl Accelerator for ExactAccel {
         ctx.start_scanline();
         for (rs, hs) in rays.chunks(FAN_RAYS).zip(hits.chunks_mut(FAN_RAYS)) {
             ctx.fan_leaves.clear();
-            let fan = match RayFan::new(rs) {
-                Some(f) => {
-                    self.world.bvh.fan_leaves(&f, &mut ctx.fan_leaves);
-                    true
-                }
-                None => false,
-            };
+            let fan = RayFan::new(rs);
+            if let Some(f) = &fan {
+                self.world.bvh.fan_leaves(f, &mut ctx.fan_leaves);
+            }
+            ctx.fan_pencil = fan.map(|f| *f.pencil());
+            let fan = fan.is_some();
             for (r, h) in rs.iter().zip(hs.iter_mut()) {
                 *h = self.trace_closest(r, None, fan, ctx);
                 ctx.next_ray();

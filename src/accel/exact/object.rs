@@ -4,6 +4,7 @@
 
 use super::{ExactOptions, GridBuild, Method, PATCH_COST};
 use crate::accel::bvh::FanLeaf;
+use crate::accel::fan::Pencil;
 use crate::accel::texcoord::{surface_frame, triangle_texture_frame};
 use crate::accel::{Bvh, Hit, Prim, SurfaceInteraction, TraceContext};
 use crate::geometry::{Aabb, BoxRay, CameraView, Ray};
@@ -229,7 +230,14 @@ impl ObjectAccel {
             ctx.stats.fan_rays += 1;
             ctx.stats.fan_leaves += ctx.fan_leaves.len() as u64;
             let leaves: Vec<FanLeaf> = std::mem::take(&mut ctx.fan_leaves);
+            // The plane of the fan's pencil this ray lies in: leaves whose
+            // boxes it does not meet are passed without a box test.
+            let plane = ctx.fan_pencil.map_or(f64::NAN, |p| p.coordinate(ray.d));
             for leaf in &leaves {
+                if !Pencil::may_hold(leaf.pencil, plane) {
+                    continue;
+                }
+                ctx.stats.fan_box_tests += 1;
                 if br.interval(&leaf.bounds, ray.tmin, tmax).is_none() {
                     continue;
                 }
