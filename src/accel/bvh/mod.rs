@@ -43,13 +43,14 @@ pub(crate) struct FanLeaf {
 }
 
 impl FanLeaf {
-    /// The leaf child `c` with box `bounds`, reached by `fan`.
+    /// The leaf child `c` with box `bounds` (its pencil range the whole
+    /// line, until the fan's caller narrows it).
     #[inline]
-    fn new(c: ChildRef, bounds: Aabb, fan: &RayFan) -> Self {
+    fn new(c: ChildRef, bounds: Aabb) -> Self {
         debug_assert!(c.count > 0, "not a leaf: {c:?}");
         FanLeaf {
             bounds,
-            pencil: fan.pencil().range(&bounds),
+            pencil: (f64::NEG_INFINITY, f64::INFINITY),
             first: c.first,
             count: c.count,
         }
@@ -432,7 +433,7 @@ impl Bvh {
             return;
         }
         if root.count > 0 {
-            out.push(FanLeaf::new(root, root_box, fan));
+            out.push(FanLeaf::new(root, root_box));
             return;
         }
         // Interior nodes still to visit (a fan is walked once per few rays:
@@ -449,7 +450,7 @@ impl Bvh {
             for j in [near, 1 - near] {
                 let c = nd.child[j];
                 if keep[j] && c.count > 0 {
-                    out.push(FanLeaf::new(c, nd.boxes.get(j), fan));
+                    out.push(FanLeaf::new(c, nd.boxes.get(j)));
                 }
             }
             // The farther child goes on the stack first, so the nearer one
@@ -460,7 +461,7 @@ impl Bvh {
                     if len == todo.len() {
                         // Deeper than any sane tree: every leaf below (still
                         // a superset).
-                        self.all_leaves((c, nd.boxes.get(j)), fan, out);
+                        self.all_leaves((c, nd.boxes.get(j)), out);
                         continue;
                     }
                     todo[len] = c.first;
@@ -472,11 +473,11 @@ impl Bvh {
 
     /// Every leaf under `(c, b)`, appended to `out` (a heap stack: this is
     /// for trees too deep for the fan walk's own).
-    fn all_leaves(&self, top: (ChildRef, Aabb), fan: &RayFan, out: &mut Vec<FanLeaf>) {
+    fn all_leaves(&self, top: (ChildRef, Aabb), out: &mut Vec<FanLeaf>) {
         let mut todo = vec![top];
         while let Some((c, b)) = todo.pop() {
             if c.count > 0 {
-                out.push(FanLeaf::new(c, b, fan));
+                out.push(FanLeaf::new(c, b));
                 continue;
             }
             let nd = &self.nodes[c.first as usize];

@@ -462,6 +462,10 @@ impl Accelerator for ExactAccel {
             let fan = RayFan::new(rs);
             if let Some(f) = &fan {
                 self.world.bvh.fan_leaves(f, &mut ctx.fan_leaves);
+                // Each leaf's range in the fan's pencil of planes.
+                for leaf in &mut ctx.fan_leaves {
+                    leaf.pencil = f.pencil().range(&leaf.bounds);
+                }
             }
             ctx.fan_pencil = fan.map(|f| *f.pencil());
             let fan = fan.is_some();

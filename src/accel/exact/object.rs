@@ -233,11 +233,12 @@ impl ObjectAccel {
             // The plane of the fan's pencil this ray lies in: leaves whose
             // boxes it does not meet are passed without a box test.
             let plane = ctx.fan_pencil.map_or(f64::NAN, |p| p.coordinate(ray.d));
+            let mut beside = 0;
             for leaf in &leaves {
                 if !Pencil::may_hold(leaf.pencil, plane) {
+                    beside += 1;
                     continue;
                 }
-                ctx.stats.fan_box_tests += 1;
                 if br.interval(&leaf.bounds, ray.tmin, tmax).is_none() {
                     continue;
                 }
@@ -251,6 +252,7 @@ impl ObjectAccel {
                     }
                 }
             }
+            ctx.stats.fan_box_tests += (leaves.len() - beside) as u64;
             ctx.fan_leaves = leaves;
         } else {
             self.bvh.traverse(ray, tmax, |i, tmax| {
