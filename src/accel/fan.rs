@@ -4,7 +4,7 @@
 //! each ray then tests only the leaves the fan reached, and of those only
 //! the ones its plane of the fan's pencil meets (see [`Pencil`]).
 
-use crate::geometry::{Aabb, AabbPair, Ray};
+use crate::geometry::{max_num, min_num, Aabb, AabbPair, Ray};
 use glam::DVec3;
 
 /// Rays from a common origin whose directions lie within a thin wedge: at
@@ -114,9 +114,10 @@ impl RayFan {
             if r.o != o || !(r.tmin >= 0.0) || !r.d.is_finite() {
                 return None;
             }
-            off = off.max(n.dot(r.d).abs());
-            out = out.max(-side[0].dot(r.d)).max(-side[1].dot(r.d));
-            len2 = len2.min(r.d.length_squared());
+            // (Finite by now: one `maxsd` each, no NaN fix-ups.)
+            off = max_num(off, n.dot(r.d).abs());
+            out = max_num(max_num(out, -side[0].dot(r.d)), -side[1].dot(r.d));
+            len2 = min_num(len2, r.d.length_squared());
         }
         let len = len2.sqrt();
         let (sin_off, sin_side) = (off / len, out / len);
