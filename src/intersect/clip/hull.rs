@@ -109,11 +109,14 @@ pub(super) fn clip_interval(
     dir: Dir,
     eta: f64,
 ) -> Option<(f64, f64)> {
-    // Bicubic nets (nearly every patch of a scene) get the body with their
-    // degrees as constants: its loops unroll and the bounds checks go. The
-    // same operations in the same order, so the same interval bit for bit.
+    // Bicubic nets (nearly every patch of a scene) and biquadratic ones
+    // (tori, spheres) get the body with their degrees as constants: its
+    // loops unroll and the bounds checks go. The same operations in the
+    // same order, so the same interval bit for bit.
     if n == 3 && m == 3 {
         clip_interval_of(net, 3, 3, dir, eta)
+    } else if n == 2 && m == 2 {
+        clip_interval_of(net, 2, 2, dir, eta)
     } else {
         clip_interval_of(net, n, m, dir, eta)
     }
@@ -266,11 +269,17 @@ pub(super) fn restrict(net: &mut [DVec4], n: usize, m: usize, dir: Dir, a: f64, 
         Dir::U => (n, m, 1, n + 1),
         Dir::V => (m, n, n + 1, 1),
     };
-    // Bicubic nets (nearly every patch) call the cubic restriction directly,
+    // Bicubic and biquadratic nets call their restriction directly,
     // inlined, rather than through the per-line choice of degree.
     if n == 3 && m == 3 {
         for l in 0..4 {
             restrict_fixed::<4>(net, l * step, stride, a, b);
+        }
+        return;
+    }
+    if n == 2 && m == 2 {
+        for l in 0..3 {
+            restrict_fixed::<3>(net, l * step, stride, a, b);
         }
         return;
     }

@@ -102,10 +102,12 @@ pub(super) fn single_root(
 /// bilinearity, the determinants of the four extreme pairs decide all the
 /// others: a vector of a cone is a non-negative combination of its extremes.
 pub(super) fn injective(net: &[DVec4], n: usize, m: usize) -> bool {
-    // Bicubic nets get the body with constant degrees (its index arithmetic
-    // becomes shifts instead of divisions); the same test bit for bit.
+    // Bicubic and biquadratic nets get the body with constant degrees (its
+    // index arithmetic without divisions); the same test bit for bit.
     if n == 3 && m == 3 {
         injective_of(net, 3, 3)
+    } else if n == 2 && m == 2 {
+        injective_of(net, 2, 2)
     } else {
         injective_of(net, n, m)
     }
@@ -219,9 +221,11 @@ pub(super) fn polish_newton(
     region: (f64, f64, f64, f64),
     res_floor: f64,
 ) -> Option<PatchHit> {
-    // Constant degrees for bicubic nets, as in `injective`.
+    // Constant degrees, as in `injective`.
     if n == 3 && m == 3 {
         polish_newton_of(root, 3, 3, start, region, res_floor)
+    } else if n == 2 && m == 2 {
+        polish_newton_of(root, 2, 2, start, region, res_floor)
     } else {
         polish_newton_of(root, n, m, start, region, res_floor)
     }
