@@ -109,75 +109,63 @@ pub(super) fn clip_interval(
     dir: Dir,
     eta: f64,
 ) -> Option<(f64, f64)> {
-    // Bicubic nets (nearly every patch of a scene) and biquadratic ones
-    // (tori, spheres) get the body with their degrees as constants: its
-    // loops unroll and the bounds checks go. The same operations in the
-    // same order, so the same interval bit for bit.
-    if n == 3 && m == 3 {
-        clip_interval_of(net, 3, 3, dir, eta)
-    } else if n == 2 && m == 2 {
-        clip_interval_of(net, 2, 2, dir, eta)
-    } else {
-        clip_interval_of(net, n, m, dir, eta)
-    }
-}
-
-/// [`clip_interval`]'s body, inlined so that constant degrees unroll it.
-#[inline(always)]
-fn clip_interval_of(net: &[DVec4], n: usize, m: usize, dir: Dir, eta: f64) -> Option<(f64, f64)> {
-    let at = |i: usize, j: usize| net[j * (n + 1) + i];
-    // Edges across the clipping direction give the line Ls (through the
-    // origin, i.e. the ray); its normal measures progress along `dir`.
-    let (c00, cn0, c0m, cnm) = (p2(at(0, 0)), p2(at(n, 0)), p2(at(0, m)), p2(at(n, m)));
-    let (e0, e1, along0, along1) = match dir {
-        Dir::U => (c0m - c00, cnm - cn0, cn0 - c00, cnm - c0m),
-        Dir::V => (cn0 - c00, cnm - c0m, c0m - c00, cnm - cn0),
-    };
-    let mut l = e0 + e1;
-    let span = e0.length() + e1.length();
-    if l.length() <= 1e-3 * span {
-        // Opposite edges point opposite ways (a twisted box): take the longer.
-        l = if e0.length() >= e1.length() { e0 } else { e1 };
-    }
-    let normal = if l.length() > 0.0
-        && l.is_finite()
-        && l.length() > 1e-12 * (along0.length() + along1.length())
-    {
-        l.perp().normalize()
-    } else {
-        // Both cross edges collapsed (a pole): the clipping line's normal is
-        // the direction along the box instead.
-        let a = along0 + along1;
-        if a.length() > 0.0 && a.is_finite() {
-            a.normalize()
+    // Bicubic and biquadratic nets run this with constant degrees (see
+    // `with_constant_degrees`).
+    with_constant_degrees!(n, m, {
+        let at = |i: usize, j: usize| net[j * (n + 1) + i];
+        // Edges across the clipping direction give the line Ls (through the
+        // origin, i.e. the ray); its normal measures progress along `dir`.
+        let (c00, cn0, c0m, cnm) = (p2(at(0, 0)), p2(at(n, 0)), p2(at(0, m)), p2(at(n, m)));
+        let (e0, e1, along0, along1) = match dir {
+            Dir::U => (c0m - c00, cnm - cn0, cn0 - c00, cnm - c0m),
+            Dir::V => (cn0 - c00, cnm - c0m, c0m - c00, cnm - cn0),
+        };
+        let mut l = e0 + e1;
+        let span = e0.length() + e1.length();
+        if l.length() <= 1e-3 * span {
+            // Opposite edges point opposite ways (a twisted box): take the longer.
+            l = if e0.length() >= e1.length() { e0 } else { e1 };
+        }
+        let normal = if l.length() > 0.0
+            && l.is_finite()
+            && l.length() > 1e-12 * (along0.length() + along1.length())
+        {
+            l.perp().normalize()
         } else {
-            return Some((0.0, 1.0));
+            // Both cross edges collapsed (a pole): the clipping line's normal is
+            // the direction along the box instead.
+            let a = along0 + along1;
+            if a.length() > 0.0 && a.is_finite() {
+                a.normalize()
+            } else {
+                return Some((0.0, 1.0));
+            }
+        };
+        let (cnt, other) = match dir {
+            Dir::U => (n, m),
+            Dir::V => (m, n),
+        };
+        // Per column of the clipping direction: min and max homogeneous distance,
+        // each widened by its own rounding floor.
+        let mut lo = [0.0f64; MAX_ORDER];
+        let mut hi = [0.0f64; MAX_ORDER];
+        for c in 0..=cnt {
+            let (mut a, mut b) = (f64::INFINITY, f64::NEG_INFINITY);
+            for r in 0..=other {
+                let q = match dir {
+                    Dir::U => at(c, r),
+                    Dir::V => at(r, c),
+                };
+                let d = normal.x * q.x + normal.y * q.y;
+                let slack = 2.0 * eta * q.w;
+                a = min_num(a, d - slack);
+                b = max_num(b, d + slack);
+            }
+            lo[c] = a;
+            hi[c] = b;
         }
-    };
-    let (cnt, other) = match dir {
-        Dir::U => (n, m),
-        Dir::V => (m, n),
-    };
-    // Per column of the clipping direction: min and max homogeneous distance,
-    // each widened by its own rounding floor.
-    let mut lo = [0.0f64; MAX_ORDER];
-    let mut hi = [0.0f64; MAX_ORDER];
-    for c in 0..=cnt {
-        let (mut a, mut b) = (f64::INFINITY, f64::NEG_INFINITY);
-        for r in 0..=other {
-            let q = match dir {
-                Dir::U => at(c, r),
-                Dir::V => at(r, c),
-            };
-            let d = normal.x * q.x + normal.y * q.y;
-            let slack = 2.0 * eta * q.w;
-            a = min_num(a, d - slack);
-            b = max_num(b, d + slack);
-        }
-        lo[c] = a;
-        hi[c] = b;
-    }
-    hull_zero_interval(&lo[..=cnt], &hi[..=cnt])
+        hull_zero_interval(&lo[..=cnt], &hi[..=cnt])
+    })
 }
 
 /// Where the convex hull of the points `(i/k, lo_i)` and `(i/k, hi_i)` meets

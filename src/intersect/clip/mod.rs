@@ -26,6 +26,28 @@
 //! - closest-hit queries visit boxes nearest first and prune by the ray-frame
 //!   `t` bounds of the net, so only the roots that matter are refined.
 
+/// Evaluates `$body` with the degrees `$n` and `$m` rebound as constants
+/// for bicubic nets (nearly every patch of a scene) and biquadratic ones
+/// (tori, spheres), so that the body, copied into each arm, unrolls its
+/// loops and loses its index divisions there; other degrees run the same
+/// body with their runtime values. The same operations in the same order
+/// in every arm, so the same results bit for bit.
+macro_rules! with_constant_degrees {
+    ($n:ident, $m:ident, $body:block) => {
+        match ($n, $m) {
+            (3, 3) => {
+                let ($n, $m) = (3usize, 3usize);
+                $body
+            }
+            (2, 2) => {
+                let ($n, $m) = (2usize, 2usize);
+                $body
+            }
+            _ => $body,
+        }
+    };
+}
+
 mod hull;
 mod root;
 

@@ -102,46 +102,38 @@ pub(super) fn single_root(
 /// bilinearity, the determinants of the four extreme pairs decide all the
 /// others: a vector of a cone is a non-negative combination of its extremes.
 pub(super) fn injective(net: &[DVec4], n: usize, m: usize) -> bool {
-    // Bicubic and biquadratic nets get the body with constant degrees (its
-    // index arithmetic without divisions); the same test bit for bit.
-    if n == 3 && m == 3 {
-        injective_of(net, 3, 3)
-    } else if n == 2 && m == 2 {
-        injective_of(net, 2, 2)
-    } else {
-        injective_of(net, n, m)
-    }
-}
-
-/// [`injective`]'s body, inlined so that constant degrees unroll it.
-#[inline(always)]
-fn injective_of(net: &[DVec4], n: usize, m: usize) -> bool {
-    let at = |i: usize, j: usize| {
-        let q = net[j * (n + 1) + i];
-        DVec2::new(q.x, q.y)
-    };
-    let du = |k: usize| {
-        let (i, j) = (k % n, k / n);
-        at(i + 1, j) - at(i, j)
-    };
-    let dv = |k: usize| {
-        let (i, j) = (k % (n + 1), k / (n + 1));
-        at(i, j + 1) - at(i, j)
-    };
-    let (Some((a_cw, a_ccw)), Some((b_cw, b_ccw))) = (cone(n * (m + 1), du), cone((n + 1) * m, dv))
-    else {
-        return false;
-    };
-    // The four extreme pairs: one strict sign, beyond the rounding of the
-    // determinants and of the choice of extremes.
-    let sign = a_cw.perp_dot(b_cw).signum();
-    [(a_cw, b_cw), (a_cw, b_ccw), (a_ccw, b_cw), (a_ccw, b_ccw)]
-        .iter()
-        .all(|&(a, b)| {
-            let det = a.perp_dot(b);
-            let floor = 16.0 * f64::EPSILON;
-            det * sign > 0.0 && det * det > floor * floor * a.length_squared() * b.length_squared()
-        })
+    // Constant degrees for bicubic and biquadratic nets (see
+    // `with_constant_degrees`).
+    with_constant_degrees!(n, m, {
+        let at = |i: usize, j: usize| {
+            let q = net[j * (n + 1) + i];
+            DVec2::new(q.x, q.y)
+        };
+        let du = |k: usize| {
+            let (i, j) = (k % n, k / n);
+            at(i + 1, j) - at(i, j)
+        };
+        let dv = |k: usize| {
+            let (i, j) = (k % (n + 1), k / (n + 1));
+            at(i, j + 1) - at(i, j)
+        };
+        let (Some((a_cw, a_ccw)), Some((b_cw, b_ccw))) =
+            (cone(n * (m + 1), du), cone((n + 1) * m, dv))
+        else {
+            return false;
+        };
+        // The four extreme pairs: one strict sign, beyond the rounding of the
+        // determinants and of the choice of extremes.
+        let sign = a_cw.perp_dot(b_cw).signum();
+        [(a_cw, b_cw), (a_cw, b_ccw), (a_ccw, b_cw), (a_ccw, b_ccw)]
+            .iter()
+            .all(|&(a, b)| {
+                let det = a.perp_dot(b);
+                let floor = 16.0 * f64::EPSILON;
+                det * sign > 0.0
+                    && det * det > floor * floor * a.length_squared() * b.length_squared()
+            })
+    })
 }
 
 /// The clockwise-most and counter-clockwise-most of the `k` vectors `at(i)`,
@@ -221,58 +213,42 @@ pub(super) fn polish_newton(
     region: (f64, f64, f64, f64),
     res_floor: f64,
 ) -> Option<PatchHit> {
-    // Constant degrees, as in `injective`.
-    if n == 3 && m == 3 {
-        polish_newton_of(root, 3, 3, start, region, res_floor)
-    } else if n == 2 && m == 2 {
-        polish_newton_of(root, 2, 2, start, region, res_floor)
-    } else {
-        polish_newton_of(root, n, m, start, region, res_floor)
-    }
-}
-
-/// [`polish_newton`]'s body, inlined so that constant degrees unroll it.
-#[inline(always)]
-fn polish_newton_of(
-    root: &[DVec4],
-    n: usize,
-    m: usize,
-    start: (f64, f64),
-    region: (f64, f64, f64, f64),
-    res_floor: f64,
-) -> Option<PatchHit> {
-    let (lo_u, hi_u, lo_v, hi_v) = region;
-    let (mut u, mut v) = start;
-    for _ in 0..12 {
-        let (h, hu, hv) = eval_frame(root, n, m, u, v);
-        // Off the patch the weight may vanish (wild weights): no root there.
-        if !(h.w > 0.0) {
-            return None;
+    // Constant degrees for bicubic and biquadratic nets (see
+    // `with_constant_degrees`).
+    with_constant_degrees!(n, m, {
+        let (lo_u, hi_u, lo_v, hi_v) = region;
+        let (mut u, mut v) = start;
+        for _ in 0..12 {
+            let (h, hu, hv) = eval_frame(root, n, m, u, v);
+            // Off the patch the weight may vanish (wild weights): no root there.
+            if !(h.w > 0.0) {
+                return None;
+            }
+            let inv = 1.0 / h.w;
+            let f = DVec2::new(h.x, h.y) * inv;
+            if f.length() <= res_floor {
+                return Some(PatchHit { t: h.z * inv, u, v });
+            }
+            let fu = (DVec2::new(hu.x, hu.y) - f * hu.w) * inv;
+            let fv = (DVec2::new(hv.x, hv.y) - f * hv.w) * inv;
+            let det = fu.x * fv.y - fu.y * fv.x;
+            // Ill-conditioned relative to the tangents' own lengths: hand over.
+            if !(det.abs() > 1e-10 * fu.length() * fv.length()) {
+                return None;
+            }
+            let du = -(fv.y * f.x - fv.x * f.y) / det;
+            let dv = -(-fu.y * f.x + fu.x * f.y) / det;
+            u += du;
+            v += dv;
+            if !(u >= lo_u && u <= hi_u && v >= lo_v && v <= hi_v) {
+                return None;
+            }
+            if du.abs() + dv.abs() <= 4.0 * f64::EPSILON {
+                return Some(eval_hit(root, n, m, u, v));
+            }
         }
-        let inv = 1.0 / h.w;
-        let f = DVec2::new(h.x, h.y) * inv;
-        if f.length() <= res_floor {
-            return Some(PatchHit { t: h.z * inv, u, v });
-        }
-        let fu = (DVec2::new(hu.x, hu.y) - f * hu.w) * inv;
-        let fv = (DVec2::new(hv.x, hv.y) - f * hv.w) * inv;
-        let det = fu.x * fv.y - fu.y * fv.x;
-        // Ill-conditioned relative to the tangents' own lengths: hand over.
-        if !(det.abs() > 1e-10 * fu.length() * fv.length()) {
-            return None;
-        }
-        let du = -(fv.y * f.x - fv.x * f.y) / det;
-        let dv = -(-fu.y * f.x + fu.x * f.y) / det;
-        u += du;
-        v += dv;
-        if !(u >= lo_u && u <= hi_u && v >= lo_v && v <= hi_v) {
-            return None;
-        }
-        if du.abs() + dv.abs() <= 4.0 * f64::EPSILON {
-            return Some(eval_hit(root, n, m, u, v));
-        }
-    }
-    None
+        None
+    })
 }
 
 #[cfg(test)]
