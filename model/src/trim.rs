@@ -8,7 +8,7 @@
 //! loops is the whole domain.
 //!
 //! The rules: every loop has at least one curve; every curve a degree in
-//! `1..=`[`MAX_DEGREE`](crate::MAX_DEGREE), finite coordinates and weights
+//! `1..=`[`MAX_DEGREE`], finite coordinates and weights
 //! `> 0`, and either no knots (one Bézier segment of `degree + 1` points) or
 //! a clamped knot vector of `points + degree + 1` knots (first and last knot
 //! each `degree + 1` times, non-decreasing, a non-empty range); control

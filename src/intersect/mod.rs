@@ -4,7 +4,7 @@
 //! |---|---|
 //! | §2.1 projection of the patch into the ray's frame | [`frame`] |
 //! | §2.2 Bézier clipping (with Campagna et al.'s corrections) | [`clip`] |
-//! | §2.3 Newton's method on the projected system | [`newton`] |
+//! | §2.3 Newton's method on the projected system | [`newton`](mod@newton) |
 //! | §3 obstruction detection: per-patch grids of flat pieces with oriented-slab boxes | [`obstruction`] |
 //! | §4 the hybrid: coherent Newton verified by obstruction detection, clipping as fallback | [`hybrid`] |
 //! | §5 secondary rays skipping needless self-intersection tests | [`hybrid`] |

@@ -314,7 +314,7 @@ impl Trim {
 
     /// Whether `(u, v)` belongs to the trimmed surface: an odd number of
     /// crossings of the loops by the half-line towards `+u`, or within ε of a
-    /// trim curve (the boundary rule of the [module](self)).
+    /// trim curve (the boundary rule of this module's documentation).
     pub fn contains(&self, u: f64, v: f64) -> bool {
         let q = DVec2::new(u, v);
         let eps = self.eps;

@@ -1,6 +1,6 @@
 //! What the exact backend holds, part by part.
 
-/// The bytes an [`ExactAccel`] holds, part by part, and what its grids hold.
+/// The bytes an [`ExactAccel`](super::ExactAccel) holds, part by part, and what its grids hold.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct MemoryReport {
     /// The Bézier pieces (control points and bookkeeping).

@@ -221,7 +221,7 @@ pub fn clip_patch_trimmed(
 /// whole patch, or a piece of its obstruction grid). Beyond the paper (its
 /// §5 at the scale of a clipped box): that root is found once by Newton from
 /// `leaving`; a box that holds it and provably no other root
-/// ([`single_root`]'s test on the box's own net) is dropped at once,
+/// (the single-root test on the box's own net) is dropped at once,
 /// instead of being clipped down until its `t` range leaves the ray's.
 /// Same roots as [`clip_patch_trimmed`] on the same ray and region; the
 /// root's `(u, v)` are local to the region.

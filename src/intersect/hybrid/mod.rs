@@ -2,7 +2,7 @@
 //! obstruction grids of §3.
 //!
 //! §4: along a scanline, Newton's method starts on each patch from the
-//! previous ray's root there ([`seed`]); obstruction detection walks the
+//! previous ray's root there (the `seed` module); obstruction detection walks the
 //! patch's grid from the Newton hit back towards the ray's origin and either
 //! proves the hit the closest on the patch or clips the closer root; when
 //! there is no seed or Newton fails, the grid walk clips only the flat pieces

@@ -105,7 +105,7 @@ pub fn write_animated_gltf(
 ///
 /// In GLB the exact surfaces' control points and knots are little-endian f64
 /// in buffer views (`"points": {"bufferView": k}`), and an object with more
-/// than [`MAX_INSTANCE_NODES`] placements, all translation · rotation ·
+/// than `MAX_INSTANCE_NODES` (16) placements, all translation · rotation ·
 /// scale, is one node with `EXT_mesh_gpu_instancing`; in JSON text they are
 /// JSON numbers and every placement is a node of its own.
 ///
