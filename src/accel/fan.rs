@@ -61,7 +61,7 @@ impl Pencil {
         // Interval bounds of the numerator `p·x` and the denominator `m·x`
         // over the box (centre `c`, half-extents `e`), then of their ratio:
         // looser than the corners' own ratios, and a fifth of the work.
-        let c = 0.5 * (b.min + b.max) - self.o;
+        let c = b.center() - self.o;
         let e = 0.5 * (b.max - b.min);
         let (pc, pe) = (self.p.dot(c), self.p.abs().dot(e));
         let (mc, me) = (self.m.dot(c), self.m.abs().dot(e));
@@ -159,7 +159,7 @@ impl RayFan {
     /// with a margin of `1e-9·r` for the rounding of these sums.
     #[inline]
     pub(crate) fn may_enter(&self, b: &Aabb) -> bool {
-        let c = 0.5 * (b.min + b.max) - self.o;
+        let c = b.center() - self.o;
         let e = 0.5 * (b.max - b.min);
         self.may_enter_centred(c.to_array(), e.to_array())
     }
